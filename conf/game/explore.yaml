@@ -1,0 +1,125 @@
+# The Explore domain's three-level GUT (brief §4), in the paper's general forms.
+#
+# Rows are the explorers (the ally), columns the aliens (the adversary). Level 1 is maximised
+# (a win probability), levels 2 and 3 are minimised (energy and HP costs). Level 2 has one
+# sub-game per level-1 posture, level 3 one per (posture, target) path; a child reads its
+# ancestors' ally bindings (x_att, x_def, f_scale below).
+#
+# Coefficients: the paper gives only the forms. Where the authors' solver script has a single
+# number we use it ([code] a1, b11, b12, b13, abilities, posture multipliers); where it uses a
+# table by alien/explorer ratio (a2..a5, level-3 coef) the neutral value 1 stands here, and
+# explore_code.yaml has the script's tables. Override any of them: game.params.a1=0.5.
+name: explore
+description: Explorers vs aliens: what (attack/defend), whom (target rule), how (groups)
+
+params:
+  # abilities are linear in energy, t = gamma*e (attack), r = delta*e (defence) [code]
+  gamma_e: 0.0111
+  delta_e: 0.0222
+  gamma_a: 0.0107
+  delta_a: 0.0143
+  # level 1, W = a1 * ((a2 t_e + a3 r_e) / (a4 t_a + a5 r_a)) ^ (m/n)
+  a1: 0.3          # [code]
+  a2: 1.0
+  a3: 1.0
+  a4: 1.0
+  a5: 1.0
+  # level 2, E = b0 + b1 b11 (n-m) d + b2 n m (b12_e f phi_a - b12_a q phi_e) + b3 b13 n d/v
+  b0: 0.0
+  b1: 1.0
+  b2: 1.0
+  b3: 1.0
+  b11: 3.0         # [code]
+  b12_e: 1.0       # [code] explorer
+  b12_a: 3.0       # [code] alien
+  b13: 5.0         # [code]
+  # level 3, H = c0 + c1 rho [k phi_a e_e (gamma_e + delta_e) - g phi_e e_a (gamma_a + delta_a)]
+  c0: 0.0
+  c1: 1.0
+  rho: 1.0
+
+# The decision's inputs, with a default encounter (5 explorers meet 4 aliens). A simulator
+# fills these from a group's perception; on the command line: game.state.n=7.
+state:
+  n: 5             # explorers deciding together
+  m: 4             # aliens perceived
+  e_e: 100.0       # mean explorer energy (percent)
+  e_a: 100.0       # mean perceived alien energy (percent)
+  phi_e: 28.274    # mean explorer area, pi * 3^2 (Unity radius 3)
+  phi_a: 78.540    # mean alien area, pi * 5^2 (Unity radius 5)
+  f: 0.01          # explorer unit attack energy cost, percent (§5)
+  q: 0.03          # alien unit attack energy cost, percent (§5)
+  v: 10.0          # explorer speed (Unity)
+  # the alien each explorer target rule picks: position relative to the group, energy
+  xa_nearest: 12.0
+  ya_nearest: 0.0
+  ea_nearest: 80.0
+  xa_lowest: 15.0
+  ya_lowest: 10.0
+  ea_lowest: 60.0
+  xa_highest: 20.0
+  ya_highest: -12.0
+  ea_highest: 100.0
+  # the explorer each alien target rule picks: position in the same frame, energy
+  xe_nearest: 3.0
+  ye_nearest: 1.0
+  ee_nearest: 90.0
+  xe_lowest: -4.0
+  ye_lowest: 6.0
+  ee_lowest: 70.0
+  xe_highest: 0.0
+  ye_highest: -5.0
+  ee_highest: 100.0
+
+derived:
+  t_e: gamma_e * e_e
+  r_e: delta_e * e_e
+  t_a: gamma_a * e_a
+  r_a: delta_a * e_a
+
+levels:
+  what:
+    question: attack or defend
+    needs: teaming
+    objective: max
+    ally:        # posture multipliers on the explorers' abilities [code]
+      attack: {x_att: 4/3, x_def: 2/3, f_scale: 5/6}
+      defend: {x_att: 2/3, x_def: 4/3, f_scale: 7/6}
+    adversary:   # the same multipliers on the aliens' abilities
+      attack: {y_att: 4/3, y_def: 2/3}
+      defend: {y_att: 2/3, y_def: 4/3}
+    payoff: a1 * ((a2 * t_e * x_att + a3 * r_e * x_def) / (a4 * t_a * y_att + a5 * r_a * y_def)) ** (m / n)
+
+  who:
+    question: which alien to engage
+    needs: basic
+    objective: min
+    ally:        # the alien the explorers engage; its attack cost scales with its energy
+      nearest: {ax: xa_nearest, ay: ya_nearest, ea: ea_nearest}
+      lowest: {ax: xa_lowest, ay: ya_lowest, ea: ea_lowest}
+      highest: {ax: xa_highest, ay: ya_highest, ea: ea_highest}
+    adversary:   # the explorer the aliens go for
+      nearest: {bx: xe_nearest, by: ye_nearest, eb: ee_nearest}
+      lowest: {bx: xe_lowest, by: ye_lowest, eb: ee_lowest}
+      highest: {bx: xe_highest, by: ye_highest, eb: ee_highest}
+    # d: distance between the engaged opponents; f after the parent's posture (f_scale)
+    payoff: >-
+      b0 + b1 * b11 * (n - m) * sqrt((ax - bx) ** 2 + (ay - by) ** 2)
+      + b2 * n * m * (b12_e * f * f_scale * phi_a * ea / e_a - b12_a * q * phi_e * eb / e_e)
+      + b3 * b13 * n * sqrt((ax - bx) ** 2 + (ay - by) ** 2) / v
+
+  how:
+    question: how many groups
+    needs: safety
+    objective: min
+    ally:
+      one: {k: 1}
+      two: {k: 2}
+      three: {k: 3}
+    adversary:   # independent aliens all attack; dependent ones follow one leader
+      independent: {g: m}
+      dependent: {g: 1}
+    # the explorers' abilities under the chosen posture (x_att, x_def from level 1)
+    payoff: >-
+      c0 + c1 * rho * (k * phi_a * e_e * (x_att * gamma_e + x_def * delta_e)
+      - g * phi_e * e_a * (gamma_a + delta_a))

@@ -1,0 +1,113 @@
+"""Solving one two-player zero-sum sub-game: pure saddle point first, else a registered solver.
+
+Rows are the ally (the maximiser), columns the adversary. A level whose ally minimises a cost
+is negated by the caller before it gets here, so every solver sees one convention.
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from gutlab.errors import GutlabError
+from gutlab.registry import registry
+
+PROBABILITY_FLOOR = 1e-12
+"""Mixed-strategy weights below this are treated as exactly zero (solver round-off)."""
+
+
+@dataclass(frozen=True)
+class Solution:
+    """An equilibrium of one zero-sum game: both mixed strategies and the row player's value."""
+
+    ally: np.ndarray
+    adversary: np.ndarray
+    value: float
+    pure: bool
+    solver: str
+
+    def max_regret(self, matrix: ArrayLike) -> float:
+        """Largest gain either player could get by deviating (0 at an exact equilibrium)."""
+        a = np.asarray(matrix, dtype=float)
+        return float(max((a @ self.adversary).max() - self.value,
+                         self.value - (self.ally @ a).min()))
+
+
+def saddle_point(matrix: ArrayLike) -> tuple[int, int] | None:
+    """A pure equilibrium (row, col) if max_g min_k u = min_k max_g u, else None (brief §3)."""
+    a = np.asarray(matrix, dtype=float)
+    row_mins = a.min(axis=1)
+    col_maxs = a.max(axis=0)
+    g = int(row_mins.argmax())
+    k = int(col_maxs.argmin())
+    if row_mins[g] != col_maxs[k]:
+        return None
+    # u[g, k] is then both the minimum of row g and the maximum of column k.
+    return g, k
+
+
+def _one_hot(size: int, index: int) -> np.ndarray:
+    vector = np.zeros(size)
+    vector[index] = 1.0
+    return vector
+
+
+def _clean(probabilities: np.ndarray) -> np.ndarray:
+    """Clip solver round-off (tiny negatives, sums a hair off 1) back to a distribution."""
+    p = np.where(probabilities < PROBABILITY_FLOOR, 0.0, probabilities)
+    return p / p.sum()
+
+
+def _frozen(array: np.ndarray) -> np.ndarray:
+    array.setflags(write=False)
+    return array
+
+
+def solve_zero_sum(matrix: ArrayLike, solver: str = "gambit") -> Solution:
+    """Solve a zero-sum game for the row player (maximiser)."""
+    a = np.asarray(matrix, dtype=float)
+    if a.ndim != 2 or 0 in a.shape:
+        raise GutlabError(f"a payoff matrix must be 2-D and non-empty, got shape {a.shape}")
+    if not np.isfinite(a).all():
+        raise GutlabError("a payoff matrix holds NaN or infinity")
+    pure = saddle_point(a)
+    if pure is not None:
+        g, k = pure
+        return Solution(_frozen(_one_hot(a.shape[0], g)), _frozen(_one_hot(a.shape[1], k)),
+                        float(a[g, k]), True, "saddle")
+    x, y = registry("solver").get(solver)(a)
+    x, y = _clean(np.asarray(x, dtype=float)), _clean(np.asarray(y, dtype=float))
+    return Solution(_frozen(x), _frozen(y), float(x @ a @ y), False, solver)
+
+
+class SolutionCache:
+    """Solved sub-games keyed by their payoff matrix, so a repeated state costs a lookup."""
+
+    def __init__(self, solver: str = "gambit", capacity: int = 65536) -> None:
+        self.solver = solver
+        self.capacity = capacity
+        self._store: OrderedDict[tuple[tuple[int, ...], bytes], Solution] = OrderedDict()
+        self.hits = 0
+        self.misses = 0
+
+    def solve(self, matrix: np.ndarray) -> Solution:
+        """Like :func:`solve_zero_sum`, from the cache when this exact matrix was seen."""
+        a = np.ascontiguousarray(matrix, dtype=float)
+        key = (a.shape, a.tobytes())
+        found = self._store.get(key)
+        if found is not None:
+            self.hits += 1
+            return found
+        self.misses += 1
+        solution = solve_zero_sum(a, self.solver)
+        self._store[key] = solution
+        if len(self._store) > self.capacity:
+            self._store.popitem(last=False)
+        return solution
+
+    def clear(self) -> None:
+        self._store.clear()
+        self.hits = self.misses = 0

@@ -1,0 +1,385 @@
+"""Game-theoretic utility trees: levels of zero-sum games declared in YAML, solved top-down.
+
+A tree is a chain of levels. Level 1 is one game; level i+1 holds one sub-game for every
+ally strategy of level i that the equilibrium plays with non-zero probability, and reads that
+strategy's bindings. The joint probability of a root-to-leaf path is the product of the ally's
+equilibrium probabilities along it (chain rule), and a selection rule (``map``, ``sample``,
+``first_nonzero``) picks the executed path. Nothing here knows any particular domain.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from gutlab.errors import ConfigError, did_you_mean
+from gutlab.formula import BUILTIN_FUNCTIONS, Formula, check_finite, compile_formula
+from gutlab.needs import NEED_LEVELS
+from gutlab.registry import registry
+from gutlab.solve import PROBABILITY_FLOOR, Solution, SolutionCache
+
+GAME_KEYS = ("name", "description", "params", "state", "derived", "levels")
+LEVEL_KEYS = ("question", "needs", "objective", "ally", "adversary", "payoff")
+OBJECTIVES = ("max", "min")
+RESERVED = frozenset(BUILTIN_FUNCTIONS) | {"pi", "e"}
+
+
+@dataclass(frozen=True)
+class Side:
+    """One player's strategy set at a level: names, and the values each strategy binds."""
+
+    strategies: tuple[str, ...]
+    bindings: dict[str, tuple[Formula, ...]]  # binding name -> one formula per strategy
+
+
+@dataclass(frozen=True)
+class Level:
+    """One level of the tree: a zero-sum game between the ally (rows) and adversary (cols)."""
+
+    name: str
+    question: str
+    needs: str
+    objective: str
+    ally: Side
+    adversary: Side
+    payoff: Formula | tuple[tuple[Formula, ...], ...]  # one formula, or one per cell
+
+
+@dataclass(frozen=True)
+class SubGame:
+    """A solved sub-game: where it sits in the tree, its payoff matrix and its equilibrium."""
+
+    level: str
+    path: tuple[str, ...]  # the ancestors' chosen ally strategies
+    ally: tuple[str, ...]
+    adversary: tuple[str, ...]
+    matrix: np.ndarray  # in the level's own units (maximised or minimised as declared)
+    objective: str
+    solution: Solution  # probabilities; ``value`` in the level's own units
+
+    def to_nfg(self) -> str:
+        """This sub-game as Gambit ``.nfg`` text, payoffs in the ally-maximises convention."""
+        from gutlab.plugins.gambit import to_nfg
+
+        sign = 1.0 if self.objective == "max" else -1.0
+        title = f"{self.level} | " + (" > ".join(self.path) or "root")
+        if sign < 0:
+            title += " (cost negated: ally maximises -payoff)"
+        return to_nfg(sign * self.matrix, title=title, strategies=(self.ally, self.adversary))
+
+
+@dataclass(frozen=True)
+class Decision:
+    """The solved tree for one state and the team strategy chosen from it."""
+
+    subgames: tuple[SubGame, ...]
+    leaves: tuple[tuple[tuple[str, ...], float], ...]  # (path, joint probability), DFS order
+    path: tuple[str, ...]
+    levels: tuple[str, ...]
+    rule: str
+
+    @property
+    def choice(self) -> dict[str, str]:
+        """The chosen strategy per level name."""
+        return dict(zip(self.levels, self.path, strict=True))
+
+    @property
+    def probability(self) -> float:
+        """Joint probability of the chosen path."""
+        return dict(self.leaves)[self.path]
+
+
+@dataclass
+class GameTree:
+    """A loaded, validated tree; :meth:`solve` turns a state into a :class:`Decision`."""
+
+    name: str
+    description: str
+    source: str
+    params: dict[str, float]
+    state: dict[str, float]
+    derived: dict[str, Formula]
+    levels: tuple[Level, ...]
+    solver: str = "gambit"
+    cache: SolutionCache = field(init=False)
+    _memo: dict[tuple, tuple] = field(init=False, default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.cache = SolutionCache(self.solver)
+
+    # -- evaluation -------------------------------------------------------------------------
+    def environment(self, state: Mapping[str, float] | None = None) -> dict[str, float]:
+        """Params, the state (defaults overridden by ``state``) and the derived values."""
+        values = dict(self.state)
+        if state:
+            unknown = set(state) - set(values)
+            if unknown:
+                name = sorted(unknown)[0]
+                raise ConfigError(f"unknown state variable {name!r}", file=self.source,
+                                  key="state", suggestion=did_you_mean(name, values)
+                                  or f"declared: {', '.join(values)}")
+            values.update({k: float(v) for k, v in state.items()})
+        env = {**self.params, **values}
+        for name, formula in self.derived.items():
+            value = formula(env)
+            check_finite(value, file=self.source, key=f"derived.{name}")
+            env[name] = float(value)
+        return env
+
+    def matrix(self, level: Level, env: Mapping[str, Any]) -> np.ndarray:
+        """The level's payoff matrix in an environment holding the ancestors' bindings."""
+        local = dict(env)
+        rows, cols = len(level.ally.strategies), len(level.adversary.strategies)
+        for side, shape in ((level.ally, (rows, 1)), (level.adversary, (1, cols))):
+            for name, formulas in side.bindings.items():
+                local[name] = np.array([float(f(env)) for f in formulas]).reshape(shape)
+        key = f"levels.{level.name}.payoff"
+        labels = (list(level.ally.strategies), list(level.adversary.strategies))
+        if isinstance(level.payoff, Formula):
+            values = np.broadcast_to(np.asarray(level.payoff(local), dtype=float), (rows, cols))
+        else:
+            values = np.empty((rows, cols))
+            for g, row in enumerate(level.payoff):
+                for k, cell in enumerate(row):
+                    values[g, k] = np.broadcast_to(cell(local), (rows, cols))[g, k]
+        check_finite(values, file=self.source, key=key, labels=labels)
+        return np.array(values, dtype=float)
+
+    def solve_level(self, level: Level, env: Mapping[str, Any], path: tuple[str, ...]) -> SubGame:
+        """Build and solve one sub-game (through the matrix cache)."""
+        matrix = self.matrix(level, env)
+        if level.objective == "max":
+            solution = self.cache.solve(matrix)
+        else:
+            negated = self.cache.solve(-matrix)
+            solution = Solution(negated.ally, negated.adversary, -negated.value,
+                                negated.pure, negated.solver)
+        return SubGame(level.name, path, level.ally.strategies, level.adversary.strategies,
+                       matrix, level.objective, solution)
+
+    def expand(self, state: Mapping[str, float] | None = None):
+        """Every sub-game reached with non-zero probability, and the joint over leaves."""
+        key = tuple(sorted(state.items())) if state else ()
+        found = self._memo.get(key)
+        if found is not None:
+            return found
+        env = self.environment(state)
+        subgames: list[SubGame] = []
+        leaves: list[tuple[tuple[str, ...], float]] = []
+
+        def visit(depth: int, scope: dict[str, Any], path: tuple[str, ...], p: float) -> None:
+            if depth == len(self.levels):
+                leaves.append((path, p))
+                return
+            level = self.levels[depth]
+            sub = self.solve_level(level, scope, path)
+            subgames.append(sub)
+            for g, name in enumerate(level.ally.strategies):
+                weight = float(sub.solution.ally[g])
+                if weight <= PROBABILITY_FLOOR:
+                    continue
+                child = dict(scope)
+                for binding, formulas in level.ally.bindings.items():
+                    child[binding] = float(formulas[g](scope))
+                visit(depth + 1, child, (*path, name), p * weight)
+
+        visit(0, env, (), 1.0)
+        result = (tuple(subgames), tuple(leaves))
+        if len(self._memo) > 4096:
+            self._memo.clear()
+        self._memo[key] = result
+        return result
+
+    def solve(
+        self,
+        state: Mapping[str, float] | None = None,
+        *,
+        rule: str = "map",
+        rng: np.random.Generator | None = None,
+    ) -> Decision:
+        """Solve the tree for a state and pick the team strategy by ``rule``."""
+        subgames, leaves = self.expand(state)
+        pick = registry("rule").get(rule)
+        index = pick([p for _, p in leaves], rng)
+        return Decision(subgames, leaves, leaves[index][0],
+                        tuple(level.name for level in self.levels), rule)
+
+    def strategy_sets(self) -> list[tuple[str, tuple[str, ...], tuple[str, ...]]]:
+        return [(lv.name, lv.ally.strategies, lv.adversary.strategies) for lv in self.levels]
+
+
+# -- loading -------------------------------------------------------------------------------
+
+
+def _check_keys(mapping: Mapping, allowed: Sequence[str], *, file: str, key: str) -> None:
+    for name in mapping:
+        if name not in allowed:
+            where = f"{key}.{name}" if key else str(name)
+            raise ConfigError(f"unknown key {name!r}", file=file, key=where,
+                              suggestion=did_you_mean(str(name), allowed)
+                              or f"allowed keys: {', '.join(allowed)}")
+
+
+def _mapping(value: Any, *, file: str, key: str, what: str) -> Mapping:
+    if value is None:
+        return {}
+    if not isinstance(value, Mapping):
+        raise ConfigError(f"expected {what}, got {type(value).__name__} {value!r}",
+                          file=file, key=key)
+    return value
+
+
+def _number(value: Any, *, file: str, key: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ConfigError(f"expected a number, got {value!r}", file=file, key=key,
+                          suggestion="write expressions under 'derived'")
+    if not np.isfinite(value):
+        raise ConfigError(f"expected a finite number, got {value!r}", file=file, key=key)
+    return float(value)
+
+
+class _Names:
+    """Every name a formula may read, with the place that declared it (to refuse clashes)."""
+
+    def __init__(self, file: str) -> None:
+        self.file = file
+        self.origin: dict[str, str] = {}
+
+    def declare(self, name: str, key: str) -> None:
+        if not isinstance(name, str) or not name.isidentifier() or name.startswith("_"):
+            raise ConfigError(f"{name!r} is not a usable variable name", file=self.file, key=key,
+                              suggestion="use letters, digits and _, not starting with _")
+        if name in RESERVED:
+            raise ConfigError(f"{name!r} is the name of a built-in function or constant",
+                              file=self.file, key=key, suggestion="rename the variable")
+        if name in self.origin:
+            raise ConfigError(f"{name!r} is declared twice (first at {self.origin[name]})",
+                              file=self.file, key=key, suggestion="rename one of them")
+        self.origin[name] = key
+
+
+def _side(value: Any, *, file: str, key: str, visible: set[str], functions) -> Side:
+    """Parse a strategy set: a list of names, or a mapping name -> {binding: value}."""
+    if isinstance(value, Sequence) and not isinstance(value, str):
+        value = {name: None for name in value}
+    value = _mapping(value, file=file, key=key, what="a mapping of strategy names to bindings")
+    if not value:
+        raise ConfigError("the strategy set is empty", file=file, key=key,
+                          suggestion="list at least one strategy")
+    strategies = tuple(str(s) for s in value)
+    per_strategy = {s: _mapping(value[s], file=file, key=f"{key}.{s}", what="a mapping of "
+                                "binding names to numbers or expressions") for s in strategies}
+    names = list(per_strategy[strategies[0]])
+    for s in strategies:
+        if set(per_strategy[s]) != set(names):
+            missing = sorted(set(names) ^ set(per_strategy[s]))
+            raise ConfigError(f"strategy {s!r} binds {sorted(per_strategy[s])} but "
+                              f"{strategies[0]!r} binds {sorted(names)}", file=file,
+                              key=f"{key}.{s}", suggestion=f"bind {missing} in every strategy")
+    bindings = {
+        name: tuple(
+            compile_formula(per_strategy[s][name], visible, functions=functions, file=file,
+                            key=f"{key}.{s}.{name}")
+            for s in strategies
+        )
+        for name in names
+    }
+    return Side(strategies, bindings)
+
+
+def load_game(config: Mapping[str, Any], *, source: str, solver: str = "gambit") -> GameTree:
+    """Validate a game mapping (as composed by Hydra) and compile every formula in it."""
+    file = source
+    config = _mapping(config, file=file, key="", what="a game mapping")
+    _check_keys(config, GAME_KEYS, file=file, key="")
+    functions = {name: registry("helper").get(name) for name in registry("helper").names()}
+    names = _Names(file)
+
+    params = {}
+    for name, value in _mapping(config.get("params"), file=file, key="params",
+                                what="a mapping of parameter names to numbers").items():
+        names.declare(name, f"params.{name}")
+        params[name] = _number(value, file=file, key=f"params.{name}")
+    state = {}
+    for name, value in _mapping(config.get("state"), file=file, key="state",
+                                what="a mapping of state variables to default numbers").items():
+        names.declare(name, f"state.{name}")
+        state[name] = _number(value, file=file, key=f"state.{name}")
+    derived = {}
+    for name, text in _mapping(config.get("derived"), file=file, key="derived",
+                               what="a mapping of names to expressions").items():
+        derived[name] = compile_formula(text, set(names.origin), functions=functions,
+                                        file=file, key=f"derived.{name}")
+        names.declare(name, f"derived.{name}")
+
+    level_configs = _mapping(config.get("levels"), file=file, key="levels",
+                             what="a mapping of level names to levels")
+    if not level_configs:
+        raise ConfigError("the game has no levels", file=file, key="levels",
+                          suggestion="declare at least one level")
+    inherited: set[str] = set()  # ancestors' ally bindings, visible to every later level
+    levels = []
+    for level_name, raw in level_configs.items():
+        key = f"levels.{level_name}"
+        raw = _mapping(raw, file=file, key=key, what="a level mapping")
+        _check_keys(raw, LEVEL_KEYS, file=file, key=key)
+        for required in ("objective", "ally", "adversary", "payoff"):
+            if raw.get(required) is None:
+                raise ConfigError(f"missing required key {required!r}", file=file,
+                                  key=f"{key}.{required}")
+        objective = raw["objective"]
+        if objective not in OBJECTIVES:
+            raise ConfigError(f"objective must be 'max' or 'min', got {objective!r}", file=file,
+                              key=f"{key}.objective", suggestion="max for a win probability, "
+                              "min for a cost")
+        needs = raw.get("needs", "teaming")
+        if needs not in NEED_LEVELS:
+            raise ConfigError(f"unknown needs level {needs!r}", file=file, key=f"{key}.needs",
+                              suggestion=did_you_mean(str(needs), NEED_LEVELS)
+                              or f"one of {', '.join(NEED_LEVELS)}")
+        scope = set(names.origin) | inherited
+        ally = _side(raw["ally"], file=file, key=f"{key}.ally", visible=scope,
+                     functions=functions)
+        adversary = _side(raw["adversary"], file=file, key=f"{key}.adversary", visible=scope,
+                          functions=functions)
+        for side_key, side in (("ally", ally), ("adversary", adversary)):
+            for binding in side.bindings:
+                names.declare(binding, f"{key}.{side_key}.{side.strategies[0]}.{binding}")
+        own = set(ally.bindings) | set(adversary.bindings)
+        payoff_scope = scope | own
+        payoff = raw["payoff"]
+        if isinstance(payoff, Mapping):
+            _check_keys(payoff, ("table",), file=file, key=f"{key}.payoff")
+            payoff = _table(payoff.get("table"), ally, adversary, file=file,
+                            key=f"{key}.payoff.table", visible=payoff_scope, functions=functions)
+        else:
+            payoff = compile_formula(payoff, payoff_scope, functions=functions, file=file,
+                                     key=f"{key}.payoff")
+        inherited |= set(ally.bindings)
+        levels.append(Level(str(level_name), str(raw.get("question") or ""), needs, objective,
+                            ally, adversary, payoff))
+
+    tree = GameTree(str(config.get("name") or source), str(config.get("description") or ""),
+                    source, params, state, derived, tuple(levels), solver)
+    registry("solver").resolve(solver)
+    tree.expand()  # the default state must give a finite, solvable tree: fail at load
+    return tree
+
+
+def _table(rows: Any, ally: Side, adversary: Side, *, file: str, key: str,
+           visible: set[str], functions: Mapping[str, Callable]):
+    shape = (len(ally.strategies), len(adversary.strategies))
+    if (not isinstance(rows, Sequence) or isinstance(rows, str) or len(rows) != shape[0]
+            or any(isinstance(r, str) or not isinstance(r, Sequence) or len(r) != shape[1]
+                   for r in rows)):
+        raise ConfigError(f"the table must be {shape[0]} rows (ally strategies) of {shape[1]} "
+                          f"cells (adversary strategies)", file=file, key=key,
+                          suggestion="one row per ally strategy, in declared order")
+    return tuple(
+        tuple(compile_formula(cell, visible, functions=functions, file=file,
+                              key=f"{key}[{g}][{k}]") for k, cell in enumerate(row))
+        for g, row in enumerate(rows)
+    )
