@@ -10,7 +10,7 @@ friendly when it lowers them, neutral otherwise.
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping, Sequence
-from enum import Enum
+from enum import StrEnum
 
 import numpy as np
 
@@ -20,7 +20,9 @@ NEED_LEVELS = ("safety", "basic", "capability", "teaming", "learning")
 """Ordered from the bottom of the hierarchy (N_s) to the top (N_l)."""
 
 
-class Relation(str, Enum):
+class Relation(StrEnum):
+    """How another agent relates to an agent, by the change it makes to its needs."""
+
     ADVERSARY = "adversary"
     FRIENDLY = "friendly"
     NEUTRAL = "neutral"

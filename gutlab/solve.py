@@ -78,7 +78,10 @@ def solve_zero_sum(matrix: ArrayLike, solver: str = "gambit") -> Solution:
         g, k = pure
         return Solution(_frozen(_one_hot(a.shape[0], g)), _frozen(_one_hot(a.shape[1], k)),
                         float(a[g, k]), True, "saddle")
-    x, y = registry("solver").get(solver)(a)
+    # Equilibria are invariant under a positive affine map of the payoffs; solvers' absolute
+    # tolerances are not, so hand them the game rescaled to [0, 1].
+    low, high = float(a.min()), float(a.max())  # high > low: a constant game is a saddle
+    x, y = registry("solver").get(solver)((a - low) / (high - low))
     x, y = _clean(np.asarray(x, dtype=float)), _clean(np.asarray(y, dtype=float))
     return Solution(_frozen(x), _frozen(y), float(x @ a @ y), False, solver)
 

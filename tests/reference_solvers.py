@@ -95,7 +95,7 @@ def _clean(p: np.ndarray) -> np.ndarray:
 
 
 def lp_reference(matrix) -> Reference:
-    """Solve the zero-sum game with scipy/HiGHS: primal LP for the row player, dual for the column."""
+    """Solve the zero-sum game with scipy/HiGHS: the row player's primal LP and its dual."""
     a = np.asarray(matrix, dtype=float)
     if a.ndim != 2 or a.size == 0:
         raise ValueError("matrix must be a non-empty 2-D array")

@@ -3,14 +3,14 @@
 # Rows are the explorers (the ally), columns the aliens (the adversary). Level 1 is maximised
 # (a win probability), levels 2 and 3 are minimised (energy and HP costs). Level 2 has one
 # sub-game per level-1 posture, level 3 one per (posture, target) path; a child reads its
-# ancestors' ally bindings (x_att, x_def, f_scale below).
+# ancestors' ally bindings (f_scale below).
 #
 # Coefficients: the paper gives only the forms. Where the authors' solver script has a single
 # number we use it ([code] a1, b11, b12, b13, abilities, posture multipliers); where it uses a
 # table by alien/explorer ratio (a2..a5, level-3 coef) the neutral value 1 stands here, and
 # explore_code.yaml has the script's tables. Override any of them: game.params.a1=0.5.
 name: explore
-description: Explorers vs aliens: what (attack/defend), whom (target rule), how (groups)
+description: "Explorers vs aliens: what (attack/defend), whom (target rule), how (groups)"
 
 params:
   # abilities are linear in energy, t = gamma*e (attack), r = delta*e (defence) [code]
@@ -50,25 +50,26 @@ state:
   f: 0.01          # explorer unit attack energy cost, percent (§5)
   q: 0.03          # alien unit attack energy cost, percent (§5)
   v: 10.0          # explorer speed (Unity)
-  # the alien each explorer target rule picks: position relative to the group, energy
-  xa_nearest: 12.0
-  ya_nearest: 0.0
+  # the alien each explorer target rule picks: position relative to the group, and energy
+  # (the energies are not read by these forms; a game weighing targets by energy can)
+  xa_nearest: -8.0
+  ya_nearest: -4.0
   ea_nearest: 80.0
-  xa_lowest: 15.0
-  ya_lowest: 10.0
+  xa_lowest: 20.0
+  ya_lowest: 4.0
   ea_lowest: 60.0
-  xa_highest: 20.0
-  ya_highest: -12.0
+  xa_highest: 15.0
+  ya_highest: 5.0
   ea_highest: 100.0
   # the explorer each alien target rule picks: position in the same frame, energy
-  xe_nearest: 3.0
-  ye_nearest: 1.0
+  xe_nearest: 7.0
+  ye_nearest: 3.0
   ee_nearest: 90.0
-  xe_lowest: -4.0
-  ye_lowest: 6.0
+  xe_lowest: -8.0
+  ye_lowest: -1.0
   ee_lowest: 70.0
   xe_highest: 0.0
-  ye_highest: -5.0
+  ye_highest: 7.0
   ee_highest: 100.0
 
 derived:
@@ -94,18 +95,18 @@ levels:
     question: which alien to engage
     needs: basic
     objective: min
-    ally:        # the alien the explorers engage; its attack cost scales with its energy
-      nearest: {ax: xa_nearest, ay: ya_nearest, ea: ea_nearest}
-      lowest: {ax: xa_lowest, ay: ya_lowest, ea: ea_lowest}
-      highest: {ax: xa_highest, ay: ya_highest, ea: ea_highest}
+    ally:        # the alien the explorers engage (where it is, relative to the group)
+      nearest: {ax: xa_nearest, ay: ya_nearest}
+      lowest: {ax: xa_lowest, ay: ya_lowest}
+      highest: {ax: xa_highest, ay: ya_highest}
     adversary:   # the explorer the aliens go for
-      nearest: {bx: xe_nearest, by: ye_nearest, eb: ee_nearest}
-      lowest: {bx: xe_lowest, by: ye_lowest, eb: ee_lowest}
-      highest: {bx: xe_highest, by: ye_highest, eb: ee_highest}
+      nearest: {bx: xe_nearest, by: ye_nearest}
+      lowest: {bx: xe_lowest, by: ye_lowest}
+      highest: {bx: xe_highest, by: ye_highest}
     # d: distance between the engaged opponents; f after the parent's posture (f_scale)
     payoff: >-
       b0 + b1 * b11 * (n - m) * sqrt((ax - bx) ** 2 + (ay - by) ** 2)
-      + b2 * n * m * (b12_e * f * f_scale * phi_a * ea / e_a - b12_a * q * phi_e * eb / e_e)
+      + b2 * n * m * (b12_e * f * f_scale * phi_a - b12_a * q * phi_e)
       + b3 * b13 * n * sqrt((ax - bx) ** 2 + (ay - by) ** 2) / v
 
   how:
@@ -119,7 +120,8 @@ levels:
     adversary:   # independent aliens all attack; dependent ones follow one leader
       independent: {g: m}
       dependent: {g: 1}
-    # the explorers' abilities under the chosen posture (x_att, x_def from level 1)
+    # the brief's form: it reads no parent binding, so every parent gets the same matrix
+    # (solved once, then a cache hit); explore_code.yaml's form reads the posture
     payoff: >-
-      c0 + c1 * rho * (k * phi_a * e_e * (x_att * gamma_e + x_def * delta_e)
+      c0 + c1 * rho * (k * phi_a * e_e * (gamma_e + delta_e)
       - g * phi_e * e_a * (gamma_a + delta_a))

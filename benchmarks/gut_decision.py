@@ -1,0 +1,97 @@
+"""Benchmark: one three-level explore decision, with and without the cache, vs raw pygambit.
+
+Prints median times over a set of varied states and the framework's overhead as a ratio to
+solving the same sub-games directly with pygambit (``Game.from_arrays`` + ``lp_solve``).
+Run: ``python benchmarks/gut_decision.py [--states 40] [--repeats 5]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+import pygambit
+import yaml
+
+from gutlab.tree import load_game
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def states(count: int, rng: np.random.Generator) -> list[dict]:
+    out = []
+    for _ in range(count):
+        state = {"n": float(rng.integers(1, 30)), "m": float(rng.integers(1, 30)),
+                 "e_e": float(rng.uniform(20, 100)), "e_a": float(rng.uniform(20, 150))}
+        for side in ("xa", "ya", "xe", "ye"):
+            for rule in ("nearest", "lowest", "highest"):
+                state[f"{side}_{rule}"] = float(rng.uniform(-30, 30))
+        out.append(state)
+    return out
+
+
+def median_us(samples: list[float]) -> float:
+    return statistics.median(samples) * 1e6
+
+
+def raw_gambit(matrix: np.ndarray) -> None:
+    game = pygambit.Game.from_arrays(matrix, -matrix)
+    pygambit.nash.lp_solve(game, rational=False)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--states", type=int, default=40)
+    parser.add_argument("--repeats", type=int, default=5)
+    args = parser.parse_args()
+    config = yaml.safe_load((ROOT / "conf" / "game" / "explore.yaml").read_text())
+    tree = load_game(config, source="explore.yaml")
+    cases = states(args.states, np.random.default_rng(0))
+
+    miss, memo_hit, cache_hit, raw = [], [], [], []
+    mixed = total = 0
+    for state in cases:
+        for _ in range(args.repeats):
+            tree.cache.clear()
+            tree._memo.clear()
+            start = time.perf_counter()
+            decision = tree.solve(state)
+            miss.append(time.perf_counter() - start)
+
+            tree._memo.clear()  # matrices rebuilt, every sub-game found in the matrix cache
+            start = time.perf_counter()
+            tree.solve(state)
+            cache_hit.append(time.perf_counter() - start)
+
+            start = time.perf_counter()  # the same state again: one lookup
+            tree.solve(state)
+            memo_hit.append(time.perf_counter() - start)
+
+            signed = [(1 if sub.objective == "max" else -1) * sub.matrix
+                      for sub in decision.subgames]
+            start = time.perf_counter()
+            for matrix in signed:
+                raw_gambit(matrix)
+            raw.append(time.perf_counter() - start)
+
+        total += len(decision.subgames)
+        mixed += sum(not sub.solution.pure for sub in decision.subgames)
+
+    print(f"explore tree, {len(cases)} states x {args.repeats} repeats; "
+          f"{total / len(cases):.1f} sub-games per decision, {mixed / total:.0%} mixed")
+    print(f"  cache miss (build + saddle check + gambit):   {median_us(miss):9.1f} us")
+    print(f"  raw pygambit on the same sub-games:            {median_us(raw):9.1f} us")
+    print(f"  overhead ratio, miss / raw gambit:             {median(miss) / median(raw):9.2f} x")
+    print(f"  matrix cache hit (matrices rebuilt):           {median_us(cache_hit):9.1f} us")
+    print(f"  repeated state (decision lookup):              {median_us(memo_hit):9.2f} us")
+
+
+def median(samples: list[float]) -> float:
+    return statistics.median(samples)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,130 @@
+"""The gutlab command, run as a user runs it (a subprocess), including its failures."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+GUTLAB = [sys.executable, "-m", "gutlab"]
+
+
+def gutlab(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
+    return subprocess.run([*GUTLAB, *args], capture_output=True, text=True, cwd=cwd,
+                          timeout=120)
+
+
+def assert_user_error(result: subprocess.CompletedProcess, *fragments: str) -> None:
+    assert result.returncode == 2, result.stderr
+    assert "Traceback" not in result.stderr
+    for fragment in fragments:
+        assert fragment in result.stderr, result.stderr
+
+
+def test_console_script_is_installed():
+    script = Path(sys.executable).parent / "gutlab"
+    result = subprocess.run([str(script), "--version"], capture_output=True, text=True)
+    assert result.returncode == 0 and result.stdout.startswith("gutlab ")
+
+
+def test_solve_prints_a_three_level_decision(tmp_path):
+    result = gutlab("solve", "game=explore", cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    out = result.stdout
+    for level in ("what", "who", "how"):
+        assert f"level {level!r}" in out
+    assert "joint probability of each team strategy" in out
+    assert "team decision (map): what=" in out
+    assert list(tmp_path.iterdir()) == []  # solve writes nothing unless asked
+
+
+def test_state_overrides_change_the_matrices(tmp_path):
+    base = gutlab("solve", cwd=tmp_path).stdout
+    other = gutlab("solve", "game.state.n=2", "game.state.m=9", cwd=tmp_path).stdout
+    assert base.split("\n")[2:6] != other.split("\n")[2:6]
+
+
+def test_nfg_files_open_in_gambit_and_give_the_printed_value(tmp_path):
+    import pygambit
+
+    result = gutlab("solve", "--nfg", str(tmp_path / "nfg"), "game.state.m=6")
+    assert result.returncode == 0, result.stderr
+    files = sorted((tmp_path / "nfg").glob("*.nfg"))
+    assert files and files[0].name == "00_what.nfg"
+    values = [float(line.split("value ")[1]) for line in result.stdout.splitlines()
+              if "equilibrium:" in line]
+    assert len(values) == len(files)
+    for path, printed in zip(files, values, strict=True):
+        game = pygambit.read_nfg(str(path))
+        equilibrium = pygambit.nash.lp_solve(game, rational=False).equilibria[0]
+        ally = next(iter(game.players))
+        value = float(equilibrium.payoff(ally))
+        sign = -1.0 if "negated" in game.title else 1.0
+        assert sign * value == pytest.approx(printed, rel=1e-5, abs=1e-9)
+
+
+def test_validate_and_list():
+    result = gutlab("validate", "game=explore_code")
+    assert result.returncode == 0, result.stderr
+    assert "ok: game 'explore_code'" in result.stdout
+    listed = gutlab("list")
+    assert listed.returncode == 0
+    for name in ("gambit", "map", "sample", "first_nonzero", "poisson_mean", "piecewise"):
+        assert f"  {name} " in listed.stdout
+    only = gutlab("list", "rule").stdout
+    assert only.startswith("rule:") and "solver:" not in only
+
+
+def test_unknown_rule_is_one_line_with_suggestion():
+    assert_user_error(gutlab("solve", "rule=mpa"), "unknown rule 'mpa'", "did you mean 'map'")
+
+
+def test_unknown_game_is_a_user_error():
+    assert_user_error(gutlab("solve", "game=explor"), "explor")
+
+
+def test_unknown_override_key_is_a_user_error():
+    assert_user_error(gutlab("solve", "game.state.nn=1"), "nn")
+
+
+def test_unknown_command_suggests():
+    assert_user_error(gutlab("slove"), "unknown command 'slove'", "did you mean 'solve'")
+
+
+def test_unknown_list_kind():
+    assert_user_error(gutlab("list", "rules"), "did you mean 'rule'")
+
+
+def test_user_config_dir_and_its_errors_name_the_file(tmp_path):
+    games = tmp_path / "game"
+    games.mkdir()
+    good = {"levels": {"only": {"objective": "max", "ally": ["a", "b"], "adversary": ["c", "d"],
+                                "payoff": {"table": [[3, 0], [0, 1]]}}}}
+    import yaml
+
+    (games / "mine.yaml").write_text(yaml.safe_dump(good))
+    result = gutlab("solve", "--config-dir", str(tmp_path), "game=mine")
+    assert result.returncode == 0, result.stderr
+    assert "ally:      a 0.2500, b 0.7500" in result.stdout
+    good["levels"]["only"]["payoff"] = "3 * ab"
+    (games / "bad.yaml").write_text(yaml.safe_dump(good))
+    assert_user_error(gutlab("validate", "--config-dir", str(tmp_path), "game=bad"),
+                      str(games / "bad.yaml"), "levels.only.payoff", "unknown variable 'ab'")
+
+
+def test_searchpath_override_works(tmp_path):
+    (tmp_path / "game").mkdir()
+    (tmp_path / "game" / "pennies.yaml").write_text(
+        "levels:\n  flip:\n    objective: max\n    ally: [h, t]\n    adversary: [h, t]\n"
+        "    payoff: {table: [[1, -1], [-1, 1]]}\n")
+    result = gutlab("solve", f"hydra.searchpath=[file://{tmp_path}]", "game=pennies")
+    assert result.returncode == 0, result.stderr
+    assert "value 0" in result.stdout and "h 0.5000, t 0.5000" in result.stdout
+
+
+def test_sample_rule_uses_the_seed():
+    first = gutlab("solve", "rule=sample", "seed=4", "game.state.m=6").stdout
+    again = gutlab("solve", "rule=sample", "seed=4", "game.state.m=6").stdout
+    assert first == again

@@ -1,0 +1,24 @@
+"""The code base stays ruff clean (the configuration is in pyproject.toml)."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_ruff_clean():
+    ruff = Path(sys.executable).parent / "ruff"
+    if not ruff.exists():
+        found = shutil.which("ruff")
+        if found is None:
+            pytest.skip("ruff is not installed (pip install -e '.[test]' installs it)")
+        ruff = Path(found)
+    result = subprocess.run([str(ruff), "check", "gutlab", "tests", "benchmarks"], cwd=ROOT,
+                            capture_output=True, text=True)
+    assert result.returncode == 0, result.stdout + result.stderr
