@@ -3,14 +3,15 @@
 Scripts that run on the Robotarium plan for single integrators (points that move where they are
 told), keep them apart and inside the arena with barrier certificates, and turn the result into
 unicycle commands with a near-identity map of a point a little ahead of each robot. This module
-is that stack, written for speed: everything is vectorised over robots and the certificate is a
-small dense QP solved with DAQP (a dual active-set solver: it starts at the unconstrained
-minimum, the nominal input, and only adds the few constraints that bind, which is why it beats
-interior-point solvers such as cvxopt, the official simulator's choice, by an order of
-magnitude on these problems).
+is that stack as the official ``rps.utilities`` build it (same formulas, same defaults, same
+constraint rows), written for speed: everything is vectorised over robots and the certificate's
+QP is solved with DAQP, a dual active-set solver that starts from the unconstrained minimum
+(the nominal input) and only adds the few constraints that bind. The official tools use
+cvxopt's interior-point solver with loose tolerances (1e-2); this QP is solved to 1e-9.
 
 Shapes follow the Robotarium convention: poses (3, N) [x; y; θ], single-integrator velocities
-and positions (2, N), unicycle commands (2, N) [v; ω].
+and positions (2, N), unicycle commands (2, N) [v; ω]. Inputs are never modified in place
+(the official certificate rescales its ``dxi`` argument in place; this one does not).
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from functools import lru_cache
 import numpy as np
 
 from gutlab.errors import GutlabError
-from gutlab.robotarium.kinematics import BOUNDARY
+from gutlab.robotarium.kinematics import BASE_LENGTH, BOUNDARY, MAX_WHEEL_SPEED, WHEEL_RADIUS
 
 try:  # optional at import time so that the kinematics profile works without the QP solver
     import daqp as _daqp
@@ -28,33 +29,68 @@ except ImportError:  # pragma: no cover - depends on the environment
     _daqp = None
 
 PROJECTION_DISTANCE = 0.05
-LINEAR_VELOCITY_GAIN = 1.0
 ANGULAR_VELOCITY_LIMIT = np.pi
 POSITION_GAIN = 1.0
 POSITION_MAGNITUDE_LIMIT = 0.15
 BARRIER_GAIN = 100.0
-SAFETY_RADIUS = 0.17
+SAFETY_RADIUS = 0.17  # between single-integrator points (create_si_..._with_boundary default)
+UNICYCLE_SAFETY_RADIUS = 0.12  # create_unicycle_..._with_boundary adds the projection distance
 BARRIER_MAGNITUDE_LIMIT = 0.2
 BOUNDARY_GAIN_FACTOR = 0.4  # the wall constraints use 0.4 x the barrier gain
+QP_TOLERANCE = 1e-9
 
 
-def _check_2n(name: str, array: np.ndarray, n: int | None = None) -> None:
-    """Raise a clear error for an array that is not (2, N) (and N == n if given)."""
+def _check_2n(name: str, array: np.ndarray, n: int | None = None) -> np.ndarray:
+    """Return ``array`` as floats, raising a clear error unless it is (2, N) (N == n if given)."""
+    array = np.asarray(array, dtype=float)
     if array.ndim != 2 or array.shape[0] != 2 or (n is not None and array.shape[1] != n):
         want = f"(2, {n})" if n is not None else "(2, N)"
         raise GutlabError(f"{name} must have shape {want}, got {array.shape}")
+    return array
 
 
-def _check_poses(poses: np.ndarray) -> None:
+def _check_poses(poses: np.ndarray) -> np.ndarray:
+    poses = np.asarray(poses, dtype=float)
     if poses.ndim != 2 or poses.shape[0] != 3:
-        raise GutlabError(f"poses must have shape (3, N), got {poses.shape}")
+        raise GutlabError(
+            f"poses must have shape (3, N), got {poses.shape}",
+            suggestion="rows are x, y, theta; one column per robot",
+        )
+    return poses
 
 
 def limit_norms(velocities: np.ndarray, limit: float) -> np.ndarray:
     """Scale each column whose Euclidean norm exceeds ``limit`` down to ``limit`` (a copy)."""
-    norms = np.hypot(velocities[0], velocities[1])
-    scale = np.where(norms > limit, limit / np.maximum(norms, 1e-300), 1.0)
+    velocities = np.asarray(velocities, dtype=float)
+    norms = np.sqrt(velocities[0] * velocities[0] + velocities[1] * velocities[1])
+    over = norms > limit
+    if not over.any():
+        return velocities.copy()
+    scale = np.ones_like(norms)
+    scale[over] = limit / norms[over]
     return velocities * scale
+
+
+def limit_wheel_speeds(dxu: np.ndarray, max_wheel_speed: float = MAX_WHEEL_SPEED) -> np.ndarray:
+    """Scale each robot's [v; ω] so that both wheels stay within ±``max_wheel_speed``.
+
+    The simulator clips each wheel separately, which bends the path and counts an actuator
+    error; scaling both components by one factor keeps the path's curvature and makes the
+    command legal, so the actuator count stays zero. Returns a copy.
+    """
+    dxu = _check_2n("dxu", dxu)
+    two_v = 2.0 * dxu[0]
+    lw = BASE_LENGTH * dxu[1]
+    inv_2r = 1.0 / (2.0 * WHEEL_RADIUS)
+    peak = np.maximum(np.abs(inv_2r * (two_v - lw)), np.abs(inv_2r * (two_v + lw)))
+    over = peak > max_wheel_speed
+    if not over.any():
+        return dxu.copy()
+    scale = np.ones_like(peak)
+    # a hair below the limit so that round-off in the simulator's own conversion cannot
+    # land a wheel a few ulps above it
+    scale[over] = max_wheel_speed * (1.0 - 1e-12) / peak[over]
+    return dxu * scale
 
 
 # -- single integrator <-> unicycle ---------------------------------------------------------
@@ -64,7 +100,7 @@ def uni_to_si_states(
     poses: np.ndarray, *, projection_distance: float = PROJECTION_DISTANCE
 ) -> np.ndarray:
     """The points ``projection_distance`` ahead of each robot: the states the si layer steers."""
-    _check_poses(poses)
+    poses = _check_poses(poses)
     theta = poses[2]
     return np.stack(
         (
@@ -79,19 +115,18 @@ def si_to_uni(
     poses: np.ndarray,
     *,
     projection_distance: float = PROJECTION_DISTANCE,
-    linear_velocity_gain: float = LINEAR_VELOCITY_GAIN,
     angular_velocity_limit: float = ANGULAR_VELOCITY_LIMIT,
 ) -> np.ndarray:
     """Unicycle [v; ω] that move the projected point with velocity ``dxi`` (2, N).
 
-    Exact for the point ahead of the robot (a near-identity diffeomorphism) as long as ω is
-    not clipped and the gain is 1; ω is clipped to ±``angular_velocity_limit``.
+    The near-identity diffeomorphism of ``create_si_to_uni_mapping``: exact for the point ahead
+    of the robot as long as ω is not clipped to ±``angular_velocity_limit``.
     """
-    _check_poses(poses)
-    _check_2n("dxi", dxi, poses.shape[1])
+    poses = _check_poses(poses)
+    dxi = _check_2n("dxi", dxi, poses.shape[1])
     cos, sin = np.cos(poses[2]), np.sin(poses[2])
-    v = linear_velocity_gain * (cos * dxi[0] + sin * dxi[1])
-    w = (cos * dxi[1] - sin * dxi[0]) / projection_distance
+    v = cos * dxi[0] + sin * dxi[1]
+    w = (1.0 / projection_distance) * (-sin * dxi[0] + cos * dxi[1])
     np.clip(w, -angular_velocity_limit, angular_velocity_limit, out=w)
     return np.stack((v, w))
 
@@ -99,13 +134,14 @@ def si_to_uni(
 def uni_to_si(
     dxu: np.ndarray, poses: np.ndarray, *, projection_distance: float = PROJECTION_DISTANCE
 ) -> np.ndarray:
-    """Velocity (2, N) of the projected point under unicycle commands [v; ω]: inverse of si_to_uni."""
-    _check_poses(poses)
-    _check_2n("dxu", dxu, poses.shape[1])
+    """Velocity (2, N) of the projected point under unicycle commands [v; ω]: si_to_uni inverse."""
+    poses = _check_poses(poses)
+    dxu = _check_2n("dxu", dxu, poses.shape[1])
     cos, sin = np.cos(poses[2]), np.sin(poses[2])
     v, w = dxu[0], dxu[1]
-    pw = projection_distance * w
-    return np.stack((cos * v - sin * pw, sin * v + cos * pw))
+    return np.stack(
+        (cos * v - projection_distance * sin * w, sin * v + projection_distance * cos * w)
+    )
 
 
 # -- position controller --------------------------------------------------------------------
@@ -119,8 +155,8 @@ def si_position_controller(
     magnitude_limit: float = POSITION_MAGNITUDE_LIMIT,
 ) -> np.ndarray:
     """Proportional velocity toward ``goals`` (2, N), each robot's speed capped at the limit."""
-    _check_2n("positions", positions)
-    _check_2n("goals", goals, positions.shape[1])
+    positions = _check_2n("positions", positions)
+    goals = _check_2n("goals", goals, positions.shape[1])
     return limit_norms(gain * (goals - positions), magnitude_limit)
 
 
@@ -128,12 +164,52 @@ def si_position_controller(
 
 
 @lru_cache(maxsize=64)
-def _constraint_pattern(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Index arrays of the constraint matrix for N robots (the pattern is fixed, values move)."""
+def _pairs(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Index arrays of the pair constraints for N robots (the pattern is fixed, values move)."""
     i, j = np.triu_indices(n, k=1)
-    pairs = np.arange(i.size)
-    robots = np.arange(n)
-    return i, j, pairs, robots
+    return i, j, np.arange(i.size)
+
+
+def _pair_rows(
+    positions: np.ndarray, barrier_gain: float, safety_radius: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Pair rows ``-2 Δpᵀ (u_i - u_j) <= γ h³``, ``h = |Δp|² - r²``, on u = [ux0, uy0, ux1, ...]."""
+    n = positions.shape[1]
+    i, j, rows = _pairs(n)
+    x, y = positions[0], positions[1]
+    dx = x[i] - x[j]
+    dy = y[i] - y[j]
+    h = dx * dx + dy * dy - safety_radius * safety_radius
+    a = np.zeros((rows.size, 2 * n))
+    a[rows, 2 * i] = -2.0 * dx
+    a[rows, 2 * i + 1] = -2.0 * dy
+    a[rows, 2 * j] = 2.0 * dx
+    a[rows, 2 * j + 1] = 2.0 * dy
+    return a, barrier_gain * h**3
+
+
+def _wall_bounds(
+    positions: np.ndarray,
+    barrier_gain: float,
+    safety_radius: float,
+    boundary: tuple[float, float, float, float],
+) -> tuple[np.ndarray, np.ndarray]:
+    """The wall rows as bounds ``lower <= u <= upper`` on each robot's own velocity.
+
+    Each wall row of the official certificate involves one variable (``±u_x`` or ``±u_y``), so
+    the four rows per robot are exactly simple bounds; the solver handles those more cheaply.
+    """
+    x_min, x_max, y_min, y_max = boundary
+    half = safety_radius / 2.0
+    k = BOUNDARY_GAIN_FACTOR * barrier_gain
+    x, y = positions[0], positions[1]
+    upper = np.empty(2 * x.size)
+    lower = np.empty(2 * x.size)
+    upper[0::2] = k * (x_max - half - x) ** 3
+    lower[0::2] = -(k * (-x_min - half + x) ** 3)
+    upper[1::2] = k * (y_max - half - y) ** 3
+    lower[1::2] = -(k * (-y_min - half + y) ** 3)
+    return lower, upper
 
 
 def barrier_constraints(
@@ -145,65 +221,68 @@ def barrier_constraints(
 ) -> tuple[np.ndarray, np.ndarray]:
     """The certificate's linear constraints ``A u <= b`` on the stacked input u (2N,).
 
-    u is ordered [u_x0, u_y0, u_x1, u_y1, ...]. One row per pair (i < j):
-    ``-2 Δpᵀ (u_i - u_j) <= γ h³`` with ``h = |Δp|² - r²``; then four rows per robot for the
-    walls ``(x_min, x_max, y_min, y_max)`` shrunk by r/2, each ``±u <= 0.4 γ h_wall³``.
+    Same rows, in the same order, as ``create_single_integrator_barrier_certificate_with_
+    boundary``: u is [u_x0, u_y0, u_x1, u_y1, ...]; one row per pair (i < j), then four rows
+    per robot for the walls (+y, -y, +x, -x) with ``(x_min, x_max, y_min, y_max)`` shrunk by
+    r/2, each ``±u <= 0.4 γ h_wall³``. Public so that callers and tests can inspect the QP.
     """
-    _check_2n("positions", positions)
+    positions = _check_2n("positions", positions)
     n = positions.shape[1]
-    i, j, pairs, robots = _constraint_pattern(n)
-    n_pairs = pairs.size
-    a = np.zeros((n_pairs + 4 * n, 2 * n))
-    b = np.empty(n_pairs + 4 * n)
-
-    x, y = positions[0], positions[1]
-    dx = x[i] - x[j]
-    dy = y[i] - y[j]
-    h = dx * dx + dy * dy - safety_radius * safety_radius
-    a[pairs, 2 * i] = -2.0 * dx
-    a[pairs, 2 * i + 1] = -2.0 * dy
-    a[pairs, 2 * j] = 2.0 * dx
-    a[pairs, 2 * j + 1] = 2.0 * dy
-    b[:n_pairs] = barrier_gain * h**3
-
-    x_min, x_max, y_min, y_max = boundary
-    half = safety_radius / 2.0
-    wall_gain = BOUNDARY_GAIN_FACTOR * barrier_gain
-    rows = n_pairs + 4 * robots
-    a[rows, 2 * robots + 1] = 1.0  # top wall: u_y <= k (y_max - r/2 - y)^3
-    b[rows] = wall_gain * (y_max - half - y) ** 3
-    a[rows + 1, 2 * robots + 1] = -1.0  # bottom wall
-    b[rows + 1] = wall_gain * (y - y_min - half) ** 3
-    a[rows + 2, 2 * robots] = 1.0  # right wall
-    b[rows + 2] = wall_gain * (x_max - half - x) ** 3
-    a[rows + 3, 2 * robots] = -1.0  # left wall
-    b[rows + 3] = wall_gain * (x - x_min - half) ** 3
-    return a, b
+    a_pairs, b_pairs = _pair_rows(positions, barrier_gain, safety_radius)
+    lower, upper = _wall_bounds(positions, barrier_gain, safety_radius, boundary)
+    a_walls = np.zeros((4 * n, 2 * n))
+    b_walls = np.empty(4 * n)
+    robots = np.arange(n)
+    a_walls[4 * robots, 2 * robots + 1] = 1.0
+    b_walls[0::4] = upper[1::2]
+    a_walls[4 * robots + 1, 2 * robots + 1] = -1.0
+    b_walls[1::4] = -lower[1::2]
+    a_walls[4 * robots + 2, 2 * robots] = 1.0
+    b_walls[2::4] = upper[0::2]
+    a_walls[4 * robots + 3, 2 * robots] = -1.0
+    b_walls[3::4] = -lower[0::2]
+    return np.vstack((a_pairs, a_walls)), np.concatenate((b_pairs, b_walls))
 
 
 def solve_barrier_qp(
-    u_nominal: np.ndarray, a: np.ndarray, b: np.ndarray, *, primal_tol: float = 1e-9
-) -> np.ndarray:
-    """min |u - u_nominal|² s.t. ``a u <= b``, for stacked u (2N,); returns u (2N,).
+    u_nominal: np.ndarray,
+    a: np.ndarray,
+    b: np.ndarray,
+    lower: np.ndarray | None = None,
+    upper: np.ndarray | None = None,
+    *,
+    tolerance: float = QP_TOLERANCE,
+) -> np.ndarray | None:
+    """min |u - u_nominal|² s.t. ``a u <= b`` and ``lower <= u <= upper``; u is (2N,).
 
-    If the constraints are inconsistent (robots already deep inside each other or a wall) the
-    solver has no answer; the command that needs none is returned: zero velocity.
+    Returns None when the constraints are inconsistent (robots already deep inside each other
+    or a wall), so that the caller decides what a safe fallback is.
     """
     if _daqp is None:  # pragma: no cover - depends on the environment
         raise GutlabError(
             "the barrier certificates need the 'daqp' QP solver", suggestion="pip install daqp"
         )
     m = u_nominal.size
-    # DAQP: min 1/2 uᵀHu + fᵀu s.t. A u <= b; with H = 2I, f = -2 u_nom that is |u - u_nom|².
+    if lower is None:
+        lower = np.full(m, -np.inf)
+    if upper is None:
+        upper = np.full(m, np.inf)
+    bupper = np.ascontiguousarray(np.concatenate((upper, b)), dtype=float)
+    blower = np.ascontiguousarray(np.concatenate((lower, np.full(b.size, -np.inf))), dtype=float)
+    # DAQP: min ½ uᵀHu + fᵀu, H = 2I, f = -2 u_nom, i.e. |u - u_nom|² up to a constant; the
+    # first m entries of the bounds are simple bounds on u, the rest belong to the rows of a.
     u, _, flag, _ = _daqp.solve(
-        2.0 * np.eye(m),  # fresh each call: the solver takes writable buffers
+        2.0 * np.eye(m),
         -2.0 * np.ascontiguousarray(u_nominal, dtype=float),
         np.ascontiguousarray(a, dtype=float),
-        np.ascontiguousarray(b, dtype=float),
-        primal_tol=primal_tol,
+        bupper,
+        blower,
+        np.zeros(bupper.size, dtype=np.intc),
+        primal_tol=tolerance,
+        eps_prox=0.0,
     )
-    if flag < 1:
-        return np.zeros(m)
+    if flag != 1:
+        return None
     return np.asarray(u, dtype=float)
 
 
@@ -216,48 +295,55 @@ def si_barrier_certificate(
     magnitude_limit: float = BARRIER_MAGNITUDE_LIMIT,
     boundary: tuple[float, float, float, float] = BOUNDARY,
 ) -> np.ndarray:
-    """Closest velocities to ``dxi`` (2, N) that keep robots apart and inside the arena.
+    """Closest velocities to ``dxi`` (2, N) that keep the points apart and inside the arena.
 
-    The nominal input is first capped at ``magnitude_limit`` (as the official tools do), the QP
-    of ``barrier_constraints`` is solved, and the result is capped at ``magnitude_limit`` again,
-    since the robots cannot drive faster anyway.
+    As ``create_single_integrator_barrier_certificate_with_boundary``: the nominal input is
+    first capped at ``magnitude_limit``, then the QP of ``barrier_constraints`` is solved (its
+    answer is not capped again, as in the official tool). If the QP has no solution, which
+    only happens when points are already well inside each other's safety radius and wedged
+    against a wall, every robot is stopped.
     """
-    _check_2n("positions", positions)
-    _check_2n("dxi", dxi, positions.shape[1])
+    positions = _check_2n("positions", positions)
+    dxi = _check_2n("dxi", dxi, positions.shape[1])
     n = positions.shape[1]
     nominal = limit_norms(dxi, magnitude_limit)
     if n == 0:
         return nominal
-    a, b = barrier_constraints(
-        positions, barrier_gain=barrier_gain, safety_radius=safety_radius, boundary=boundary
-    )
     u_nom = nominal.reshape(-1, order="F")
-    if np.all(a @ u_nom <= b):  # nothing binds: the nominal input is already safe
-        return nominal
-    u = solve_barrier_qp(u_nom, a, b)
-    return limit_norms(u.reshape((2, n), order="F"), magnitude_limit)
+    a, b = _pair_rows(positions, barrier_gain, safety_radius)
+    lower, upper = _wall_bounds(positions, barrier_gain, safety_radius, boundary)
+    if np.all(a @ u_nom <= b) and np.all(u_nom <= upper) and np.all(u_nom >= lower):
+        return nominal  # nothing binds: the nominal input is the optimum
+    u = solve_barrier_qp(u_nom, a, b, lower, upper)
+    if u is None:
+        return np.zeros((2, n))
+    return u.reshape((2, n), order="F")
 
 
 def unicycle_barrier_certificate(
     dxu: np.ndarray,
     poses: np.ndarray,
     *,
-    projection_distance: float = PROJECTION_DISTANCE,
     barrier_gain: float = BARRIER_GAIN,
-    safety_radius: float = SAFETY_RADIUS,
+    safety_radius: float = UNICYCLE_SAFETY_RADIUS,
+    projection_distance: float = PROJECTION_DISTANCE,
     magnitude_limit: float = BARRIER_MAGNITUDE_LIMIT,
     boundary: tuple[float, float, float, float] = BOUNDARY,
 ) -> np.ndarray:
-    """Make unicycle commands [v; ω] safe: map to the projected points, certify, map back."""
-    _check_poses(poses)
-    _check_2n("dxu", dxu, poses.shape[1])
+    """Make unicycle commands [v; ω] safe: map to the projected points, certify, map back.
+
+    As ``create_unicycle_barrier_certificate_with_boundary``: the points ahead of the robots
+    are kept ``safety_radius + projection_distance`` (0.17 m by default) apart.
+    """
+    poses = _check_poses(poses)
+    dxu = _check_2n("dxu", dxu, poses.shape[1])
     points = uni_to_si_states(poses, projection_distance=projection_distance)
     dxi = uni_to_si(dxu, poses, projection_distance=projection_distance)
     dxi = si_barrier_certificate(
         dxi,
         points,
         barrier_gain=barrier_gain,
-        safety_radius=safety_radius,
+        safety_radius=safety_radius + projection_distance,
         magnitude_limit=magnitude_limit,
         boundary=boundary,
     )
