@@ -1,9 +1,20 @@
 # gutlab's root config. Every command composes this file; pick groups and override values on
-# the command line: `gutlab solve game=explore game.state.n=7 rule=sample seed=3`.
+# the command line: `gutlab run scenario=explore_20v30 method=gut_pc seed=3 trials=5`,
+# `gutlab solve game=explore game.state.n=7 rule=sample`.
 defaults:
-  - game: explore
+  - game: explore            # the GUT tree (a scenario may pick its own, e.g. Robotarium's)
+  - scenario: explore_25v25  # the world
+  - method: gut_fc           # how the explorers decide
   - _self_
 
-seed: 0          # every job makes one numpy Generator from this
+seed: 0          # every job makes one numpy Generator from this (episode i of a run: seed + i)
+trials: 1        # episodes per `gutlab run` job, seeds seed .. seed + trials - 1
 rule: map        # how the team strategy is picked from the tree: map | sample | first_nonzero
 solver: gambit   # equilibrium solver for mixed sub-games (saddle points are found first)
+frames: 6        # `gutlab render`: frames in the PNG grid
+
+hydra:
+  run:  # one directory per job under results/runs/ (ignored by git)
+    dir: results/runs/run/${now:%Y-%m-%d_%H-%M-%S}_${hydra:runtime.choices.scenario}_${hydra:runtime.choices.method}_seed${seed}
+  job:
+    chdir: false

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import sys
+import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -22,6 +23,9 @@ USAGE = """usage: gutlab <command> [options] [overrides]
 commands:
   solve      solve the tree for one state and print every sub-game and the team decision
              (--nfg DIR also writes each sub-game as a Gambit .nfg file)
+  run        run episodes of a scenario with a method; writes result.json in the job dir
+             (gutlab run scenario=explore_25v25 method=gut_fc seed=0 trials=1)
+  render     draw one episode: a PNG of chosen frames and an animated GIF
   validate   compose and check a config without running anything
   list       list the registered plugins (optionally of one kind)
 
@@ -30,6 +34,7 @@ Hydra's flags work too: --cfg job, --config-dir DIR, --help.
 """
 
 EXIT_USAGE = 2
+COMMANDS = ("solve", "run", "render", "validate", "list")
 
 
 def config_dir() -> Path:
@@ -97,6 +102,104 @@ def _solve(cfg: Any, nfg: str | None) -> None:
         print(f"\nwrote {len(decision.subgames)} .nfg files to {folder}")
 
 
+def _episode_inputs(cfg: Any):
+    """The composed scenario and method as plain mappings, their profile, and the game."""
+    from omegaconf import OmegaConf
+
+    from gutlab.registry import registry
+
+    scenario = OmegaConf.to_container(cfg.scenario, resolve=True)
+    method = OmegaConf.to_container(cfg.method, resolve=True)
+    profile_name = scenario.get("profile")
+    if profile_name is None:
+        raise GutlabError("the scenario has no 'profile' key",
+                          file=_config_file("scenario", _choice("scenario")), key="profile",
+                          suggestion="profile: explore or profile: robotarium")
+    method_profile = method.get("profile", "explore")
+    if method_profile != profile_name:
+        raise GutlabError(f"method {_choice('method')!r} is for the {method_profile!r} profile "
+                          f"but scenario {_choice('scenario')!r} is {profile_name!r}",
+                          file=_config_file("method", _choice("method")), key="profile",
+                          suggestion="pick a method of that profile (gutlab list method)")
+    run = registry("profile").get(str(profile_name))
+    return scenario, method, run, load_tree(cfg)
+
+
+def _choice(group: str) -> str:
+    from hydra.core.hydra_config import HydraConfig
+
+    return str(HydraConfig.get().runtime.choices.get(group))
+
+
+def _progress(label: str):
+    """A progress callback for long episodes: a live line on a terminal, else every 25 %."""
+    interactive = sys.stderr.isatty()
+    last = [-1]
+
+    def report(step: int, total: int) -> None:
+        share = int(100 * step / max(total, 1))
+        if interactive:
+            print(f"\r{label}: step {step}/{total}", end="", file=sys.stderr, flush=True)
+        elif share // 25 > last[0]:
+            last[0] = share // 25
+            print(f"{label}: step {step}/{total}", file=sys.stderr, flush=True)
+
+    return report
+
+
+def _run(cfg: Any) -> None:
+    import numpy as np
+
+    from gutlab.results import config_hash, write_row
+
+    scenario, method, run, tree = _episode_inputs(cfg)
+    trials = int(cfg.trials)
+    if trials < 1:
+        raise GutlabError(f"trials must be at least 1, got {trials}", key="trials")
+    seed0 = int(cfg.seed) if cfg.seed is not None else 0
+    digest = config_hash(cfg)
+    out = Path(_output_dir())
+    for trial in range(trials):
+        seed = seed0 + trial
+        label = f"{_choice('scenario')} {_choice('method')} seed {seed}"
+        start = time.perf_counter()
+        row = run(scenario, method, game=tree, rng=np.random.default_rng(seed),
+                  progress=_progress(label))
+        if sys.stderr.isatty():
+            print(file=sys.stderr)
+        row = {"scenario": _choice("scenario"), "method": _choice("method"), "seed": seed,
+               **row, "config_hash": digest, "gutlab_version": __version__,
+               "timing": {"wall_seconds": round(time.perf_counter() - start, 3)}}
+        name = "result.json" if trials == 1 else f"result_seed{seed}.json"
+        write_row(out / name, row)
+        summary = ", ".join(f"{k}={row[k]}" for k in ("outcome", "steps") if k in row)
+        print(f"{label}: {summary} -> {out / name}")
+
+
+def _output_dir() -> str:
+    from hydra.core.hydra_config import HydraConfig
+
+    return HydraConfig.get().runtime.output_dir
+
+
+def _render(cfg: Any) -> None:
+    import importlib
+
+    import numpy as np
+
+    scenario, method, run, tree = _episode_inputs(cfg)
+    module = importlib.import_module(run.__module__)
+    draw = getattr(module, "render", None)
+    if draw is None:
+        raise GutlabError(f"the {scenario['profile']!r} profile cannot render yet")
+    out = Path(_output_dir())
+    png, gif = out / "episode.png", out / "episode.gif"
+    seed = int(cfg.seed) if cfg.seed is not None else 0
+    draw(scenario, method, game=tree, rng=np.random.default_rng(seed), png=str(png),
+         gif=str(gif), frames=int(cfg.frames))
+    print(f"wrote {png} and {gif}")
+
+
 def _validate(cfg: Any) -> None:
     from gutlab.registry import registry
 
@@ -122,7 +225,11 @@ def _list(args: Sequence[str]) -> None:
         names = REGISTRIES[kind].names()
         print(f"{kind}:")
         for name in names:
-            print(f"  {name:<24} {REGISTRIES[kind].describe(name)}")
+            try:
+                about = REGISTRIES[kind].describe(name)
+            except GutlabError as error:
+                about = f"(not loadable: {error.message})"
+            print(f"  {name:<24} {about}")
         if not names:
             print("  (none)")
 
@@ -208,13 +315,17 @@ def main(argv: Sequence[str] | None = None) -> None:
         elif command == "solve":
             nfg = _pop_option(rest, "--nfg")
             run_hydra("solve", rest, lambda cfg: _solve(cfg, nfg), QUIET)
+        elif command == "run":
+            run_hydra("run", rest, _run)
+        elif command == "render":
+            run_hydra("render", rest, _render)
         elif command == "validate":
             run_hydra("validate", rest, _validate, QUIET)
         else:
             from gutlab.errors import did_you_mean
 
             raise GutlabError(f"unknown command {command!r}",
-                              suggestion=did_you_mean(command, ("solve", "validate", "list"))
+                              suggestion=did_you_mean(command, COMMANDS)
                               or "run gutlab --help")
     except GutlabError as error:
         _fail(error)

@@ -69,8 +69,15 @@ class Registry:
         self._scan()
         resolved = self.resolve(name)
         if resolved in self._pending:
-            entry = self._pending.pop(resolved)
-            self._items[resolved] = entry.load()
+            entry = self._pending[resolved]
+            try:
+                loaded = entry.load()
+            except Exception as error:  # noqa: BLE001 - any import failure of a plugin
+                raise PluginError(f"{self.kind} {resolved!r} (entry point {entry.value}) "
+                                  f"cannot be loaded: {type(error).__name__}: {error}",
+                                  suggestion="check that its package is installed") from error
+            del self._pending[resolved]
+            self._items[resolved] = loaded
             self._sources[resolved] = f"entry point {entry.value}"
         return self._items[resolved]
 

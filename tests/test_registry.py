@@ -86,3 +86,13 @@ def test_duplicate_entry_points_from_two_packages_raise(monkeypatch):
     monkeypatch.setattr(metadata, "entry_points", lambda group: [one, two])
     with pytest.raises(PluginError, match="'dup' is registered twice"):
         Registry("helper").names()
+
+
+def test_a_plugin_that_fails_to_import_is_a_clear_error(monkeypatch):
+    broken = metadata.EntryPoint(name="broken", value="no_such_module_xyz:thing",
+                                 group="gutlab.helper")
+    monkeypatch.setattr(metadata, "entry_points", lambda group: [broken])
+    reg = Registry("helper")
+    with pytest.raises(PluginError, match="helper 'broken' .* cannot be loaded: "
+                       "ModuleNotFoundError"):
+        reg.get("broken")

@@ -1,0 +1,347 @@
+"""Behaviour execution: turning team orders and alien actions into goal points each step.
+
+Why a separate layer: the decision side says *what* (posture, target, number of groups); this
+module says *where every body should go now*, which is geometry (formations, anchors, slot
+assignment, routes) rather than game theory. The world then turns goals into velocities.
+
+Explorer groups (one :class:`~gutlab.explore.types.GroupOrder` each):
+
+- the members are split into ``groups`` energy-balanced sub-groups
+  (:func:`~gutlab.explore.partition.split_by_energy`);
+- **patrol** (target -1, or the target no longer active): the order keeps an *anchor* that
+  runs along the obstacle-free route toward the treasure at the explorers' speed but never more
+  than ``formations.lead`` ahead of the members' centroid; each sub-group holds the patrol
+  layout around the anchor, sub-groups side by side ``group_offset`` apart;
+- **defend** (a live target, posture defend): the same, in the defend layout, with the anchor
+  advancing at ``defend_advance`` of the speed;
+- **attack** (a live target, posture attack): each sub-group forms a triangle whose apex sits
+  ``attack_standoff`` from the target, sub-groups approaching from directions ``group_angle``
+  degrees apart;
+- after a win, every active explorer takes a slot on a circle around the treasure.
+
+Slots are given to members by the greedy nearest-free-slot rule when a sub-group's mode or
+membership changes, and kept until then, so formations do not reshuffle every step.
+Retreating explorers head back to the start.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from gutlab.explore.formations import assign_greedy, circle_slots, layout, place
+from gutlab.explore.navigation import Navigator
+from gutlab.explore.partition import split_by_energy
+from gutlab.explore.types import GroupOrder
+
+if TYPE_CHECKING:
+    from gutlab.explore.world import ExploreWorld
+
+_PATROL, _DEFEND, _ATTACK = "patrol", "defend", "attack"
+
+
+@dataclass
+class SubGroup:
+    """Members of one sub-group and their cached slot assignment."""
+
+    members: np.ndarray
+    index: int
+    assigned_mode: str | None = None
+    assigned_members: tuple[int, ...] = ()
+    assignment: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+
+
+@dataclass
+class OrderState:
+    """One order's execution state: its sub-groups and its travelling anchor."""
+
+    order: GroupOrder
+    subgroups: list[SubGroup]
+    anchor: np.ndarray
+    waypoint: np.ndarray | None = None
+    planned_at: int = -(10**9)
+
+
+@dataclass
+class TeamPlan:
+    """Execution state of all current orders (rebuilt at each decision round)."""
+
+    orders: list[OrderState]
+    circle_assignment: np.ndarray | None = None
+    circle_members: tuple[int, ...] = ()
+
+    @classmethod
+    def empty(cls) -> TeamPlan:
+        return cls(orders=[])
+
+    @classmethod
+    def build(
+        cls, world: ExploreWorld, orders: list[GroupOrder], previous: TeamPlan | None = None
+    ) -> TeamPlan:
+        """Split every order into sub-groups by energy and start its anchor at the centroid.
+
+        A sub-group whose members are unchanged from ``previous`` keeps its slot assignment,
+        and an order whose members are unchanged keeps its anchor, so a new target or posture
+        does not make the formation reshuffle or jump.
+        """
+        e = world.explorers
+        old_subs: dict[tuple[int, ...], SubGroup] = {}
+        old_anchor: dict[tuple[int, ...], OrderState] = {}
+        for state in previous.orders if previous is not None else []:
+            old_anchor[tuple(state.order.members)] = state
+            for sub in state.subgroups:
+                old_subs[tuple(int(i) for i in sub.members)] = sub
+        states = []
+        for order in orders:
+            members = np.asarray(order.members, dtype=int)
+            parts = split_by_energy(members, e.energy[members], order.groups)
+            subs = []
+            for g, part in enumerate(parts):
+                sub = old_subs.get(tuple(part))
+                if sub is None or sub.index != g:
+                    sub = SubGroup(np.asarray(part, dtype=int), g)
+                subs.append(sub)
+            kept = old_anchor.get(tuple(order.members))
+            if kept is not None:
+                state = OrderState(order, subs, kept.anchor, kept.waypoint, kept.planned_at)
+            else:
+                state = OrderState(order, subs, e.pos[members].mean(axis=0))
+            states.append(state)
+        return cls(orders=states)
+
+
+class WaypointCache:
+    """Per-agent next waypoints on obstacle-free routes, re-planned only when needed.
+
+    Planning costs pymunk segment queries, so an agent re-plans when its goal moved more than
+    a few units, when it reached its waypoint, or every ``replan_every`` steps (staggered by
+    agent id so the work spreads over steps). Segments whose bounding box touches no
+    obstacle are never planned at all.
+    """
+
+    def __init__(self, n: int) -> None:
+        self.waypoint = np.zeros((n, 2))
+        self.goal = np.full((n, 2), np.inf)
+        self.direct = np.ones(n, dtype=bool)
+        self.planned_at = np.full(n, -(10**9), dtype=int)
+
+    def waypoints(
+        self,
+        nav: Navigator,
+        pos: np.ndarray,
+        goals: np.ndarray,
+        radius: float,
+        alive: np.ndarray,
+        step: int,
+        every: int,
+    ) -> np.ndarray:
+        """The point each agent should head for this step."""
+        out = goals.copy()
+        risky = nav.maybe_blocked(pos, goals) & alive
+        if not risky.any():
+            return out
+        ids = np.flatnonzero(risky)
+        moved = np.linalg.norm(goals[ids] - self.goal[ids], axis=1) > 3.0
+        reached = (~self.direct[ids]) & (
+            np.linalg.norm(pos[ids] - self.waypoint[ids], axis=1) < 1.0
+        )
+        due = (step - self.planned_at[ids]) >= every
+        for i in ids[moved | reached | due]:
+            wp = nav.next_waypoint(pos[i], goals[i], radius)
+            self.direct[i] = bool(wp[0] == goals[i][0] and wp[1] == goals[i][1])
+            self.waypoint[i] = wp
+            self.goal[i] = goals[i]
+            self.planned_at[i] = step
+        indirect = ids[~self.direct[ids]]
+        out[indirect] = self.waypoint[indirect]
+        return out
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    norm = float(np.hypot(v[0], v[1]))
+    return np.array([1.0, 0.0]) if norm < 1e-12 else v / norm
+
+
+def _rotate(v: np.ndarray, degrees: float) -> np.ndarray:
+    c, s = math.cos(math.radians(degrees)), math.sin(math.radians(degrees))
+    return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1]])
+
+
+def _anchor_waypoint(world: ExploreWorld, state: OrderState) -> np.ndarray:
+    """Next point on the anchor's route to the treasure (cached like agents' routes)."""
+    nav, goal = world.navigator, world.scenario.treasure
+    if not nav.active:
+        return goal
+    stale = world.step_count - state.planned_at >= world.scenario.replan_every
+    reached = state.waypoint is not None and np.linalg.norm(state.waypoint - state.anchor) < 1.0
+    if state.waypoint is None or stale or reached:
+        state.waypoint = nav.next_waypoint(state.anchor, goal, world.scenario.explorers.radius)
+        state.planned_at = world.step_count
+    return state.waypoint
+
+
+def explorer_goals(world: ExploreWorld) -> tuple[np.ndarray, np.ndarray]:
+    """Goal point per explorer and whether it moves at its fleeing speed."""
+    sc = world.scenario
+    e = world.explorers
+    forms = sc.formations
+    goals = e.pos.copy()
+    fast = e.retreated.copy()
+    goals[e.retreated] = sc.start
+    active = e.active
+    if world.outcome == "win":
+        return _circle_goals(world, goals, active), fast
+    aliens_active = world.aliens.active
+    step_len = sc.explorers.speed * sc.dt
+    for state in world.plan.orders:
+        order = state.order
+        members = np.asarray(order.members, dtype=int)
+        members = members[active[members]]
+        if len(members) == 0:
+            continue
+        centroid = e.pos[members].mean(axis=0)
+        t = order.target
+        engaged = 0 <= t < len(aliens_active) and bool(aliens_active[t])
+        mode = order.posture if engaged and order.posture in (_ATTACK, _DEFEND) else _PATROL
+        k = len(state.subgroups)
+        if mode == _ATTACK:
+            target = world.aliens.pos[t]
+            base = _unit(target - centroid)
+            frames = []
+            for sub in state.subgroups:
+                heading = _rotate(base, (sub.index - (k - 1) / 2.0) * forms.group_angle)
+                frames.append((target - heading * forms.attack_standoff, heading))
+            name, spacing = "triangle", forms.attack_spacing
+        else:
+            frac = 1.0 if mode == _PATROL else forms.defend_advance
+            waypoint = _anchor_waypoint(world, state)
+            to_wp = waypoint - state.anchor
+            dist = float(np.hypot(to_wp[0], to_wp[1]))
+            heading = _unit(to_wp) if dist > 1e-9 else _unit(sc.treasure - centroid)
+            anchor = state.anchor + heading * min(frac * step_len, dist)
+            lag = anchor - centroid
+            lag_len = float(np.hypot(lag[0], lag[1]))
+            if lag_len > forms.lead:
+                anchor = centroid + lag * (forms.lead / lag_len)
+            if world.navigator.active:
+                anchor = world.navigator.push_out(anchor[None, :])[0]
+            state.anchor = anchor
+            side = np.array([-heading[1], heading[0]])
+            frames = [
+                (anchor + side * (sub.index - (k - 1) / 2.0) * forms.group_offset, heading)
+                for sub in state.subgroups
+            ]
+            if mode == _PATROL:
+                name, spacing = "patrol", forms.patrol_spacing
+            else:
+                name, spacing = forms.defend, forms.defend_spacing
+        for sub, (anchor_g, heading_g) in zip(state.subgroups, frames, strict=True):
+            ids = sub.members[active[sub.members]]
+            if len(ids) == 0:
+                continue
+            slots = place(layout(name, len(ids), spacing), anchor_g, heading_g)
+            if world.navigator.active:
+                slots = world.navigator.push_out(slots)
+            slots = np.clip(slots, sc.explorers.radius, sc.arena - sc.explorers.radius)
+            key = tuple(int(i) for i in ids)
+            if sub.assigned_mode != name or sub.assigned_members != key:
+                sub.assignment = assign_greedy(e.pos[ids], slots)
+                sub.assigned_mode, sub.assigned_members = name, key
+            goals[ids] = slots[sub.assignment]
+    return goals, fast
+
+
+def _circle_goals(world: ExploreWorld, goals: np.ndarray, active: np.ndarray) -> np.ndarray:
+    sc = world.scenario
+    ids = np.flatnonzero(active)
+    if len(ids) == 0:
+        return goals
+    slots = circle_slots(len(ids), sc.formations.circle_radius) + sc.treasure
+    if world.navigator.active:
+        slots = world.navigator.push_out(slots)
+    slots = np.clip(slots, sc.explorers.radius, sc.arena - sc.explorers.radius)
+    plan = world.plan
+    key = tuple(int(i) for i in ids)
+    if plan.circle_assignment is None or plan.circle_members != key:
+        plan.circle_assignment = assign_greedy(world.explorers.pos[ids], slots)
+        plan.circle_members = key
+    goals[ids] = slots[plan.circle_assignment]
+    return goals
+
+
+def alien_goals(world: ExploreWorld) -> tuple[np.ndarray, np.ndarray]:
+    """Goal point per alien (vectorised over all aliens) and whether it moves at flee speed."""
+    from gutlab.explore.world import ATTACK, DEFEND, FLEE, FOLLOW
+
+    sc = world.scenario
+    beh = sc.alien_behaviour
+    a, e = world.aliens, world.explorers
+    m = len(a.hp)
+    pos = a.pos
+    if m == 0:
+        return pos.copy(), np.zeros(0, dtype=bool)
+    t = world.step_count * sc.dt
+    patrol = world.alien_home + world.alien_axis * (
+        beh.patrol_amplitude
+        * np.sin(2.0 * math.pi * t / beh.patrol_period + world.alien_phase)[:, None]
+    )
+    goals = patrol.copy()
+    fast = np.zeros(m, dtype=bool)
+    if len(e.hp) and e.active.any():
+        d = world.distances().T  # (m, n)
+        masked = np.where(e.active[None, :], d, np.inf)
+        nearest = np.argmin(masked, axis=1)
+        d_near = masked[np.arange(m), nearest]
+        sees = d_near <= sc.aliens.perception
+        explicit = (a.target >= 0) & (a.target < len(e.hp))
+        safe = np.where(explicit, a.target, 0)
+        explicit &= e.active[safe]
+        tgt = np.where(explicit, safe, nearest)
+        has_target = explicit | sees
+        vec = e.pos[tgt] - pos
+        dist = np.maximum(np.linalg.norm(vec, axis=1), 1e-9)
+        u = vec / dist[:, None]
+        close = max(sc.explorers.radius + sc.aliens.radius + 0.5, 0.85 * beh.attack_distance)
+        attack = np.where((dist > close)[:, None], e.pos[tgt] - u * close, pos)
+        defend = np.where(
+            (dist < beh.defend_min)[:, None],
+            pos - u * (beh.defend_min - dist)[:, None],
+            np.where((dist > beh.defend_max)[:, None], e.pos[tgt] - u * beh.defend_max, pos),
+        )
+        away = pos - (e.pos[nearest] - pos) / np.maximum(d_near, 1e-9)[:, None] * (
+            sc.aliens.speed * sc.aliens.flee_factor * sc.dt * 5.0
+        )
+        mode = world.alien_mode
+        use_attack = (mode == ATTACK) & has_target
+        use_defend = (mode == DEFEND) & has_target
+        use_flee = (mode == FLEE) & sees
+        goals[use_attack] = attack[use_attack]
+        goals[use_defend] = defend[use_defend]
+        goals[use_flee] = away[use_flee]
+        goals[(mode == FLEE) & ~sees] = pos[(mode == FLEE) & ~sees]
+        fast |= use_flee
+        retreat = a.retreated & a.alive & np.isfinite(d_near)
+        goals[retreat] = away[retreat]
+        fast |= a.retreated
+    follow = (world.alien_mode == FOLLOW) & a.active
+    if follow.any():
+        diff = pos[:, None, :] - pos[None, :, :]
+        dd = np.sqrt(np.einsum("ijk,ijk->ij", diff, diff))
+        dd[:, ~a.active] = np.inf
+        np.fill_diagonal(dd, np.inf)
+        leader = np.argmin(dd, axis=1)
+        d_lead = dd[np.arange(m), leader]
+        ok = follow & np.isfinite(d_lead)
+        vec = pos[leader] - pos
+        u = vec / np.maximum(d_lead, 1e-9)[:, None]
+        trail = np.where(
+            (d_lead > beh.follow_distance)[:, None], pos[leader] - u * beh.follow_distance, pos
+        )
+        goals[ok] = trail[ok]
+    goals = np.clip(goals, sc.aliens.radius, sc.arena - sc.aliens.radius)
+    if world.navigator.active:
+        goals = world.navigator.push_out(goals)
+    return goals, fast

@@ -1,0 +1,408 @@
+"""Built-in Explore plugins: decision methods, alien policies and information models.
+
+They are registered by entry points (groups ``gutlab.method``, ``gutlab.alien_policy``,
+``gutlab.predictor``) exactly as a third-party package would register its own; nothing here
+registers itself on import.
+
+- **method** plugins (brief §6) are :class:`Method` objects: a communication mode (who decides
+  together, :func:`gutlab.explore.decide.communication_groups`) and a decision (how one group
+  turns its knowledge into a :class:`~gutlab.explore.types.GroupOrder`).
+- **alien_policy** plugins are factories: called with keyword parameters they return a
+  per-episode callable ``policy(view, *, rng) -> AlienOrders``. Aliens do not communicate
+  (brief §5), so every alien decides on what it senses itself.
+- **predictor** plugins are callables ``predictor(view, aliens, *, rng) -> AlienEstimates``:
+  the explorers' belief about the aliens they see, complete or predicted from observable HP
+  costs (brief §7, E2).
+"""
+
+from __future__ import annotations
+
+import inspect
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from gutlab.errors import ConfigError, GutlabError, did_you_mean
+from gutlab.explore.decide import (
+    COMMUNICATIONS,
+    DECISIONS,
+    AlienEstimates,
+    DecisionContext,
+    check_tree,
+    communication_groups,
+    encounter_state,
+    game_state,
+    load_named_game,
+    read_decision,
+)
+from gutlab.explore.types import GroupOrder, WorldView
+
+WIN_THRESHOLD = 0.5
+"""The greedy (QMIX-style) rule attacks when its win rate from head counts reaches this."""
+
+
+def win_rate(own: int | np.ndarray, opponents: int | np.ndarray) -> float | np.ndarray:
+    """Win rate from head counts alone, own / (own + opponents): all the greedy rule sees."""
+    own = np.asarray(own, dtype=float)
+    total = own + np.asarray(opponents, dtype=float)
+    rate = np.divide(own, total, out=np.ones_like(total), where=total > 0)
+    return float(rate) if rate.ndim == 0 else rate
+
+
+# -- decisions ------------------------------------------------------------------------------
+
+
+def gut_order(members: tuple[int, ...], aliens: tuple[int, ...], view: WorldView, *,
+              rng: np.random.Generator, context: DecisionContext) -> GroupOrder:
+    """Solve the explore tree on the group's knowledge; posture, target and groups from the path.
+
+    The information model estimates the seen aliens (each deciding group draws its own
+    noise), :func:`game_state` turns the group's knowledge into the tree's state, and the
+    method's rule (MAP by default) picks the executed path.
+    """
+    seen = np.asarray(aliens, dtype=int)
+    estimates = context.predictor(view, seen, rng=rng)
+    state = game_state(members, view, seen, estimates)
+    decision = context.tree.solve(state, rule=context.config.rule, rng=rng)
+    posture, rule, groups = read_decision(decision.path)
+    return GroupOrder(members, posture, state.targets[rule], groups, decision)
+
+
+def greedy_order(members: tuple[int, ...], aliens: tuple[int, ...], view: WorldView, *,
+                 rng: np.random.Generator, context: DecisionContext) -> GroupOrder:
+    """QMIX's decision part (brief §6): win rate from head counts, always the lowest-HP alien.
+
+    Attack when explorers / (explorers + aliens) observed reaches :data:`WIN_THRESHOLD`,
+    else defend; the target is the seen alien with the lowest HP (ties: lowest id); one group.
+    """
+    seen = np.asarray(aliens, dtype=int)
+    rate = win_rate(len(members), len(seen))
+    posture = "attack" if rate >= WIN_THRESHOLD else "defend"
+    target = int(seen[np.argmin(view.alien_hp[seen])])
+    return GroupOrder(members, posture, target, 1, {"win_rate": rate})
+
+
+DECIDE_GROUP = {"gut": gut_order, "greedy": greedy_order}
+
+
+@dataclass(frozen=True)
+class Method:
+    """A decision method: a communication mode and a group decision (brief §6)."""
+
+    communication: str
+    decision: str
+    summary: str = ""
+
+    def __post_init__(self) -> None:
+        for key, value, allowed in (("communication", self.communication, COMMUNICATIONS),
+                                    ("decision", self.decision, DECISIONS)):
+            if value not in allowed:
+                raise ConfigError(f"unknown {key} {value!r}", key=key,
+                                  suggestion=did_you_mean(value, allowed)
+                                  or f"one of {', '.join(allowed)}")
+        if self.summary:  # what `gutlab list method` prints for this instance
+            object.__setattr__(self, "__doc__", self.summary)
+
+    @property
+    def uses_tree(self) -> bool:
+        """Whether the method needs a loaded game tree."""
+        return self.decision == "gut"
+
+    def groups(self, view: WorldView) -> list[tuple[int, ...]]:
+        """The deciding groups this step."""
+        return communication_groups(self.communication, view)
+
+    def order(self, members: tuple[int, ...], aliens: tuple[int, ...], view: WorldView, *,
+              rng: np.random.Generator, context: DecisionContext) -> GroupOrder:
+        """One group's order, given the aliens it perceives (at least one)."""
+        return DECIDE_GROUP[self.decision](members, aliens, view, rng=rng, context=context)
+
+
+GUT_NC = Method("none", "gut", "GUT (NC): each explorer runs GUT alone on its own perception.")
+GUT_PC = Method("partial", "gut",
+                "GUT (PC): each sensing-graph subgroup runs one GUT on its members' perception.")
+GUT_FC = Method("full", "gut", "GUT (FC): the whole team runs one GUT on shared information.")
+QMIX_PC = Method("partial", "greedy",
+                 "Greedy/QMIX (PC): each sensed subgroup attacks or defends by its head-count "
+                 "win rate, against the lowest-HP alien.")
+
+
+# -- information models ---------------------------------------------------------------------
+
+
+def _observables(view: WorldView, aliens: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    aliens = np.asarray(aliens, dtype=int)
+    return (np.asarray(view.alien_unit_hp_cost, dtype=float)[aliens],
+            np.asarray(view.alien_avg_hp_cost, dtype=float)[aliens])
+
+
+def _noise(rng: np.random.Generator | None, k: int) -> np.ndarray:
+    """(2, k) standard normals: row 0 for E_uc, row 1 for E_el, from the job's generator."""
+    if rng is None:
+        raise ValueError("an incomplete-information predictor needs the job's generator")
+    return rng.standard_normal((2, k))
+
+
+@dataclass(frozen=True)
+class CompletePredictor:
+    """Complete information: an explorer sensing an alien knows its true state (brief §7)."""
+
+    def __call__(self, view: WorldView, aliens: np.ndarray, *,
+                 rng: np.random.Generator | None = None) -> AlienEstimates:
+        aliens = np.asarray(aliens, dtype=int)
+        return AlienEstimates(aliens, np.asarray(view.alien_unit_attack_cost, float)[aliens],
+                              np.asarray(view.alien_energy, float)[aliens])
+
+
+@dataclass(frozen=True)
+class LinearPredictor:
+    """Linear model: E_uc = HP_uc·β_uc0 + ε, E_el = 100 − HP_asc·β_asc0 + ε (brief §7)."""
+
+    beta_uc0: float = 0.08
+    beta_asc0: float = 0.03
+
+    def estimate(self, hp_uc: np.ndarray, hp_asc: np.ndarray,
+                 noise: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The formulas on given observables and noise ``(2, k)``; (E_uc, E_el)."""
+        return (hp_uc * self.beta_uc0 + noise[0], 100.0 - hp_asc * self.beta_asc0 + noise[1])
+
+    def __call__(self, view: WorldView, aliens: np.ndarray, *,
+                 rng: np.random.Generator | None = None) -> AlienEstimates:
+        hp_uc, hp_asc = _observables(view, aliens)
+        uc, el = self.estimate(hp_uc, hp_asc, _noise(rng, len(hp_uc)))
+        return AlienEstimates(np.asarray(aliens, dtype=int), uc, el)
+
+
+@dataclass(frozen=True)
+class PolynomialPredictor:
+    """Polynomial model: E_uc = HP_uc²·β_uc2 + HP_uc·β_uc1 + ε, E_el likewise (brief §7)."""
+
+    beta_uc1: float = 0.03
+    beta_uc2: float = 0.0001
+    beta_asc1: float = 0.0003
+    beta_asc2: float = 0.00001
+
+    def estimate(self, hp_uc: np.ndarray, hp_asc: np.ndarray,
+                 noise: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The formulas on given observables and noise ``(2, k)``; (E_uc, E_el)."""
+        uc = hp_uc ** 2 * self.beta_uc2 + hp_uc * self.beta_uc1 + noise[0]
+        el = 100.0 - hp_asc ** 2 * self.beta_asc2 - hp_asc * self.beta_asc1 + noise[1]
+        return uc, el
+
+    def __call__(self, view: WorldView, aliens: np.ndarray, *,
+                 rng: np.random.Generator | None = None) -> AlienEstimates:
+        hp_uc, hp_asc = _observables(view, aliens)
+        uc, el = self.estimate(hp_uc, hp_asc, _noise(rng, len(hp_uc)))
+        return AlienEstimates(np.asarray(aliens, dtype=int), uc, el)
+
+
+COMPLETE = CompletePredictor()
+LINEAR = LinearPredictor()
+POLYNOMIAL = PolynomialPredictor()
+
+
+# -- alien policies -------------------------------------------------------------------------
+
+ALIEN_MODES = ("patrol", "attack", "defend", "flee")
+
+
+@dataclass(frozen=True)
+class AlienOrders:
+    """Every alien's action this step: ``mode[j]`` in :data:`ALIEN_MODES`, ``target[j]`` an
+    explorer id or -1. Dead aliens get ``patrol``/-1, which the world ignores."""
+
+    mode: np.ndarray  # (m,) str
+    target: np.ndarray  # (m,) int
+
+    def __post_init__(self) -> None:
+        mode, target = np.asarray(self.mode), np.asarray(self.target)
+        if mode.shape != target.shape or mode.ndim != 1:
+            raise ValueError(f"mode {mode.shape} and target {target.shape} must be equal 1-d")
+        bad = set(mode.tolist()) - set(ALIEN_MODES)
+        if bad:
+            raise ValueError(f"unknown alien modes {sorted(bad)}; modes: {ALIEN_MODES}")
+
+    def __len__(self) -> int:
+        return len(self.mode)
+
+    def __iter__(self) -> Iterator[tuple[str, int]]:
+        """Per-alien ``(mode, target)`` pairs: the sequence form the world's reader accepts."""
+        return zip((str(x) for x in self.mode), (int(t) for t in self.target), strict=True)
+
+
+def alien_senses(view: WorldView, perception: float) -> np.ndarray:
+    """(m, n) bool: alien j senses explorer i (both alive, within the alien's perception)."""
+    delta = view.alien_pos[:, None, :] - view.explorer_pos[None, :, :]
+    close = np.einsum("jik,jik->ji", delta, delta) <= perception ** 2
+    return close & view.alien_alive[:, None] & view.explorer_alive[None, :]
+
+
+def _base_orders(view: WorldView, flee_hp: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Patrol everywhere, flee where HP is low; and the mask of aliens still free to choose."""
+    m = len(view.alien_pos)
+    mode = np.full(m, "patrol", dtype="<U6")
+    target = np.full(m, -1, dtype=int)
+    fleeing = view.alien_alive & (view.alien_hp <= flee_hp)
+    mode[fleeing] = "flee"
+    return mode, target, view.alien_alive & ~fleeing
+
+
+def _check_params(name: str, **values: float) -> None:
+    for key, value in values.items():
+        if isinstance(value, bool) or not isinstance(value, int | float) or value < 0:
+            raise ConfigError(f"{name}: {key} must be a number >= 0, got {value!r}", key=key)
+
+
+@dataclass
+class RandomAlienPolicy:
+    """E1 aliens: each alone draws attack or defend at random, against its nearest explorer.
+
+    Self-interested: an alien acts only on what it senses and goes for the explorer closest
+    to it. A draw is kept while the set it senses is unchanged and younger than
+    ``redecide_every`` steps (0: until the set changes), so aliens do not flicker each step.
+    """
+
+    perception: float = 30.0
+    flee_hp: float = 10.0
+    redecide_every: int = 20
+    _last: np.ndarray | None = field(default=None, init=False, repr=False)
+    _mode: np.ndarray | None = field(default=None, init=False, repr=False)
+    _drawn: np.ndarray | None = field(default=None, init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        _check_params("random alien policy", perception=self.perception,
+                      flee_hp=self.flee_hp, redecide_every=self.redecide_every)
+
+    def __call__(self, view: WorldView, *, rng: np.random.Generator) -> AlienOrders:
+        mode, target, free = _base_orders(view, self.flee_hp)
+        senses = alien_senses(view, self.perception)
+        m = len(mode)
+        if self._last is None or self._last.shape != senses.shape:
+            self._last = np.zeros_like(senses)
+            self._mode = np.full(m, "attack", dtype="<U6")
+            self._drawn = np.full(m, -(10 ** 9), dtype=int)
+        changed = (senses != self._last).any(axis=1)
+        if self.redecide_every:
+            changed |= view.step - self._drawn >= self.redecide_every
+        redraw = changed & free & senses.any(axis=1)
+        self._mode[redraw] = rng.choice(np.array(["attack", "defend"]), size=int(redraw.sum()))
+        self._drawn[redraw] = view.step
+        self._last = senses
+        engaged = free & senses.any(axis=1)
+        d2 = ((view.alien_pos[:, None, :] - view.explorer_pos[None, :, :]) ** 2).sum(axis=2)
+        nearest = np.where(senses, d2, np.inf).argmin(axis=1)
+        mode[engaged] = self._mode[engaged]
+        target[engaged] = nearest[engaged]
+        return AlienOrders(mode, target)
+
+
+@dataclass
+class GreedyAlienPolicy:
+    """E2 obstacle-scenario aliens: QMIX's greedy rule, each alien on its own senses.
+
+    Win rate from head counts (the aliens it senses, itself included, against the explorers
+    it senses): attack at :data:`WIN_THRESHOLD` or above, else defend; always against the
+    lowest-HP explorer it senses. Deterministic, so it needs no memory.
+    """
+
+    perception: float = 30.0
+    flee_hp: float = 10.0
+
+    def __post_init__(self) -> None:
+        _check_params("greedy alien policy", perception=self.perception, flee_hp=self.flee_hp)
+
+    def __call__(self, view: WorldView, *, rng: np.random.Generator | None = None
+                 ) -> AlienOrders:
+        mode, target, free = _base_orders(view, self.flee_hp)
+        senses = alien_senses(view, self.perception)
+        delta = view.alien_pos[:, None, :] - view.alien_pos[None, :, :]
+        allies = ((np.einsum("abk,abk->ab", delta, delta) <= self.perception ** 2)
+                  & view.alien_alive[None, :]).sum(axis=1)
+        rate = win_rate(allies, senses.sum(axis=1))
+        engaged = free & senses.any(axis=1)
+        weakest = np.where(senses, view.explorer_hp[None, :], np.inf).argmin(axis=1)
+        mode[engaged] = np.where(rate >= WIN_THRESHOLD, "attack", "defend")[engaged]
+        target[engaged] = weakest[engaged]
+        return AlienOrders(mode, target)
+
+
+@dataclass
+class GutAlienPolicy:
+    """Aliens running a GUT of their own: the explore tree with the sides swapped.
+
+    Each alien alone (aliens do not communicate) is the row player with n = 1 against the
+    explorers it senses; its own energy, unit attack cost, size and speed fill the 'explorer'
+    state variables, the sensed explorers the 'alien' ones (aliens know explorers' true
+    state). Level 1 gives its mode, level 2 its target explorer; level 3 (groups) has no
+    meaning for a single alien and is ignored. The default tree is ``conf/game/explore.yaml``
+    through :func:`swap_sides`, so the abilities are the aliens'; any explore tree can be
+    passed (an unswapped one runs too, with the explorers' abilities).
+    A decision is kept until the sensed set changes or it is ``redecide_every`` steps old.
+    """
+
+    tree: Any = None
+    rule: str = "map"
+    perception: float = 30.0
+    speed: float = 5.0
+    flee_hp: float = 10.0
+    redecide_every: int = 10
+    _kept: dict = field(default_factory=dict, init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        if self.tree is None:
+            self.tree = load_named_game("explore", aliens=True)
+        check_tree(self.tree)
+        _check_params("gut alien policy", perception=self.perception, speed=self.speed,
+                      flee_hp=self.flee_hp, redecide_every=self.redecide_every)
+
+    def __call__(self, view: WorldView, *, rng: np.random.Generator | None = None
+                 ) -> AlienOrders:
+        mode, target, free = _base_orders(view, self.flee_hp)
+        senses = alien_senses(view, self.perception)
+        kept = {}
+        for j in np.flatnonzero(free & senses.any(axis=1)):
+            seen = np.flatnonzero(senses[j])
+            key = (int(j), tuple(int(i) for i in seen))
+            entry = self._kept.get(key)
+            if entry is None or (self.redecide_every and
+                                 view.step - entry[0] >= self.redecide_every):
+                values, targets, _ = encounter_state(
+                    view.alien_pos[[j]], view.alien_energy[[j]], view.explorer_pos[seen],
+                    view.explorer_energy[seen],
+                    np.full(seen.size, view.explorer_unit_attack_cost),
+                    own_radius=view.alien_radius, opp_radius=view.explorer_radius,
+                    own_unit_cost=float(view.alien_unit_attack_cost[j]), speed=self.speed)
+                posture, rule, _ = read_decision(
+                    self.tree.solve(values, rule=self.rule, rng=rng).path)
+                entry = (view.step, posture, int(seen[targets[rule]]))
+            kept[key] = entry
+            mode[j], target[j] = entry[1], entry[2]
+        self._kept = kept
+        return AlienOrders(mode, target)
+
+
+def alien_orders(policy: str, view: WorldView, *, rng: np.random.Generator,
+                 config: Mapping[str, Any] | None = None, **params: Any) -> AlienOrders:
+    """One-shot alien decision by policy name, for a caller that schedules decisions itself.
+
+    ``config`` is the scenario mapping: the aliens' ``perception``, ``speed`` and
+    ``retreat_hp`` (as ``flee_hp``) are read from its ``aliens`` section; ``params`` override
+    them or add others the policy takes (``tree=``, ``rule=``). A fresh policy per call, so a
+    random policy redraws every call: the caller's schedule decides how often that is.
+    """
+    from gutlab.registry import registry
+
+    try:
+        factory = registry("alien_policy").get(policy)
+    except GutlabError as error:
+        raise ConfigError(error.message, key="alien_policy",
+                          suggestion=error.suggestion) from None
+    side = dict((config or {}).get("aliens") or {})
+    given = {"perception": side.get("perception"), "speed": side.get("speed"),
+             "flee_hp": side.get("retreat_hp")}
+    accepted = inspect.signature(factory).parameters
+    kwargs = {k: v for k, v in given.items() if v is not None and k in accepted}
+    kwargs.update(params)
+    return factory(**kwargs)(view, rng=rng)

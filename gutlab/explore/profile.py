@@ -1,0 +1,55 @@
+"""The ``explore`` simulator profile: what ``gutlab run`` calls for an Explore scenario.
+
+It glues the composed YAML (scenario and method mappings, the loaded game tree) to the
+episode loop with the decision layer's plugins bound by name, so the CLI stays free of
+domain knowledge and a test can run exactly what the CLI runs.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from typing import Any
+
+import numpy as np
+
+from gutlab.explore.episode import alien_policy_decider, method_decider, run_episode
+from gutlab.explore.scenario import scenario_from_mapping
+from gutlab.explore.world import ExploreWorld
+
+_NOT_METHOD_KEYS = ("name", "profile")
+
+
+def run(
+    scenario: Mapping[str, Any],
+    method: Mapping[str, Any],
+    *,
+    game: Any = None,
+    rng: np.random.Generator,
+    progress: Callable[[int, int], None] | None = None,
+    source: str | None = None,
+) -> dict[str, Any]:
+    """One Explore episode from composed config mappings; returns its metrics row.
+
+    ``game`` is the loaded GUT tree for tree-solving methods; ``progress(step, max_steps)``
+    is called after every step; ``source`` names the scenario file in config errors.
+    """
+    sc = scenario_from_mapping(scenario, file=source)
+    name = str(method["name"])
+    settings = {k: v for k, v in method.items() if k not in _NOT_METHOD_KEYS}
+    decider = method_decider(name, settings, tree=game, predictor=sc.information)
+    aliens = alien_policy_decider(sc.alien_policy, sc.raw)
+
+    def on_step(world: ExploreWorld) -> None:
+        if progress is not None:
+            progress(world.step_count, sc.max_steps)
+
+    return run_episode(
+        sc,
+        decider,
+        aliens,
+        rng=rng,
+        on_step=on_step,
+        method=name,
+        alien_policy=sc.alien_policy,
+        information=sc.information,
+    )

@@ -1,0 +1,540 @@
+"""The Explore world: pymunk bodies, per-event costs, combat and the end of an episode.
+
+The rules, in one place (every number comes from the :class:`~gutlab.explore.scenario.Scenario`):
+
+**Bodies.** Explorers and aliens are pymunk discs (radius, speed from the scenario) in a
+walled arena with static convex obstacles; pymunk resolves every contact, so no body passes
+through an obstacle, a wall or another body, whatever its controller asks for (a step is
+split into ``physics.substeps`` pymunk steps because contacts are found at their start). Each step a
+controller turns the agent's goal point into a velocity of at most its speed (aliens that flee
+or retreat move at ``speed * flee_factor``); the space then advances ``dt`` seconds.
+
+**States.** An agent is *dead* when its HP reaches 0 (its body leaves the space). An alive
+agent whose HP falls to ``retreat_hp`` or below *retreats* for good: explorers head back to the
+start, aliens flee from the nearest explorer; a retreating agent no longer attacks and no
+longer takes part in decisions, but it can still be hit while within range. An agent whose
+energy reaches 0 *stops*: it neither moves nor attacks. An explorer is *lost* when it is dead,
+retreated or out of energy; an alien is *out of action* ("killed" in the paper's figures) when
+it is dead or retreated.
+
+**Costs (per event, exactly as configured).** Moving: ``costs.move`` energy for every step on
+which the agent was commanded to move. Communication: ``costs.communicate`` energy for every
+member of a deciding group with more than one member, once per decision round, i.e. each time
+the group adopts a fresh order (a lone explorer deciding for itself communicates with nobody;
+an order the decision layer merely keeps is not a new round). Attacking: ``costs.attack`` energy per
+attack made. Being attacked: the victim's ``costs.attacked`` HP per attack received. Energy
+and HP never go below 0; an attack needs at least ``costs.attack`` energy left.
+
+**Combat (proximity and time in zone).** On every step, every alive, non-retreated agent with
+enough energy attacks once if an alive enemy is within its ``attack_range``: its ordered
+target when that one is in range, otherwise the nearest enemy in range. All attacks of a step
+are simultaneous. Damage therefore grows with the time enemies spend within range of each
+other, and the paper's asymmetry (aliens 3x as capable) is the ratio of the HP costs.
+
+**End.** *Win*: an alive, non-retreated explorer is within ``treasure.radius`` of the treasure
+(the team then circles it). *Loss*: every explorer is lost. *Timeout*: ``max_steps`` steps
+passed without either, an outcome of its own kind. The outcome is checked after each step;
+a step that both reaches the treasure and loses the last explorer counts as a win.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pymunk
+import pymunk.batch as pbatch
+
+from gutlab.explore import behaviour
+from gutlab.explore.formations import patrol_slots, place
+from gutlab.explore.navigation import Navigator, inside_any
+from gutlab.explore.scenario import Scenario, Side
+from gutlab.explore.types import GroupOrder, WorldView
+
+EXPLORER_CAT = 0b0001
+ALIEN_CAT = 0b0010
+OBSTACLE_CAT = 0b0100
+WALL_CAT = 0b1000
+
+ALIEN_MODES = ("patrol", "attack", "defend", "follow", "flee")
+"""What an alien policy may ask of an alien; ``target`` is an explorer id or -1 (nearest)."""
+_MODE_ALIASES = {
+    "dependent": "follow",
+    "independent": "attack",
+    "hold": "defend",
+    "retreat": "flee",
+}
+PATROL, ATTACK, DEFEND, FOLLOW, FLEE = range(5)
+
+
+@dataclass
+class Team:
+    """Per-agent state of one side, as numpy arrays indexed by agent id."""
+
+    side: Side
+    pos: np.ndarray
+    energy: np.ndarray
+    hp: np.ndarray
+    dead: np.ndarray
+    retreated: np.ndarray
+    target: np.ndarray
+    attacks: np.ndarray  # attacks made
+    hits: np.ndarray  # attacks received
+    moves: np.ndarray  # steps moved
+    comms: np.ndarray  # communication rounds
+    bodies: list[pymunk.Body]
+    shapes: list[pymunk.Circle]
+
+    @classmethod
+    def create(cls, side: Side, pos: np.ndarray, space: pymunk.Space, category: int) -> Team:
+        """Bodies at ``pos`` added to ``space``, full energy and HP."""
+        n = len(pos)
+        bodies, shapes = [], []
+        for p in pos:
+            body = pymunk.Body(1.0, math.inf)
+            body.position = (float(p[0]), float(p[1]))
+            shape = pymunk.Circle(body, side.radius)
+            shape.friction = 0.0
+            shape.elasticity = 0.0
+            shape.filter = pymunk.ShapeFilter(categories=category)
+            space.add(body, shape)
+            bodies.append(body)
+            shapes.append(shape)
+        return cls(
+            side=side,
+            pos=np.array(pos, dtype=float),
+            energy=np.full(n, side.energy),
+            hp=np.full(n, side.hp),
+            dead=np.zeros(n, dtype=bool),
+            retreated=np.zeros(n, dtype=bool),
+            target=np.full(n, -1, dtype=int),
+            attacks=np.zeros(n, dtype=int),
+            hits=np.zeros(n, dtype=int),
+            moves=np.zeros(n, dtype=int),
+            comms=np.zeros(n, dtype=int),
+            bodies=bodies,
+            shapes=shapes,
+        )
+
+    @property
+    def alive(self) -> np.ndarray:
+        return ~self.dead
+
+    @property
+    def active(self) -> np.ndarray:
+        """Alive and not retreated: takes part in fights and decisions."""
+        return ~self.dead & ~self.retreated
+
+    @property
+    def can_move(self) -> np.ndarray:
+        return ~self.dead & (self.energy > 0)
+
+    @property
+    def can_attack(self) -> np.ndarray:
+        return self.active & (self.energy >= self.side.costs.attack) & (self.energy > 0)
+
+
+class ExploreWorld:
+    """One Explore episode's world. Randomness only from the generator given to the constructor."""
+
+    def __init__(self, scenario: Scenario, rng: np.random.Generator) -> None:
+        self.scenario = scenario
+        self.rng = rng
+        self.step_count = 0
+        self.outcome: str | None = None
+        self.decisions = 0
+        self.space = pymunk.Space()
+        self.space.gravity = (0.0, 0.0)
+        self.space.iterations = scenario.physics_iterations
+        self.space.collision_slop = scenario.collision_slop
+        self._build_static()
+        e, a = scenario.explorers, scenario.aliens
+        self.navigator = Navigator(
+            scenario.obstacles,
+            scenario.arena,
+            self.space,
+            max_radius=max(e.radius, a.radius),
+            clearance=scenario.clearance,
+            obstacle_category=OBSTACLE_CAT,
+        )
+        self.explorers = Team.create(e, self._explorer_start(), self.space, EXPLORER_CAT)
+        self.aliens = Team.create(a, self._alien_spawn(), self.space, ALIEN_CAT)
+        self.alien_home = self.aliens.pos.copy()
+        angle = rng.uniform(0.0, 2.0 * math.pi, a.count)
+        self.alien_axis = np.column_stack([np.cos(angle), np.sin(angle)])
+        self.alien_phase = rng.uniform(0.0, 2.0 * math.pi, a.count)
+        self.alien_mode = np.full(a.count, PATROL, dtype=int)
+        self.orders: list[GroupOrder] = []
+        self._adopted: dict[tuple[int, ...], GroupOrder] = {}
+        self.plan = behaviour.TeamPlan.empty()
+        self._waypoints = behaviour.WaypointCache(e.count)
+        self._alien_waypoints = behaviour.WaypointCache(a.count)
+        self._dist: np.ndarray | None = None
+        self._index_bodies()
+        self.set_orders([], communicate=False)
+
+    # --- construction ----------------------------------------------------------------------
+
+    def _build_static(self) -> None:
+        w, h = (float(x) for x in self.scenario.arena)
+        static = self.space.static_body
+        wall_filter = pymunk.ShapeFilter(categories=WALL_CAT)
+        thickness = 5.0
+        corners = [(0.0, 0.0), (w, 0.0), (w, h), (0.0, h)]
+        for i in range(4):
+            (x0, y0), (x1, y1) = corners[i], corners[(i + 1) % 4]
+            # walls sit just outside the arena so a body touching one is still inside
+            nx, ny = (y1 - y0), -(x1 - x0)
+            norm = math.hypot(nx, ny)
+            off = (thickness * nx / norm, thickness * ny / norm)
+            seg = pymunk.Segment(
+                static, (x0 + off[0], y0 + off[1]), (x1 + off[0], y1 + off[1]), thickness
+            )
+            seg.friction = 0.0
+            seg.filter = wall_filter
+            self.space.add(seg)
+        for poly in self.scenario.obstacles:
+            shape = pymunk.Poly(static, [(float(x), float(y)) for x, y in poly])
+            shape.friction = 0.0
+            shape.filter = pymunk.ShapeFilter(categories=OBSTACLE_CAT)
+            self.space.add(shape)
+
+    def _explorer_start(self) -> np.ndarray:
+        sc = self.scenario
+        heading = sc.treasure - sc.start
+        slots = place(
+            patrol_slots(sc.explorers.count, sc.formations.patrol_spacing), sc.start, heading
+        )
+        return self._clip(self.navigator.push_out(slots), sc.explorers.radius)
+
+    def _alien_spawn(self) -> np.ndarray:
+        sc, beh = self.scenario, self.scenario.alien_behaviour
+        m = sc.aliens.count
+        pos = np.zeros((m, 2))
+        todo = np.ones(m, dtype=bool)
+        for _ in range(100):
+            k = int(todo.sum())
+            if k == 0:
+                break
+            pos[todo] = beh.spawn_center + self.rng.uniform(-1.0, 1.0, (k, 2)) * beh.spawn_half_size
+            pos[todo] = self._clip(pos[todo], sc.aliens.radius)
+            todo &= inside_any(pos, self.navigator.keepout) if self.navigator.active else False
+        if todo.any():
+            pos[todo] = self.navigator.push_out(pos[todo])
+        return pos
+
+    def _clip(self, points: np.ndarray, radius: float) -> np.ndarray:
+        return np.clip(points, radius, self.scenario.arena - radius)
+
+    # --- the contract with the decision layer ----------------------------------------------
+
+    def view(self) -> WorldView:
+        """A snapshot for the decision layer (copies: a method cannot change the world)."""
+        e, a = self.explorers, self.aliens
+        sc = self.scenario
+        m = len(a.hp)
+        return WorldView(
+            step=self.step_count,
+            explorer_pos=e.pos.copy(),
+            explorer_energy=e.energy.copy(),
+            explorer_hp=e.hp.copy(),
+            explorer_alive=e.active.copy(),
+            alien_pos=a.pos.copy(),
+            alien_energy=a.energy.copy(),
+            alien_hp=a.hp.copy(),
+            alien_alive=a.active.copy(),
+            alien_unit_attack_cost=np.full(m, sc.aliens.costs.attack),
+            alien_unit_hp_cost=np.full(m, sc.aliens.costs.attacked),
+            alien_avg_hp_cost=sc.aliens.hp - a.hp,
+            explorer_radius=sc.explorers.radius,
+            alien_radius=sc.aliens.radius,
+            explorer_speed=sc.explorers.speed,
+            explorer_unit_attack_cost=sc.explorers.costs.attack,
+            perception=sc.explorers.perception,
+            communication=sc.explorers.communication,
+            treasure=sc.treasure.copy(),
+        )
+
+    def set_orders(self, orders: Sequence[GroupOrder], *, communicate: bool = True) -> None:
+        """Adopt the explorers' team actions; one decision (and communication) round.
+
+        Explorers named in no order (and members of orders naming unknown or inactive ids)
+        fall back to one shared patrol group, so the world never idles for want of an order.
+        """
+        e = self.explorers
+        active = e.active
+        clean: list[GroupOrder] = []
+        seen: set[int] = set()
+        for order in orders:
+            members = tuple(
+                int(i) for i in order.members if 0 <= int(i) < len(active) and active[int(i)]
+            )
+            members = tuple(i for i in members if i not in seen)
+            seen.update(members)
+            if members:
+                clean.append(
+                    GroupOrder(members, order.posture, int(order.target), max(1, int(order.groups)))
+                )
+        rest = tuple(int(i) for i in np.flatnonzero(active) if int(i) not in seen)
+        if rest:
+            clean.append(GroupOrder(rest, "defend", -1, 1))
+        if communicate:
+            self._communicate(orders, active)
+        if clean == self.orders:
+            return  # same team action: keep formations, anchors and slot assignments
+        self.orders = clean
+        e.target[:] = -1
+        for order in clean:
+            e.target[list(order.members)] = order.target
+        self.plan = behaviour.TeamPlan.build(self, clean, self.plan)
+
+    def _communicate(self, orders: Sequence[GroupOrder], active: np.ndarray) -> None:
+        """Charge one communication round to every multi-member group with a fresh order.
+
+        An order object handed back unchanged (a decision layer keeping its earlier order)
+        was not re-negotiated, so it costs nothing; any new order object is a decision round.
+        """
+        e = self.explorers
+        cost = self.scenario.explorers.costs.communicate
+        previous = self._adopted
+        self._adopted = {}
+        fresh = False
+        for order in orders:
+            key = tuple(int(i) for i in order.members)
+            self._adopted[key] = order
+            if previous.get(key) is order:
+                continue
+            fresh = True
+            ids = [i for i in key if 0 <= i < len(active) and active[i]]
+            if len(ids) > 1:
+                idx = np.asarray(ids, dtype=int)
+                e.comms[idx] += 1
+                e.energy[idx] = np.maximum(e.energy[idx] - cost, 0.0)
+        self.decisions += int(fresh)
+
+    def set_alien_actions(self, actions: Any) -> None:
+        """Adopt the aliens' per-alien actions (see :func:`normalise_alien_actions`)."""
+        if actions is None:
+            return
+        modes, targets = normalise_alien_actions(actions, len(self.aliens.hp))
+        self.alien_mode = modes
+        self.aliens.target = targets
+
+    # --- physics and rules -----------------------------------------------------------------
+
+    def step(self) -> None:
+        """Advance one step: controllers, physics, movement costs, combat, states, outcome."""
+        sc = self.scenario
+        e, a = self.explorers, self.aliens
+        dt = sc.dt
+        e_goal, e_fast = behaviour.explorer_goals(self)
+        a_goal, a_fast = behaviour.alien_goals(self)
+        e_goal = self._route(e, e_goal, self._waypoints)
+        a_goal = self._route(a, a_goal, self._alien_waypoints)
+        e_vel, e_moving = _velocities(
+            e, e_goal, np.where(e_fast, sc.explorers.flee_factor, 1.0), dt
+        )
+        a_vel, a_moving = _velocities(a, a_goal, np.where(a_fast, sc.aliens.flee_factor, 1.0), dt)
+        self._physics(np.concatenate([e_vel, a_vel]), dt)
+        for team, moving in ((e, e_moving), (a, a_moving)):
+            team.moves += moving
+            team.energy[moving] = np.maximum(team.energy[moving] - team.side.costs.move, 0.0)
+        self._combat()
+        self._update_states()
+        self.step_count += 1
+        self._check_outcome()
+
+    def _index_bodies(self) -> None:
+        """Map pymunk's native body order to agent ids (after any body is added or removed).
+
+        Velocities and positions then move between numpy and pymunk in one batch call each
+        instead of one Python attribute access per body, which dominates large worlds.
+        """
+        ids = {}
+        for k, body in enumerate(self.explorers.bodies + self.aliens.bodies):
+            ids[body.id] = k
+        buf = pbatch.Buffer()
+        pbatch.get_space_bodies(self.space, pbatch.BodyFields.BODY_ID, buf)
+        native = np.frombuffer(buf.int_buf(), dtype=np.uintp)
+        self._perm = np.array([ids.get(int(i), -1) for i in native], dtype=int)
+        self._records = np.zeros((len(native), 2))
+        self._buf = pbatch.Buffer()
+
+    def _physics(self, vel: np.ndarray, dt: float) -> None:
+        """Set every body's velocity, step the space, read positions back."""
+        known = self._perm >= 0
+        records = self._records
+        records[:] = 0.0
+        records[known] = vel[self._perm[known]]
+        update = pbatch.Buffer()
+        update.set_float_buf(records)
+        pbatch.set_space_bodies(self.space, pbatch.BodyFields.VELOCITY, update)
+        sub = self.scenario.substeps
+        for _ in range(sub):  # contacts are found at the start of a (sub)step: keep it short
+            self.space.step(dt / sub)
+        buf = self._buf
+        buf.clear()
+        pbatch.get_space_bodies(self.space, pbatch.BodyFields.POSITION, buf)
+        pos = np.frombuffer(buf.float_buf(), dtype=float).reshape(-1, 2)
+        n = len(self.explorers.hp)
+        ids = self._perm[known]
+        got = pos[known]
+        is_e = ids < n
+        self.explorers.pos[ids[is_e]] = got[is_e]
+        self.aliens.pos[ids[~is_e] - n] = got[~is_e]
+        self._dist = None
+
+    def _route(self, team: Team, goals: np.ndarray, cache: behaviour.WaypointCache) -> np.ndarray:
+        if not self.navigator.active:
+            return goals
+        return cache.waypoints(
+            self.navigator,
+            team.pos,
+            goals,
+            team.side.radius,
+            team.alive,
+            self.step_count,
+            self.scenario.replan_every,
+        )
+
+    def distances(self) -> np.ndarray:
+        """Explorer-to-alien centre distances, shape (n, m), vectorised, cached per step."""
+        if self._dist is None:
+            diff = self.explorers.pos[:, None, :] - self.aliens.pos[None, :, :]
+            self._dist = np.sqrt(np.einsum("ijk,ijk->ij", diff, diff))
+        return self._dist
+
+    def _combat(self) -> None:
+        e, a = self.explorers, self.aliens
+        if len(e.hp) == 0 or len(a.hp) == 0:
+            return
+        d = self.distances()
+        e_victim = _pick_victims(d, e.side.attack_range, e.can_attack, a.alive, e.target)
+        a_victim = _pick_victims(d.T, a.side.attack_range, a.can_attack, e.alive, a.target)
+        for attacker, victims, enemy in ((e, e_victim, a), (a, a_victim, e)):
+            hitting = victims >= 0
+            attacker.attacks += hitting
+            attacker.energy[hitting] = np.maximum(
+                attacker.energy[hitting] - attacker.side.costs.attack, 0.0
+            )
+            received = np.bincount(victims[hitting], minlength=len(enemy.hp))
+            enemy.hits += received
+            enemy.hp = np.maximum(enemy.hp - received * enemy.side.costs.attacked, 0.0)
+
+    def _update_states(self) -> None:
+        for team in (self.explorers, self.aliens):
+            newly_dead = team.alive & (team.hp <= 0)
+            for i in np.flatnonzero(newly_dead):
+                self.space.remove(team.bodies[i], team.shapes[i])
+            team.dead |= newly_dead
+            if newly_dead.any():
+                self._index_bodies()
+            team.retreated |= team.alive & (team.hp <= team.side.retreat_hp)
+
+    def _check_outcome(self) -> None:
+        if self.outcome is not None:
+            return
+        e = self.explorers
+        sc = self.scenario
+        near = np.linalg.norm(e.pos - sc.treasure, axis=1) <= sc.treasure_radius
+        if np.any(near & e.active):
+            self.outcome = "win"
+        elif not np.any(~self.explorers_lost):
+            self.outcome = "loss"
+        elif self.step_count >= sc.max_steps:
+            self.outcome = "timeout"
+
+    @property
+    def explorers_lost(self) -> np.ndarray:
+        """Dead, retreated or out of energy."""
+        e = self.explorers
+        return e.dead | e.retreated | (e.energy <= 0)
+
+    @property
+    def aliens_out(self) -> np.ndarray:
+        """Dead or retreated: the paper's "killed"."""
+        return self.aliens.dead | self.aliens.retreated
+
+    @property
+    def done(self) -> bool:
+        return self.outcome is not None
+
+
+def _velocities(
+    team: Team, goals: np.ndarray, factor: np.ndarray, dt: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Velocity toward each goal, capped at speed*factor; zero for dead or drained agents."""
+    delta = goals - team.pos
+    dist = np.linalg.norm(delta, axis=1)
+    vmax = team.side.speed * factor
+    speed = np.minimum(dist / dt, vmax)
+    moving = team.can_move & (dist > 1e-3 * team.side.speed * dt)
+    scale = np.where(moving, speed / np.maximum(dist, 1e-12), 0.0)
+    return delta * scale[:, None], moving
+
+
+def _pick_victims(
+    d: np.ndarray, reach: float, can_attack: np.ndarray, enemy_alive: np.ndarray, target: np.ndarray
+) -> np.ndarray:
+    """Victim per attacker (-1 for none): its target if within reach, else the nearest in reach."""
+    in_reach = (d <= reach) & can_attack[:, None] & enemy_alive[None, :]
+    masked = np.where(in_reach, d, np.inf)
+    nearest = np.argmin(masked, axis=1)
+    has = np.isfinite(masked[np.arange(len(d)), nearest])
+    valid_target = (target >= 0) & (target < d.shape[1])
+    safe = np.where(valid_target, target, 0)
+    target_ok = valid_target & in_reach[np.arange(len(d)), safe]
+    return np.where(target_ok, safe, np.where(has, nearest, -1))
+
+
+def normalise_alien_actions(actions: Any, m: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per-alien (mode code, explorer target) arrays from what an alien policy returns.
+
+    Accepted, so the policy side can choose its own shape: a mapping of arrays
+    ``{"mode": [...], "target": [...]}``; a mapping ``{alien_id: item}``; or a sequence of m
+    items, each a mode string, a ``(mode, target)`` pair, a mapping with ``mode``/``posture``
+    and ``target`` (and optional ``dependent``), or an object with those attributes.
+    Modes are :data:`ALIEN_MODES` (``dependent`` means follow, ``retreat`` means flee).
+    """
+    modes = np.full(m, PATROL, dtype=int)
+    targets = np.full(m, -1, dtype=int)
+    if isinstance(actions, Mapping) and ("mode" in actions or "posture" in actions):
+        raw_modes = actions.get("mode", actions.get("posture"))
+        raw_targets = actions.get("target", [-1] * m)
+        deps = actions.get("dependent", [False] * m)
+        items: list[Any] = [
+            {"mode": mo, "target": t, "dependent": dp}
+            for mo, t, dp in zip(raw_modes, raw_targets, deps, strict=False)
+        ]
+        pairs = list(enumerate(items))
+    elif isinstance(actions, Mapping):
+        pairs = [(int(k), v) for k, v in actions.items()]
+    else:
+        pairs = list(enumerate(actions))
+    for i, item in pairs:
+        if not 0 <= i < m:
+            continue
+        mode, target, dependent = _one_action(item)
+        if dependent:
+            mode = "follow"
+        mode = _MODE_ALIASES.get(mode, mode)
+        if mode not in ALIEN_MODES:
+            raise ValueError(f"unknown alien mode {mode!r}; expected one of {ALIEN_MODES}")
+        modes[i] = ALIEN_MODES.index(mode)
+        targets[i] = int(target)
+    return modes, targets
+
+
+def _one_action(item: Any) -> tuple[str, int, bool]:
+    if isinstance(item, str):
+        return item, -1, False
+    if isinstance(item, (tuple, list)):
+        return str(item[0]), int(item[1]) if len(item) > 1 else -1, bool(len(item) > 2 and item[2])
+    get = item.get if isinstance(item, Mapping) else lambda k, d=None: getattr(item, k, d)
+    mode = get("mode", None) or get("posture", None) or get("action", None) or "patrol"
+    target = get("target", -1)
+    target = -1 if target is None else int(target)
+    return str(mode), target, bool(get("dependent", False))

@@ -1,0 +1,46 @@
+"""Result rows: one JSON file per episode, written atomically, with a config fingerprint."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+
+def config_hash(cfg: Any) -> str:
+    """A short fingerprint of the resolved job config (Hydra's own settings excluded)."""
+    from omegaconf import OmegaConf
+
+    plain = OmegaConf.to_container(cfg, resolve=True)
+    plain.pop("hydra", None)
+    text = json.dumps(plain, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def write_row(path: Path, row: dict[str, Any]) -> None:
+    """Write ``row`` as JSON to ``path`` atomically: a temporary file, then a rename."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    text = json.dumps(row, indent=2, sort_keys=True, default=_plain) + "\n"
+    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
+    try:
+        with os.fdopen(handle, "w") as stream:
+            stream.write(text)
+        os.replace(temporary, path)
+    except BaseException:
+        Path(temporary).unlink(missing_ok=True)
+        raise
+
+
+def _plain(value: Any) -> Any:
+    """numpy scalars and arrays as JSON numbers and lists."""
+    if hasattr(value, "tolist"):
+        return value.tolist()
+    raise TypeError(f"cannot write {type(value).__name__} to a result row")
+
+
+def read_row(path: Path) -> dict[str, Any]:
+    """One row back from disk."""
+    return json.loads(Path(path).read_text())

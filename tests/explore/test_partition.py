@@ -1,0 +1,44 @@
+"""The energy-balanced linear partition is optimal (checked against brute force)."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+
+from gutlab.explore.partition import largest_sum, linear_partition, split_by_energy
+
+
+def _brute(w, k):
+    n = len(w)
+    best = np.inf
+    for cuts in itertools.combinations(range(1, n), min(k, n) - 1):
+        bounds = (0, *cuts, n)
+        best = min(best, max(sum(w[a:b]) for a, b in itertools.pairwise(bounds)))
+    return best
+
+
+@pytest.mark.parametrize("seed", range(30))
+def test_optimal_against_brute_force(seed):
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(1, 10))
+    k = int(rng.integers(1, 5))
+    w = np.sort(rng.uniform(0, 100, n)).tolist()
+    runs = linear_partition(w, k)
+    assert runs[0][0] == 0 and runs[-1][1] == n
+    assert all(a < b for a, b in runs) and all(r[1] == s[0] for r, s in itertools.pairwise(runs))
+    assert len(runs) == min(k, n)
+    assert largest_sum(w, runs) == pytest.approx(_brute(w, k))
+
+
+def test_split_by_energy_sorts_and_covers():
+    members = [7, 3, 9, 1, 4]
+    energy = [50.0, 90.0, 10.0, 90.0, 60.0]
+    groups = split_by_energy(members, energy, 2)
+    flat = [i for g in groups for i in g]
+    assert sorted(flat) == sorted(members)
+    assert flat == [9, 7, 4, 1, 3]  # ascending energy, ties by id
+    assert split_by_energy(members, energy, 1) == [flat]
+    with pytest.raises(ValueError):
+        linear_partition([1.0], 0)
