@@ -10,6 +10,7 @@ alien_policy: random          # [§7] E1: aliens act by a self-interested random
 information: complete     # [§7] E2: complete | linear | polynomial (the predictor plugin)
 dt: 0.1                       # [gutlab] seconds per step; speeds below are units per second
 max_steps: 3000               # [gutlab] 300 s; reaching the time limit is outcome "timeout"
+events_per_step: 5            # [code] Unity charges per physics frame, 50 per s: 5 per 0.1 s step
 
 arena:
   width: 1000                 # [code] 1000 x 1000 ground

@@ -96,6 +96,7 @@ class Scenario:
     information: str  # what explorers know of aliens (E2 predictor): complete | linear | ...
     dt: float
     max_steps: int
+    events_per_step: int  # cost events (Unity frames) one world step stands for
     arena: np.ndarray  # (width, height)
     treasure: np.ndarray  # (2,)
     treasure_radius: float
@@ -158,6 +159,7 @@ SCHEMA: dict[str, Any] = {
     "information": _STR,
     "dt": _POS,
     "max_steps": _INT,
+    "events_per_step": _INT,
     "arena": {"width": _POS, "height": _POS},
     "treasure": {"position": _VEC2, "radius": _POS},
     "explorers": {**_SIDE, "start": _VEC2},
@@ -387,6 +389,7 @@ def scenario_from_mapping(mapping: Mapping[str, Any], *, file: str | None = None
         information=v["information"],
         dt=v["dt"],
         max_steps=v["max_steps"],
+        events_per_step=v["events_per_step"],
         arena=arena,
         treasure=v["treasure"]["position"],
         treasure_radius=v["treasure"]["radius"],

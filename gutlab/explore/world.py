@@ -25,6 +25,12 @@ an order the decision layer merely keeps is not a new round). Attacking: ``costs
 attack made. Being attacked: the victim's ``costs.attacked`` HP per attack received. Energy
 and HP never go below 0; an attack needs at least ``costs.attack`` energy left.
 
+**Events per step.** The paper's costs are per event, and in the authors' Unity scene an
+event is one physics frame (50 per second). A world step of ``dt`` seconds stands for
+``events_per_step`` such frames (5 at dt = 0.1 s): every per-step count above (moves, attacks
+made, attacks received) is that many events, each charged as configured. This keeps the
+paper's per-second costs without simulating 50 frames per second.
+
 **Combat (proximity and time in zone).** On every step, every alive, non-retreated agent with
 enough energy attacks once if an alive enemy is within its ``attack_range``: its ordered
 target when that one is in range, otherwise the nearest enemy in range. All attacks of a step
@@ -339,9 +345,11 @@ class ExploreWorld:
         )
         a_vel, a_moving = _velocities(a, a_goal, np.where(a_fast, sc.aliens.flee_factor, 1.0), dt)
         self._physics(np.concatenate([e_vel, a_vel]), dt)
+        k = sc.events_per_step
         for team, moving in ((e, e_moving), (a, a_moving)):
-            team.moves += moving
-            team.energy[moving] = np.maximum(team.energy[moving] - team.side.costs.move, 0.0)
+            team.moves += k * moving
+            team.energy[moving] = np.maximum(team.energy[moving] - k * team.side.costs.move,
+                                             0.0)
         self._combat()
         self._update_states()
         self.step_count += 1
@@ -414,13 +422,14 @@ class ExploreWorld:
         d = self.distances()
         e_victim = _pick_victims(d, e.side.attack_range, e.can_attack, a.alive, e.target)
         a_victim = _pick_victims(d.T, a.side.attack_range, a.can_attack, e.alive, a.target)
+        k = self.scenario.events_per_step  # each step stands for k attack events
         for attacker, victims, enemy in ((e, e_victim, a), (a, a_victim, e)):
             hitting = victims >= 0
-            attacker.attacks += hitting
+            attacker.attacks += k * hitting
             attacker.energy[hitting] = np.maximum(
-                attacker.energy[hitting] - attacker.side.costs.attack, 0.0
+                attacker.energy[hitting] - k * attacker.side.costs.attack, 0.0
             )
-            received = np.bincount(victims[hitting], minlength=len(enemy.hp))
+            received = k * np.bincount(victims[hitting], minlength=len(enemy.hp))
             enemy.hits += received
             enemy.hp = np.maximum(enemy.hp - received * enemy.side.costs.attacked, 0.0)
 

@@ -11,7 +11,11 @@ from gutlab.explore.scenario import Scenario, load_scenario
 
 
 def scenario(name: str = "explore_25v25", **overrides: Any) -> Scenario:
-    """A shipped scenario with nested overrides, e.g. scenario(explorers={"count": 1})."""
+    """A shipped scenario with nested overrides, e.g. scenario(explorers={"count": 1}).
+
+    One cost event per step unless asked otherwise, so counts read as steps in the tests.
+    """
+    overrides.setdefault("events_per_step", 1)
     return load_scenario(name, overrides)
 
 

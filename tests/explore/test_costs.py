@@ -42,6 +42,29 @@ def test_duel_costs_per_attack():
     assert a.hp[0] == pytest.approx(100 - 100 * 0.05)
 
 
+def test_each_step_charges_events_per_step_events():
+    """A step stands for ``events_per_step`` Unity frames: every count and cost scales by it."""
+    rows = {}
+    for k in (1, 5):
+        sc = scenario(
+            events_per_step=k,
+            explorers={"count": 1, "start": [500, 400]},
+            aliens={"count": 1, "spawn": {"center": [500, 409], "half_size": [0, 0]},
+                    "patrol": {"amplitude": 0, "period": 20}},
+            formations={"defend_advance": 0},
+        )
+        ep = Episode(sc, _hold, lambda view, rng: ["patrol"], rng=np.random.default_rng(0))
+        for _ in range(10):
+            ep.step()
+        rows[k] = ep.world.explorers, ep.world.aliens
+    (e1, a1), (e5, a5) = rows[1], rows[5]
+    assert e5.attacks[0] == 5 * e1.attacks[0] == 50
+    assert 100 - e5.hp[0] == pytest.approx(50 * 0.15)
+    assert 100 - a5.hp[0] == pytest.approx(50 * 0.05)
+    assert 100 - e5.energy[0] == pytest.approx(50 * 0.01)
+    assert 100 - a5.energy[0] == pytest.approx(50 * 0.03)
+
+
 def test_duel_ends_when_explorer_retreats():
     sc = _duel()
     hp, steps = 100.0, 0
