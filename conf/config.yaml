@@ -6,12 +6,14 @@ defaults:
   - scenario: explore_25v25  # the world
   - method: gut_fc           # how the explorers decide
   - _self_
+  - experiment: null         # a sweep preset (conf/experiment/), applied last: -m experiment=interaction
 
 seed: 0          # every job makes one numpy Generator from this (episode i of a run: seed + i)
 trials: 1        # episodes per `gutlab run` job, seeds seed .. seed + trials - 1
 rule: map        # how the team strategy is picked from the tree: map | sample | first_nonzero
 solver: gambit   # equilibrium solver for mixed sub-games (saddle points are found first)
 frames: 6        # `gutlab render`: frames in the PNG grid
+experiment_name: null  # set by the experiment presets; recorded in every row
 
 hydra:
   run:  # one directory per job under results/runs/ (ignored by git)

@@ -21,6 +21,10 @@ from gutlab.errors import GutlabError
 USAGE = """usage: gutlab <command> [options] [overrides]
 
 commands:
+  paper      the paper's three experiments on the local cores, then every table and figure
+             (gutlab paper [trials=10] [--jobs N] [--only interaction,prediction,robotarium])
+  tables     aggregate result rows into the paper's tables (--runs DIR --out DIR --trials N)
+  figures    draw the paper's figure panels from the result rows (--runs DIR --out DIR)
   solve      solve the tree for one state and print every sub-game and the team decision
              (--nfg DIR also writes each sub-game as a Gambit .nfg file)
   run        run episodes of a scenario with a method; writes result.json in the job dir
@@ -34,7 +38,7 @@ Hydra's flags work too: --cfg job, --config-dir DIR, --help.
 """
 
 EXIT_USAGE = 2
-COMMANDS = ("solve", "run", "render", "validate", "list")
+COMMANDS = ("paper", "run", "tables", "figures", "render", "solve", "validate", "list")
 
 
 def config_dir() -> Path:
@@ -137,6 +141,8 @@ def _progress(label: str):
     last = [-1]
 
     def report(step: int, total: int) -> None:
+        if step % 50 and step != total:
+            return
         share = int(100 * step / max(total, 1))
         if interactive:
             print(f"\r{label}: step {step}/{total}", end="", file=sys.stderr, flush=True)
@@ -148,32 +154,52 @@ def _progress(label: str):
 
 
 def _run(cfg: Any) -> None:
+    """Run the job's episodes; in a sweep (``-m``) each job is one episode, seed ``seed``."""
     import numpy as np
+    from hydra.core.hydra_config import HydraConfig
+    from hydra.types import RunMode
 
     from gutlab.results import config_hash, write_row
 
-    scenario, method, run, tree = _episode_inputs(cfg)
-    trials = int(cfg.trials)
-    if trials < 1:
-        raise GutlabError(f"trials must be at least 1, got {trials}", key="trials")
-    seed0 = int(cfg.seed) if cfg.seed is not None else 0
-    digest = config_hash(cfg)
+    sweep = HydraConfig.get().mode == RunMode.MULTIRUN
+    episodes = 1 if sweep else int(cfg.trials)
+    if episodes < 1:
+        raise GutlabError(f"trials must be at least 1, got {episodes}", key="trials")
     out = Path(_output_dir())
-    for trial in range(trials):
+    names = ["result.json"] if episodes == 1 else [f"result_seed{int(cfg.seed) + i}.json"
+                                                   for i in range(episodes)]
+    digest = config_hash(cfg)
+    if sweep and (out / names[0]).exists():
+        if _stored_hash(out / names[0]) == digest:
+            print(f"{out}: row exists, skipped")
+            return
+        print(f"{out}: the stored row was made with another config; running again")
+    scenario, method, run, tree = _episode_inputs(cfg)
+    seed0 = int(cfg.seed) if cfg.seed is not None else 0
+    for trial, name in enumerate(names):
         seed = seed0 + trial
         label = f"{_choice('scenario')} {_choice('method')} seed {seed}"
         start = time.perf_counter()
         row = run(scenario, method, game=tree, rng=np.random.default_rng(seed),
-                  progress=_progress(label))
-        if sys.stderr.isatty():
+                  progress=None if sweep else _progress(label))
+        if sys.stderr.isatty() and not sweep:
             print(file=sys.stderr)
-        row = {"scenario": _choice("scenario"), "method": _choice("method"), "seed": seed,
-               **row, "config_hash": digest, "gutlab_version": __version__,
+        row = {"experiment": cfg.experiment_name, "scenario": _choice("scenario"),
+               "method": _choice("method"), "seed": seed, **row, "config_hash": digest,
+               "gutlab_version": __version__,
                "timing": {"wall_seconds": round(time.perf_counter() - start, 3)}}
-        name = "result.json" if trials == 1 else f"result_seed{seed}.json"
         write_row(out / name, row)
         summary = ", ".join(f"{k}={row[k]}" for k in ("outcome", "steps") if k in row)
         print(f"{label}: {summary} -> {out / name}")
+
+
+def _stored_hash(path: Path) -> str | None:
+    from gutlab.results import read_row
+
+    try:
+        return read_row(path).get("config_hash")
+    except (OSError, ValueError, AttributeError):
+        return None  # unreadable: run the job again
 
 
 def _output_dir() -> str:
@@ -198,6 +224,85 @@ def _render(cfg: Any) -> None:
     draw(scenario, method, game=tree, rng=np.random.default_rng(seed), png=str(png),
          gif=str(gif), frames=int(cfg.frames))
     print(f"wrote {png} and {gif}")
+
+
+EXPERIMENTS = ("interaction", "prediction", "robotarium")
+"""The paper's three sweeps (conf/experiment/), in the order `gutlab paper` runs them."""
+
+
+def _paper(args: list[str]) -> None:
+    """Run the three experiment sweeps on the local cores, then write every table and figure."""
+    import subprocess
+
+    jobs = int(_pop_option(args, "--jobs") or os.cpu_count() or 1)
+    results = Path(_pop_option(args, "--results") or "results")
+    only = _pop_option(args, "--only")
+    chosen = EXPERIMENTS if only is None else tuple(only.split(","))
+    for name in chosen:
+        if name not in EXPERIMENTS:
+            from gutlab.errors import did_you_mean
+
+            raise GutlabError(f"unknown experiment {name!r}", key="--only",
+                              suggestion=did_you_mean(name, EXPERIMENTS)
+                              or f"one of {', '.join(EXPERIMENTS)}")
+    launcher = (["hydra/launcher=joblib", f"hydra.launcher.n_jobs={jobs}"] if jobs > 1
+                else [])
+    failed = []
+    start = time.perf_counter()
+    for index, name in enumerate(chosen, start=1):
+        print(f"[{index}/{len(chosen)}] experiment {name} on {jobs} worker(s)", flush=True)
+        command = [sys.executable, "-m", "gutlab", "run", "-m", f"experiment={name}",
+                   f"hydra.sweep.dir={results}/runs/{name}", *launcher, *args]
+        if subprocess.run(command).returncode != 0:
+            failed.append(name)
+            print(f"experiment {name} failed; its finished rows are kept", file=sys.stderr)
+    print(f"sweeps done in {time.perf_counter() - start:.1f} s", flush=True)
+    trials = _trials(args)
+    _tables(["--runs", str(results / "runs"), "--out", str(results), "--trials", str(trials)])
+    _figures(["--runs", str(results / "runs"), "--out", str(results)])
+    if failed:
+        raise GutlabError(f"experiments {', '.join(failed)} did not finish",
+                          suggestion="run `gutlab paper` again: finished jobs are skipped")
+
+
+def _trials(overrides: Sequence[str]) -> int:
+    for item in overrides:
+        if item.startswith("trials="):
+            return int(item.split("=", 1)[1])
+    return 10
+
+
+def _tables(args: list[str]) -> None:
+    """Aggregate the rows under --runs into the paper's tables in --out."""
+    from gutlab.tables import build_tables, load_rows, missing_report, write_tables
+
+    runs = Path(_pop_option(args, "--runs") or "results/runs")
+    out = Path(_pop_option(args, "--out") or "results")
+    trials = int(_pop_option(args, "--trials") or 10)
+    if args:
+        raise GutlabError(f"unexpected arguments {' '.join(args)}",
+                          suggestion="gutlab tables [--runs DIR] [--out DIR] [--trials N]")
+    loaded = load_rows(runs)
+    for problem in loaded.problems:
+        print(f"warning: {problem}", file=sys.stderr)
+    for line in missing_report(loaded.rows, trials):
+        print(f"missing: {line}", file=sys.stderr)
+    written = write_tables(build_tables(loaded.rows, trials=trials), out)
+    print(f"{len(loaded.rows)} rows -> " + ", ".join(str(p) for p in written))
+
+
+def _figures(args: list[str]) -> None:
+    """Draw the paper's figure panels from the rows under --runs into --out."""
+    from gutlab.figures import draw_figures
+    from gutlab.tables import load_rows
+
+    runs = Path(_pop_option(args, "--runs") or "results/runs")
+    out = Path(_pop_option(args, "--out") or "results")
+    if args:
+        raise GutlabError(f"unexpected arguments {' '.join(args)}",
+                          suggestion="gutlab figures [--runs DIR] [--out DIR]")
+    written = draw_figures(load_rows(runs).rows, out)
+    print("figures -> " + ", ".join(str(p) for p in written))
 
 
 def _validate(cfg: Any) -> None:
@@ -251,6 +356,8 @@ def run_hydra(command: str, args: Sequence[str], task: Callable[[Any], None],
     sys.argv = [f"gutlab {command}", *flags, *extra, *overrides]
     try:
         app()
+    except (ValueError, TypeError) as error:  # Hydra's own argument checks
+        _fail(GutlabError(str(error), suggestion="see gutlab --help and Hydra's --help"))
     except SystemExit as stop:
         if stop.code not in (0, None):
             raise SystemExit(EXIT_USAGE) from None
@@ -319,6 +426,12 @@ def main(argv: Sequence[str] | None = None) -> None:
             run_hydra("run", rest, _run)
         elif command == "render":
             run_hydra("render", rest, _render)
+        elif command == "paper":
+            _paper(rest)
+        elif command == "tables":
+            _tables(rest)
+        elif command == "figures":
+            _figures(rest)
         elif command == "validate":
             run_hydra("validate", rest, _validate, QUIET)
         else:

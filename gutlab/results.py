@@ -10,12 +10,17 @@ from pathlib import Path
 from typing import Any
 
 
+NOT_HASHED = ("hydra", "trials", "frames")
+"""Keys that do not change an episode: Hydra's settings, the sweep's size, rendering."""
+
+
 def config_hash(cfg: Any) -> str:
-    """A short fingerprint of the resolved job config (Hydra's own settings excluded)."""
+    """A short fingerprint of the resolved job config: equal hashes, equal episodes."""
     from omegaconf import OmegaConf
 
     plain = OmegaConf.to_container(cfg, resolve=True)
-    plain.pop("hydra", None)
+    for key in NOT_HASHED:
+        plain.pop(key, None)
     text = json.dumps(plain, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 

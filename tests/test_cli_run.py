@@ -1,0 +1,102 @@
+"""`gutlab run` as a user runs it: rows, determinism, sweeps that resume, launchers agree."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+SMALL = ["scenario=explore_25v25", "method=gut_fc", "scenario.explorers.count=4",
+         "scenario.aliens.count=4", "scenario.max_steps=60"]
+
+
+def gutlab(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+    result = subprocess.run([sys.executable, "-m", "gutlab", *args], capture_output=True,
+                            text=True, cwd=cwd, timeout=300)
+    return result
+
+
+def rows(folder: Path) -> dict[str, dict]:
+    found = {}
+    for path in sorted(folder.rglob("result*.json")):
+        row = json.loads(path.read_text())
+        row.pop("timing")
+        found[str(path.relative_to(folder))] = row
+    return found
+
+
+def test_run_writes_a_row_and_is_deterministic(tmp_path):
+    for name, seed in (("a", 0), ("b", 0), ("c", 1)):
+        result = gutlab("run", *SMALL, f"seed={seed}", f"hydra.run.dir={tmp_path / name}",
+                        cwd=tmp_path)
+        assert result.returncode == 0, result.stderr
+        assert "outcome=" in result.stdout
+    a, b, c = (rows(tmp_path / n)["result.json"] for n in "abc")
+    assert a == b
+    assert a != c and c["seed"] == 1
+    for key in ("outcome", "steps", "system_energy_cost", "system_hp_cost", "explorers_lost",
+                "aliens_killed", "config_hash", "gutlab_version", "scenario", "method"):
+        assert key in a
+    raw = json.loads((tmp_path / "a" / "result.json").read_text())
+    assert set(raw["timing"]) == {"wall_seconds"}
+
+
+def test_trials_run_consecutive_seeds(tmp_path):
+    result = gutlab("run", *SMALL, "seed=3", "trials=2", f"hydra.run.dir={tmp_path}",
+                    cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    found = rows(tmp_path)
+    assert sorted(found) == ["result_seed3.json", "result_seed4.json"]
+    assert [r["seed"] for r in found.values()] == [3, 4]
+
+
+def sweep(folder: Path, *extra: str) -> subprocess.CompletedProcess:
+    return gutlab("run", "-m", "experiment=interaction", "trials=2", *SMALL,
+                  f"hydra.sweep.dir={folder}", *extra, cwd=folder.parent)
+
+
+def test_sweep_resumes_without_recomputing_and_reruns_changed_configs(tmp_path):
+    folder = tmp_path / "sweep"
+    first = sweep(folder)
+    assert first.returncode == 0, first.stderr
+    before = rows(folder)
+    assert sorted(before) == ["explore_25v25/gut_fc/seed0/result.json",
+                              "explore_25v25/gut_fc/seed1/result.json"]
+    assert all(r["experiment"] == "interaction" for r in before.values())
+    (folder / "explore_25v25/gut_fc/seed1/result.json").unlink()  # as if killed mid-way
+    again = sweep(folder)
+    assert again.stdout.count("row exists, skipped") == 1
+    assert again.stdout.count("outcome=") == 1
+    assert rows(folder) == before
+    changed = sweep(folder, "scenario.max_steps=40")
+    assert changed.stdout.count("made with another config") == 2
+
+
+@pytest.mark.parametrize("launcher", ["joblib", "submitit_local"])
+def test_launchers_give_the_same_rows(tmp_path, launcher):
+    module = {"joblib": "hydra_plugins.hydra_joblib_launcher",
+              "submitit_local": "hydra_plugins.hydra_submitit_launcher"}[launcher]
+    if importlib.util.find_spec(module) is None:
+        pytest.skip(f"{module} is not installed")
+    basic = sweep(tmp_path / "basic")
+    other = sweep(tmp_path / launcher, f"hydra/launcher={launcher}")
+    assert basic.returncode == 0 and other.returncode == 0, other.stderr
+    assert rows(tmp_path / "basic") == rows(tmp_path / launcher)
+    assert len(rows(tmp_path / "basic")) == 2
+
+
+def test_bad_scenario_override_is_a_user_error(tmp_path):
+    result = gutlab("run", "scenario=explore_25v25", "scenario.explorers.cont=3",
+                    f"hydra.run.dir={tmp_path}", cwd=tmp_path)
+    assert result.returncode == 2
+    assert "cont" in result.stderr and "Traceback" not in result.stderr
+    assert not list(tmp_path.rglob("result*.json"))
+
+
+def test_unknown_experiment_is_a_user_error(tmp_path):
+    result = gutlab("run", "-m", "experiment=interactoin", cwd=tmp_path)
+    assert result.returncode == 2 and "interactoin" in result.stderr
