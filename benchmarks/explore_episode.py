@@ -1,11 +1,11 @@
 """Benchmark the Explore world: wall time of 25v25 episodes and growth from 50 to 500 agents.
 
-Run: ``python benchmarks/explore_episode.py [--episodes 5] [--steps 300] [--real]``.
-Prints wall time per episode, agent-steps per second, and the time-per-step ratios of
-200 and 500 agents against 50 (the design target: a 25v25 episode under 2 s on one core,
-at most 15x growth from 50 to 500 agents). ``--real`` drives the episodes with the decision
-layer's GUT (FC) and random aliens instead of the scripted deciders (needs the plugins
-registered); the scaling study always uses the scripted deciders so it measures the world.
+Run: ``python benchmarks/explore_episode.py [--episodes 5] [--steps 300]``.
+Prints wall time per 25v25 episode and agent-steps per second with GUT (FC) and with
+QMIX (PC) against the E1 random aliens, then with scripted deciders (always attacking: the
+longest fights), and the time-per-step ratios of 200 and 500 agents against 50 (design
+targets: a 25v25 episode under 2 s on one core, at most 15x growth from 50 to 500 agents).
+The scaling study uses the scripted deciders so that it measures the world.
 """
 
 from __future__ import annotations
@@ -20,29 +20,32 @@ from gutlab.explore.episode import run_episode, scripted_aliens, scripted_decide
 from gutlab.explore.scenario import load_scenario
 
 
-def _deciders(real: bool):
-    if not real:
+def _deciders(method: str):
+    if method == "scripted":
         return scripted_decider("attack", 2), scripted_aliens("attack")
     from gutlab.explore.episode import alien_policy_decider, method_decider
 
     sc = load_scenario("explore_25v25")
-    return method_decider("gut_fc"), alien_policy_decider("random", sc.raw)
+    return method_decider(method), alien_policy_decider("random", sc.raw)
 
 
-def episodes(n: int, real: bool) -> None:
+def episodes(n: int, method: str) -> None:
     """Whole 25v25 episodes (to their outcome), the figure users wait for."""
     sc = load_scenario("explore_25v25")
-    decider, aliens = _deciders(real)
+    decider, aliens = _deciders(method)
     agents = sc.explorers.count + sc.aliens.count
-    print(f"25v25 episodes ({'GUT (FC) + random aliens' if real else 'scripted deciders'})")
+    print(f"25v25 episodes, {method}" + (" + random aliens" if method != "scripted" else ""))
+    walls = []
     for seed in range(n):
         t0 = time.perf_counter()
         row = run_episode(sc, decider, aliens, rng=np.random.default_rng(seed))
         wall = time.perf_counter() - t0
+        walls.append(wall)
         print(
             f"  seed {seed}: {row['outcome']:7s} {row['steps']:5d} steps  {wall:6.3f} s  "
             f"{agents * row['steps'] / wall:9.0f} agent-steps/s  decisions {row['decisions']}"
         )
+    print(f"  median {np.median(walls):.3f} s, max {max(walls):.3f} s (target < 2 s)")
 
 
 def scaling(steps: int) -> None:
@@ -91,9 +94,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=5)
     parser.add_argument("--steps", type=int, default=300)
-    parser.add_argument("--real", action="store_true", help="use GUT (FC) and random aliens")
     args = parser.parse_args()
-    episodes(args.episodes, args.real)
+    for method in ("gut_fc", "qmix_pc", "scripted"):
+        episodes(args.episodes, method)
     scaling(args.steps)
 
 
