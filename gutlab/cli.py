@@ -259,10 +259,26 @@ def _paper(args: list[str]) -> None:
     print(f"sweeps done in {time.perf_counter() - start:.1f} s", flush=True)
     trials = _trials(args)
     _tables(["--runs", str(results / "runs"), "--out", str(results), "--trials", str(trials)])
-    _figures(["--runs", str(results / "runs"), "--out", str(results)])
+    _figures(["--runs", str(results / "runs"), "--out", str(results), "--trials", str(trials)])
     if failed:
         raise GutlabError(f"experiments {', '.join(failed)} did not finish",
                           suggestion="run `gutlab paper` again: finished jobs are skipped")
+
+
+def _paper_rows(runs: Path):
+    """The rows of the paper's sweeps: ``runs/<experiment>/`` for each experiment present."""
+    from gutlab.tables import RowSet, load_rows
+
+    rows: list = []
+    problems: list = []
+    for name in EXPERIMENTS:
+        if (runs / name).is_dir():
+            found = load_rows(runs / name)
+            rows += found.rows
+            problems += [f"{name}/{problem}" for problem in found.problems]
+    if not rows and not problems:
+        problems.append(f"{runs}: no rows of {', '.join(EXPERIMENTS)} yet")
+    return RowSet(rows, problems)
 
 
 def _trials(overrides: Sequence[str]) -> int:
@@ -274,7 +290,7 @@ def _trials(overrides: Sequence[str]) -> int:
 
 def _tables(args: list[str]) -> None:
     """Aggregate the rows under --runs into the paper's tables in --out."""
-    from gutlab.tables import build_tables, load_rows, missing_report, write_tables
+    from gutlab.tables import build_tables, missing_report, write_tables
 
     runs = Path(_pop_option(args, "--runs") or "results/runs")
     out = Path(_pop_option(args, "--out") or "results")
@@ -282,7 +298,7 @@ def _tables(args: list[str]) -> None:
     if args:
         raise GutlabError(f"unexpected arguments {' '.join(args)}",
                           suggestion="gutlab tables [--runs DIR] [--out DIR] [--trials N]")
-    loaded = load_rows(runs)
+    loaded = _paper_rows(runs)
     for problem in loaded.problems:
         print(f"warning: {problem}", file=sys.stderr)
     for line in missing_report(loaded.rows, trials):
@@ -294,14 +310,14 @@ def _tables(args: list[str]) -> None:
 def _figures(args: list[str]) -> None:
     """Draw the paper's figure panels from the rows under --runs into --out."""
     from gutlab.figures import draw_figures
-    from gutlab.tables import load_rows
 
     runs = Path(_pop_option(args, "--runs") or "results/runs")
     out = Path(_pop_option(args, "--out") or "results")
+    trials = int(_pop_option(args, "--trials") or 10)
     if args:
         raise GutlabError(f"unexpected arguments {' '.join(args)}",
-                          suggestion="gutlab figures [--runs DIR] [--out DIR]")
-    written = draw_figures(load_rows(runs).rows, out)
+                          suggestion="gutlab figures [--runs DIR] [--out DIR] [--trials N]")
+    written = draw_figures(_paper_rows(runs).rows, out, trials=trials)
     print("figures -> " + ", ".join(str(p) for p in written))
 
 

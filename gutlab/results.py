@@ -9,7 +9,6 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-
 NOT_HASHED = ("hydra", "trials", "frames")
 """Keys that do not change an episode: Hydra's settings, the sweep's size, rendering."""
 

@@ -57,7 +57,7 @@ def test_each_step_charges_events_per_step_events():
         for _ in range(10):
             ep.step()
         rows[k] = ep.world.explorers, ep.world.aliens
-    (e1, a1), (e5, a5) = rows[1], rows[5]
+    (e1, _), (e5, a5) = rows[1], rows[5]
     assert e5.attacks[0] == 5 * e1.attacks[0] == 50
     assert 100 - e5.hp[0] == pytest.approx(50 * 0.15)
     assert 100 - a5.hp[0] == pytest.approx(50 * 0.05)

@@ -1,0 +1,260 @@
+"""The paper's figure panels (brief §7–8) as PNG, from the same episode rows as the tables.
+
+Three figures, one PNG each, every panel a grouped bar chart of a mean with its 95 % interval:
+
+- ``interaction_costs.png`` (E1): per ratio and method, explorer average HP cost, explorers
+  lost per alien killed, HP cost per alien killed;
+- ``prediction_obstacles.png`` (E2, obstacle scenario): per information model, explorer
+  average energy cost, explorer average HP cost, explorers lost per winning round;
+- ``robotarium_costs.png``: per scenario and method, explorer average energy cost, explorer
+  average HP cost and time to finish.
+
+Every interval is the tables' seeded percentile bootstrap over trials (so whiskers of
+non-negative costs never dip below zero); "per winning round" is the tables' ratio (mean over
+trials / win rate). A value a row cannot define
+(no alien killed, no win) is skipped, never plotted as zero, and the panel says how many were
+skipped where. Rows are grouped exactly as :mod:`gutlab.tables` groups them (by
+``experiment``, deduplicated, seeds ``0 .. trials-1``), so figures and tables agree.
+
+Output is byte-identical across runs: the object-oriented Agg API (no pyplot state), fixed
+rcParams (``svg.hashsalt`` included), and PNG metadata without the software version.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from io import BytesIO
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from gutlab import tables as tb
+
+COLOURS = ("#4c72b0", "#dd8452", "#55a868", "#c44e52", "#8172b3")
+RC = {"svg.hashsalt": "gutlab", "font.family": "DejaVu Sans", "font.size": 9,
+      "axes.titlesize": 9, "axes.labelsize": 9, "legend.fontsize": 8, "figure.dpi": 100,
+      "savefig.dpi": 150, "path.simplify": True}
+
+
+@dataclass(frozen=True)
+class Bar:
+    """One bar: a mean, its interval (nan when undefined) and how many rows were skipped."""
+
+    value: float
+    lo: float
+    hi: float
+    n: int
+    skipped: int
+
+
+@dataclass(frozen=True)
+class Stats:
+    """How bars get their intervals: the tables' bootstrap settings plus a name per bar."""
+
+    resamples: int
+    seed: int
+
+    def mean(self, rows: Sequence[Mapping[str, Any]],
+             value: Callable[[Mapping[str, Any]], float | None], *name: object) -> Bar:
+        """Mean of the rows' defined values with a bootstrap interval; the rest are skipped."""
+        kept = [v for v in (value(r) for r in rows) if v is not None and not math.isnan(v)]
+        m, lo, hi = tb.bootstrap_mean(kept, resamples=self.resamples,
+                                      seed=tb.cell_seed(self.seed, "figure", *name))
+        return Bar(m, lo, hi, len(kept), len(rows) - len(kept))
+
+    def per_win(self, rows: Sequence[Mapping[str, Any]], keys: tuple[str, ...],
+                *name: object) -> Bar:
+        """The tables' per-won-round ratio; every row is skipped when there is no win."""
+        pairs = [(tb.metric(r, *keys), tb.is_win(r)) for r in rows]
+        kept = [(c, w) for c, w in pairs if c is not None]
+        costs, wins = [c for c, _ in kept], [w for _, w in kept]
+        value = tb.per_win(costs, wins)
+        if value is None:
+            return Bar(math.nan, math.nan, math.nan, 0, len(rows))
+        lo, hi = tb.bootstrap_per_win(costs, wins, resamples=self.resamples,
+                                      seed=tb.cell_seed(self.seed, "figure", *name))
+        return Bar(value, lo, hi, len(kept), len(rows) - len(kept))
+
+
+def _key(*keys: str) -> Callable[[Mapping[str, Any]], float | None]:
+    return lambda row: tb.metric(row, *keys)
+
+
+def _explorers(row: Mapping[str, Any]) -> int | None:
+    """Explorer count: the row's ``n_explorers``, else the ``<n>v<m>`` of its scenario name."""
+    n = tb.metric(row, "n_explorers")
+    if n:
+        return int(n)
+    found = re.search(r"(\d+)v(\d+)$", str(row.get("scenario", "")))
+    return int(found.group(1)) if found else None
+
+
+def _average(avg_key: str, total: tuple[str, ...]) -> Callable[[Mapping[str, Any]], float | None]:
+    """A per-explorer average: the row's own, else its system total over the explorers."""
+    def value(row: Mapping[str, Any]) -> float | None:
+        own = tb.metric(row, avg_key)
+        if own is not None:
+            return own
+        cost, n = tb.metric(row, *total), _explorers(row)
+        return cost / n if cost is not None and n else None
+    return value
+
+
+def _panel(ax: Any, title: str, groups: Sequence[str], series: Sequence[str],
+           bars: Sequence[Sequence[Bar]], why: str) -> None:
+    """Grouped bars (groups on x, one colour per series) with interval whiskers.
+
+    A bar that skipped rows is labelled with the n it rests on and the axis says why rows
+    were skipped; a bar with nothing to show reads "n/a" (an unbounded upper bound, from
+    resamples without a win, is drawn as an arrow-less open whisker to the top).
+    """
+    width = 0.8 / max(len(series), 1)
+    skipped = total = 0
+    top = max((b.hi if math.isfinite(b.hi) else b.value for row in bars for b in row
+               if not math.isnan(b.value)), default=1.0)
+    for k, name in enumerate(series):
+        colour = COLOURS[k % len(COLOURS)]
+        xs, heights, low, high = [], [], [], []
+        for g in range(len(groups)):
+            bar = bars[g][k]
+            x = g - 0.4 + width * (k + 0.5)
+            skipped += bar.skipped
+            total += bar.skipped + bar.n
+            if math.isnan(bar.value):
+                ax.text(x, 0, "n/a", ha="center", va="bottom", fontsize=7, rotation=90)
+                continue
+            if bar.skipped:
+                tip = max(bar.hi if math.isfinite(bar.hi) else top * 1.1, bar.value)
+                ax.annotate(f"n={bar.n}", (x, tip), xytext=(0, 2), textcoords="offset points",
+                            ha="center", va="bottom", fontsize=6, rotation=90)
+            xs.append(x)
+            heights.append(bar.value)
+            low.append(0.0 if math.isnan(bar.lo) else bar.value - bar.lo)
+            high.append(0.0 if math.isnan(bar.hi) else
+                        (top * 1.1 if math.isinf(bar.hi) else bar.hi) - bar.value)
+        ax.bar(xs, heights, width=width, color=colour, label=name or None,
+               yerr=[low, high] if xs else None, capsize=2, error_kw={"linewidth": 0.8})
+    ax.set_xticks(range(len(groups)), groups)
+    ax.set_xlim(-0.5, len(groups) - 0.5)
+    ax.set_title(title)
+    ax.set_ylim(0, top * 1.3 if top > 0 else 1.0)
+    if skipped:
+        ax.set_xlabel(f"{skipped} of {total} rows skipped: undefined ({why})", fontsize=7)
+    if total == 0:
+        ax.text(0.5, 0.5, "no rows", transform=ax.transAxes, ha="center", va="center")
+
+
+def _figure(panels: int) -> tuple[Figure, list[Any]]:
+    fig = Figure(figsize=(4.0 * panels, 3.6), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(1, panels, squeeze=False)[0]
+    return fig, list(axes)
+
+
+def _legend(fig: Figure, ax: Any, count: int) -> None:
+    handles, labels = ax.get_legend_handles_labels()
+    if handles:
+        fig.legend(handles, labels, loc="outside lower center", ncols=count, frameon=False)
+
+
+def _interaction(cells: Mapping[tb.Cell, Sequence[Mapping[str, Any]]], st: Stats) -> Figure:
+    groups = [label for _, label in tb.INTERACTION_RATIOS]
+    series = [label for _, label in tb.INTERACTION_METHODS]
+    specs = (
+        ("explorer average HP cost", _average("explorer_avg_hp_cost", tb.HP), "no explorers"),
+        ("explorers lost per alien killed", _key("explorers_lost_per_alien_killed"),
+         "no alien killed"),
+        ("HP cost per alien killed", _key("hp_cost_per_alien_killed"), "no alien killed"),
+    )
+    fig, axes = _figure(len(specs))
+    for ax, (title, value, why) in zip(axes, specs, strict=True):
+        bars = [[st.mean(cells[tb.Cell("interaction", s, m, "complete")], value, s, m, title)
+                 for m, _ in tb.INTERACTION_METHODS] for s, _ in tb.INTERACTION_RATIOS]
+        _panel(ax, title, groups, series, bars, why)
+    _legend(fig, axes[0], len(series))
+    fig.suptitle("E1 interaction (mean over trials, 95 % bootstrap CI)")
+    return fig
+
+
+def _prediction(cells: Mapping[tb.Cell, Sequence[Mapping[str, Any]]], st: Stats) -> Figure:
+    (scenario, ratio), = tb.PREDICTION_OBSTACLES
+    group = {info: cells[tb.Cell("prediction", scenario, tb.PREDICTION_METHOD, info)]
+             for info in tb.INFORMATION}
+    models = list(tb.INFORMATION)
+    panels = (
+        ("explorer average energy cost", "no explorers",
+         [[st.mean(group[i], _average("explorer_avg_energy_cost", tb.ENERGY), i, "energy")]
+          for i in models]),
+        ("explorer average HP cost", "no explorers",
+         [[st.mean(group[i], _average("explorer_avg_hp_cost", tb.HP), i, "hp")]
+          for i in models]),
+        ("explorers lost per winning round", "no win",
+         [[st.per_win(group[i], tb.LOST, i, "lost")] for i in models]),
+    )
+    fig, axes = _figure(len(panels))
+    for ax, (title, why, bars) in zip(axes, panels, strict=True):
+        _panel(ax, title, models, [""], bars, why)
+    fig.suptitle(f"E2 with obstacles ({ratio}, GUT (FC)) per information model "
+                 "(mean over trials, 95 % bootstrap CI)")
+    return fig
+
+
+def _robotarium(cells: Mapping[tb.Cell, Sequence[Mapping[str, Any]]], st: Stats) -> Figure:
+    groups = [label for _, label in tb.ROBOTARIUM_SCENARIOS]
+    series = [label for _, label in tb.ROBOTARIUM_METHODS]
+    specs = (
+        ("explorer average energy cost", _average("explorer_avg_energy_cost", tb.ENERGY),
+         "explorer count unknown"),
+        ("explorer average HP cost", _average("explorer_avg_hp_cost", tb.HP),
+         "explorer count unknown"),
+        ("time to finish (s)", _key("time", "seconds"), "no time"),
+    )
+    fig, axes = _figure(len(specs))
+    for ax, (title, value, why) in zip(axes, specs, strict=True):
+        bars = [[st.mean(cells[tb.Cell("robotarium", s, m, None)], value, s, m, title)
+                 for m, _ in tb.ROBOTARIUM_METHODS] for s, _ in tb.ROBOTARIUM_SCENARIOS]
+        _panel(ax, title, groups, series, bars, why)
+    _legend(fig, axes[0], len(series))
+    fig.suptitle("Robotarium (mean over trials, 95 % bootstrap CI)")
+    return fig
+
+
+def _save(fig: Figure, path: Path) -> None:
+    buffer = BytesIO()
+    fig.savefig(buffer, format="png", metadata={"Software": None})
+    tb.write_atomic(path, buffer.getvalue())
+
+
+def draw_figures(rows: Iterable[Mapping[str, Any]], out_dir: Path, *, trials: int | None = None,
+                 bootstrap: int = tb.BOOTSTRAP, seed: int = tb.BOOTSTRAP_SEED) -> list[Path]:
+    """Write the three figures into ``out_dir``; the paths written, in a fixed order.
+
+    ``trials`` bounds the seeds used as in :func:`gutlab.tables.build_tables`; None takes
+    every seed present (figures do not need to know the sweep size). A figure with no rows
+    is still written, saying "no rows", so the set of files never depends on the data.
+    """
+    rows = list(rows)
+    if trials is None:
+        seeds = [int(r["seed"]) for r in rows if tb.row_problem(r) is None]
+        trials = max(seeds, default=0) + 1
+    cells = tb.group_cells(rows, trials)
+    st = Stats(bootstrap, seed)
+    out_dir = Path(out_dir)
+    written = []
+    with matplotlib.rc_context(RC):
+        figures = (("interaction_costs.png", _interaction), ("prediction_obstacles.png",
+                    _prediction), ("robotarium_costs.png", _robotarium))
+        for name, make in figures:
+            path = out_dir / name
+            _save(make(cells, st), path)
+            written.append(path)
+    return written
+
+
+__all__ = ["draw_figures"]
