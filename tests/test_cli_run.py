@@ -100,3 +100,19 @@ def test_bad_scenario_override_is_a_user_error(tmp_path):
 def test_unknown_experiment_is_a_user_error(tmp_path):
     result = gutlab("run", "-m", "experiment=interactoin", cwd=tmp_path)
     assert result.returncode == 2 and "interactoin" in result.stderr
+
+
+def test_a_robotarium_scenario_brings_its_own_game(tmp_path):
+    for scenario, game in (("robotarium_1v1", "robotarium_single"),
+                           ("robotarium_4v3", "robotarium_multi")):
+        result = gutlab("validate", f"scenario={scenario}", "method=gut", cwd=tmp_path)
+        assert result.returncode == 0, result.stderr
+        assert f"ok: game {game!r}" in result.stdout
+
+
+def test_a_method_of_another_profile_is_refused(tmp_path):
+    result = gutlab("run", "scenario=robotarium_1v1", "method=gut_fc",
+                    f"hydra.run.dir={tmp_path}", cwd=tmp_path)
+    assert result.returncode == 2
+    assert "is for the 'explore' profile but scenario 'robotarium_1v1' is 'robotarium'" in (
+        result.stderr)

@@ -3,6 +3,10 @@
 # scripts gut_explore_game / greedy_explore_game (brief §8 [code]), [rps] the official
 # Robotarium simulator, [gutlab] our choice where all of them are silent.
 # Costs are percent of the robot's own full level, charged per event.
+defaults:  # this world's GUT game becomes the config's `game` (a command-line game= wins)
+  - override /game@_global_.game: robotarium_single
+  - _self_
+
 profile: robotarium
 name: robotarium_1v2
 description: One explorer crosses the arena to a treasure past two aliens
@@ -35,7 +39,7 @@ explorers:
   attacked_cost: 0.3          # [§8] 0.3 % HP per attack received ([code]: 0.05 HP per step)
 
 aliens:
-  posts: [[0.0, 0.3], [0.2, -0.3]]  # [gutlab] one each side of the straight route
+  posts: [[-0.2, 0.55], [0.35, -0.55]]  # [gutlab] one each side of the straight route
   speed: 0.09                 # [code] alien speed 1v2
   energy: 150                 # [§8] alien energy 150
   hp: 150                     # [§8] alien HP 150

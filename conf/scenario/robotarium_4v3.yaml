@@ -4,6 +4,10 @@
 # scripts gut_explore_game / greedy_explore_game (brief §8 [code]), [rps] the official
 # Robotarium simulator, [gutlab] our choice where all of them are silent.
 # Costs are percent of the robot's own full level, charged per event.
+defaults:  # this world's GUT game becomes the config's `game` (a command-line game= wins)
+  - override /game@_global_.game: robotarium_multi
+  - _self_
+
 profile: robotarium
 name: robotarium_4v3
 description: Four explorers in formation route around two regions past two alien groups

@@ -294,6 +294,7 @@ def si_barrier_certificate(
     safety_radius: float = SAFETY_RADIUS,
     magnitude_limit: float = BARRIER_MAGNITUDE_LIMIT,
     boundary: tuple[float, float, float, float] = BOUNDARY,
+    extra: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> np.ndarray:
     """Closest velocities to ``dxi`` (2, N) that keep the points apart and inside the arena.
 
@@ -302,6 +303,11 @@ def si_barrier_certificate(
     answer is not capped again, as in the official tool). If the QP has no solution, which
     only happens when points are already well inside each other's safety radius and wedged
     against a wall, every robot is stopped.
+
+    ``extra`` = (A, b) adds rows ``A u <= b`` on the same stacked input (u = [ux0, uy0, ...]),
+    e.g. the obstacle-region rows of :mod:`gutlab.robotarium.obstacles`: the scene's own
+    constraints join the same QP rather than filtering its answer afterwards, which could
+    undo the separation the certificate guarantees.
     """
     positions = _check_2n("positions", positions)
     dxi = _check_2n("dxi", dxi, positions.shape[1])
@@ -311,6 +317,9 @@ def si_barrier_certificate(
         return nominal
     u_nom = nominal.reshape(-1, order="F")
     a, b = _pair_rows(positions, barrier_gain, safety_radius)
+    if extra is not None and extra[0].shape[0]:
+        a = np.vstack((a, extra[0]))
+        b = np.concatenate((b, extra[1]))
     lower, upper = _wall_bounds(positions, barrier_gain, safety_radius, boundary)
     if np.all(a @ u_nom <= b) and np.all(u_nom <= upper) and np.all(u_nom >= lower):
         return nominal  # nothing binds: the nominal input is the optimum

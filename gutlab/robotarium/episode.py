@@ -1,52 +1,58 @@
-"""A minimal Robotarium episode: explorers vs aliens on the profile, through the certificate.
+"""The Robotarium profile's episode (brief §8): explorers vs aliens on the official step.
 
-This is the Robotarium experiment of brief §8 reduced to what the profile needs to judge a
-script: every robot (explorers and aliens) is driven by single-integrator targets, passed
-through the barrier certificate with the arena boundary, mapped to unicycle commands, limited
-to the wheel speeds and stepped by the official V2 kinematics, which counts the errors that
-would make the Robotarium refuse the script. The decision layer is deliberately small: the two
-baselines "random" and "greedy" over the four composite strategies
-{attack, defend} x {speed, direction}, implemented here; GUT itself lives elsewhere.
+Every robot, explorer or alien, is driven by a single-integrator target, passed through the
+barrier certificate (robot pairs, arena walls and the scenario's obstacle regions in one QP),
+mapped to unicycle commands, scaled to legal wheel speeds and stepped by the official V2
+kinematics, which counts the errors that would make the Robotarium refuse the script. So the
+row's ``verdict`` says whether this exact script would run on the real robots.
 
-Model (brief §8 and its [code] values; where the brief is silent the choice is marked *):
+Model (brief §8 and its [code] values; every number is in ``conf/scenario/robotarium_*.yaml``
+with its source; choices of ours are marked *):
 
-- scenarios 1v1, 1v2, 4v3 with the [code] leader/alien speeds and sensing distances; every
-  velocity is clipped to 0.15 m/s; dt 0.033 s; at most 5000 iterations;
-- explorer energy and HP 100, alien 150; a robot that moved during a step pays 0.1 % of its
-  initial energy; an *attack* is one step during which an attacker is within sensing
-  distance of its victim, and costs the victim 0.3 % of its initial HP;
-- as in the [code], fighting is proximity: every explorer-alien pair within sensing distance
-  is one attack each way per step, whatever the postures; a robot with HP <= 0 is lost and
-  stops (it stays in the arena as an obstacle: a real robot cannot vanish);
-- the posture picks the anchor: * attack = the lowest-HP perceived alien, defend = the
-  treasure; manoeuvre "speed" heads for the anchor 1.5x (1v1) or 1.05x (1v2, 4v3) faster
-  (then clipped at 0.15 m/s); "direction" heads for a random point redrawn every 20 steps
-  (* attack: within half the sensing distance of the anchor, defend: anywhere in the arena);
-- * 4v3: followers hold a formation on the leader (spacing 0.3): "speed" = triangle (the
-  complete graph of 4: three vertices and the centroid), "direction" = diamond (the leader
-  plus a triangle of three followers);
-- aliens patrol by oscillating around their post; * every 20 steps each alien draws follow
-  (chase the nearest explorer within twice the sensing distance) or retreat (move away from
-  an explorer within the sensing distance) with equal probability;
-- explorers decide when the set of perceived aliens changes; with none perceived they patrol
-  to the treasure;
-- the episode ends when an explorer's HP <= 0 (1v1, 1v2) or all explorers are lost (4v3):
-  "loss"; when an explorer is within 0.65 m of the treasure or all aliens are lost: "win";
-  after the iteration limit: "timeout".
+- the decision is a composite strategy (posture, manoeuvre) from the scenario's two-level
+  game; the method (``random``, ``greedy``, ``gut``) picks it when the set of sensed aliens
+  changes and * at least every ``replan_every`` steps while aliens are sensed; with no alien
+  sensed the explorers patrol to the treasure (a line formation for a team);
+- posture: attack heads the leader for the lowest-HP sensed alien, defend for the treasure,
+  * pushed away from the sensed aliens (``avoid_gain``);
+- one explorer, level 2: change_speed heads for the posture's target at ``speed_boost`` x
+  the speed ([code]), change_direction for a random point redrawn every ``waypoint_period``
+  steps ([code]), * drawn 0.4 m away in the half-plane toward the target;
+- a team, level 2: the followers hold slots around the leader ([code] spacing 0.3; * slot
+  tracking instead of the [code] Laplacian gain-10 controller): triangle = three vertices
+  and the centroid at the leader's speed, diamond = the leader ahead of a triangle of
+  followers, the leader at ``diamond_pace`` x its speed;
+- obstacle regions (4v3): barrier rows keep every robot out, explorers route around them on a
+  visibility graph (:mod:`gutlab.robotarium.obstacles`);
+- fighting is proximity, as in the [code]: every explorer-alien pair within the sensing
+  distance is one attack each way per step, costing the victim ``attacked_cost`` % of its full
+  HP; a robot with HP <= 0 is lost and stops (it stays as an obstacle: a real robot cannot
+  vanish); moving costs ``move_cost`` % of the full energy per step moved; as in the [code],
+  energy is a cost and a decision input, not a limit: an exhausted robot keeps moving (its
+  energy is counted as 0, so the cost of one explorer is at most its full level);
+- aliens patrol by oscillating at their post; every ``mode_period`` steps each draws follow
+  (chase the nearest explorer within ``follow_factor`` x sensing) or retreat (back away
+  from an explorer within sensing) with equal odds;
+- end: ``first_lost`` (1v1, 1v2) an explorer lost is a loss; ``all_lost`` (4v3) only the whole
+  team; an explorer within ``goal_radius`` of the treasure, or every alien lost, is a win;
+  the iteration limit is a timeout.
 
-Not modelled: the 4v3 obstacle regions, GUT's own two-level tree, real robot noise.
+Not modelled: real robot noise and delays; the [code] Laplacian formation controller.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import math
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from gutlab.errors import GutlabError, did_you_mean
+from gutlab.errors import ConfigError
 from gutlab.robotarium.control import (
+    BARRIER_GAIN,
     limit_norms,
     limit_wheel_speeds,
     si_barrier_certificate,
@@ -54,100 +60,27 @@ from gutlab.robotarium.control import (
     uni_to_si_states,
 )
 from gutlab.robotarium.kinematics import DT, _advance
-
-STRATEGIES: tuple[tuple[str, str], ...] = (
-    ("attack", "direction"),
-    ("attack", "speed"),
-    ("defend", "direction"),
-    ("defend", "speed"),
+from gutlab.robotarium.methods import MethodSpec, Strategy, composite_strategies, method_spec
+from gutlab.robotarium.obstacles import Router, barrier_rows, min_distance
+from gutlab.robotarium.scenario import (
+    Scenario,
+    formation_offsets,
+    scenario_config,
+    start_positions,
 )
-METHODS = ("random", "greedy")
+from gutlab.tree import GameTree
 
-_COMMON: dict[str, Any] = {
-    "max_steps": 5000,
-    "velocity_limit": 0.15,
-    "explorer_energy": 100.0,
-    "explorer_hp": 100.0,
-    "alien_energy": 150.0,
-    "alien_hp": 150.0,
-    "move_cost": 0.001,  # fraction of the initial energy per moving step
-    "attack_cost": 0.003,  # fraction of the initial HP per attack received
-    "goal_radius": 0.65,
-    "treasure": (1.3, 0.0),
-    "explorer_start": (-1.3, 0.0),
-    "waypoint_period": 20,
-    "alien_period": 20,
-    "formation_spacing": 0.3,
-    "patrol_amplitude": 0.2,
-    # random baseline: score_i = 100 - c1 s_i1 d - c2 s_i2 n_a u_hp, s ~ N(mean, sd)
-    "random_c": (1.0, 1.0),
-    "random_means": (1.0, 2.0),
-    "random_sd": 0.3,
-}
-
-SCENARIOS: dict[str, dict[str, Any]] = {
-    "1v1": {
-        "n_explorers": 1,
-        "explorer_speed": 0.2,
-        "alien_speed": 0.09,
-        "sensing": 0.3,
-        "speed_boost": 1.5,
-        "aliens": ((0.1, 0.05),),
-    },
-    "1v2": {
-        "n_explorers": 1,
-        "explorer_speed": 0.15,
-        "alien_speed": 0.09,
-        "sensing": 0.6,
-        "speed_boost": 1.05,
-        "aliens": ((0.0, 0.3), (0.2, -0.3)),
-    },
-    "4v3": {
-        "n_explorers": 4,
-        "explorer_speed": 0.1,
-        "alien_speed": 0.3,
-        "sensing": 0.7,
-        "speed_boost": 1.05,
-        "aliens": ((-0.3, 0.4), (-0.1, 0.55), (0.6, -0.4)),  # two encounter regions
-        "explorer_start": (-1.0, 0.0),  # the formation trails 0.45 m behind the leader
-    },
-}
-
-# level-1 coefficients rows (attack, defend) x alien (attack, defend), payoff x100 ([code]);
-# abilities from energy (brief §4 [code]): explorer attack/defence, alien attack/defence
-_LEVEL1 = {"attack": (1.3, 0.7), "defend": (0.6, 1.4)}
-_ABILITY = {"attack": (0.0111, 0.0107), "defend": (0.0222, 0.0143)}
-# the two 4-robot formations in the leader's frame (+x toward the leader's target)
-_TRIANGLE = np.array([[0.0, 0.0], [-1.0, 0.0], [-1.5, 0.866], [-1.5, -0.866]])
-_DIAMOND = np.array([[0.0, 0.0], [-0.866, 0.5], [-0.866, -0.5], [-1.732, 0.0]])
-
-
-def scenario_config(scenario: Mapping[str, Any]) -> dict[str, Any]:
-    """The full parameter set of a scenario: its named defaults plus the given overrides."""
-    if not isinstance(scenario, Mapping) or "name" not in scenario:
-        raise GutlabError(
-            "a Robotarium scenario is a mapping with a 'name' key",
-            suggestion="e.g. {'name': '1v2'}; names: " + ", ".join(SCENARIOS),
-        )
-    name = str(scenario["name"])
-    if name not in SCENARIOS:
-        raise GutlabError(
-            f"unknown Robotarium scenario {name!r}",
-            key="name",
-            suggestion=did_you_mean(name, SCENARIOS) or "names: " + ", ".join(SCENARIOS),
-        )
-    config = {**_COMMON, **SCENARIOS[name], "name": name}
-    for key, value in scenario.items():
-        if key not in config:
-            raise GutlabError(
-                f"unknown Robotarium scenario key {key!r}",
-                key=str(key),
-                suggestion=did_you_mean(str(key), config) or "see SCENARIOS and _COMMON",
-            )
-        config[key] = value
-    if int(config["n_explorers"]) + len(config["aliens"]) > 20:
-        raise GutlabError("the Robotarium has 20 robots; this scenario needs more")
-    return config
+POSTURES = ("attack", "defend")
+MANOEUVRES = ("change_speed", "change_direction")
+FORMATIONS = ("triangle", "diamond")
+OBSERVABLES = ("n", "m", "e_e", "e_a", "hp_e", "hp_a", "v", "v_fast", "v_diamond", "v_a", "s",
+               "u_e", "u_a", "d_goal")
+"""What the episode observes at a decision: the state variables a game may declare."""
+PROGRESS_EVERY = 100
+DIRECTION_REACH = 0.4  # * change_direction's random point: this far from the leader
+ROUTE_EVERY = 10  # steps between route refreshes of a robot whose straight path is blocked
+ROUTE_BOUNDS = (-1.45, 1.45, -0.85, 0.85)  # routing points stay inside the walls' margin
+AVOID_LOOKAHEAD = 0.3  # * defend: the leader steers to a point this far along its heading
 
 
 @dataclass
@@ -158,280 +91,433 @@ class _State:
     energy: np.ndarray
     hp: np.ndarray
     alive: np.ndarray
-    alien_mode: np.ndarray  # True = follow, False = retreat
-    strategy: tuple[str, str] | None = None
-    perceived: frozenset[int] = frozenset()
+    follow: np.ndarray  # per alien: True = follow, False = retreat
+    strategy: Strategy | None = None
+    sensed: frozenset[int] = frozenset()
+    last_decision: int = -(10**9)
     waypoint: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    leader_target: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    routes: dict[int, tuple[int, np.ndarray, np.ndarray]] = field(default_factory=dict)
 
 
-def _initial_poses(config: Mapping[str, Any], rng: np.random.Generator) -> np.ndarray:
-    n_e = int(config["n_explorers"])
-    leader = np.array(config["explorer_start"], dtype=float)
-    if n_e == 1:
-        explorers = leader[:, None]
-    else:
-        slots = _TRIANGLE[:n_e] * float(config["formation_spacing"])
-        explorers = (leader + slots).T
-    aliens = np.array(config["aliens"], dtype=float).T
-    positions = np.hstack((explorers, aliens))
-    headings = np.concatenate((np.zeros(n_e), np.full(aliens.shape[1], np.pi)))
-    headings += rng.normal(0.0, 0.05, headings.size)  # break exact symmetries
-    return np.vstack((positions, headings))
+@dataclass
+class _Record:
+    """Per-step snapshots for rendering."""
+
+    poses: list[np.ndarray] = field(default_factory=list)
+    alive: list[np.ndarray] = field(default_factory=list)
+    targets: list[np.ndarray] = field(default_factory=list)
+    strategies: list[Strategy | None] = field(default_factory=list)
 
 
-def _greedy_scores(config: Mapping[str, Any], state: _State, n_e: int) -> np.ndarray:
-    """W_i · HP_i for the four strategies: level-1 row sum times level-2 row sum."""
-    alive_e = np.flatnonzero(state.alive[:n_e])
-    aliens = sorted(state.perceived)
-    n, m = max(alive_e.size, 1), max(len(aliens), 1)
-    e_e = float(np.mean(state.energy[alive_e])) if alive_e.size else 0.0
-    e_a = float(np.mean(state.energy[aliens])) if aliens else float(config["alien_energy"])
-    win = {}
-    for posture, coefficients in _LEVEL1.items():
-        own, other = _ABILITY[posture]
-        ratio = (own * e_e) / max(other * e_a, 1e-12)
-        win[posture] = sum(100.0 * c * ratio ** (m / n) for c in coefficients)
-    # level 2: HP left after the expected exposure (steps in range) against follow / retreat
-    limit = float(config["velocity_limit"])
-    v_a = min(float(config["alien_speed"]), limit)
-    speeds = {
-        "speed": min(float(config["explorer_speed"]) * float(config["speed_boost"]), limit),
-        "direction": 2.0 / np.pi * min(float(config["explorer_speed"]), limit),
-    }
-    hp_e = float(np.mean(state.hp[alive_e])) if alive_e.size else 0.0
-    unit = float(config["attack_cost"]) * float(config["explorer_hp"])
-    health = {}
-    for manoeuvre, v in speeds.items():
-        total = 0.0
-        for relative in (max(v - v_a, 0.005), v + v_a):
-            exposure = float(config["sensing"]) / (relative * DT)
-            total += max(hp_e - m * unit * exposure, 0.0)
-        health[manoeuvre] = total
-    return np.array([win[p] * health[k] for p, k in STRATEGIES])
+def _load_default_game(name: str) -> GameTree:
+    """``conf/game/<name>.yaml``, for callers that give no tree (random and greedy only)."""
+    from omegaconf import OmegaConf
+
+    from gutlab.cli import config_dir
+    from gutlab.tree import load_game
+
+    path = config_dir() / "game" / f"{name}.yaml"
+    if not path.is_file():
+        raise ConfigError(f"no game file for {name!r}", key="game",
+                          suggestion=f"expected {path}")
+    mapping = OmegaConf.to_container(OmegaConf.load(path), resolve=True)
+    return load_game(mapping, source=str(path))
 
 
-def _random_scores(
-    config: Mapping[str, Any], state: _State, n_e: int, rng: np.random.Generator
-) -> np.ndarray:
-    """The brief's random baseline: 100 − c1·s_i1·d − c2·s_i2·n_a·u_hp, s ~ Gaussians."""
-    c1, c2 = config["random_c"]
-    mean1, mean2 = config["random_means"]
-    sd = float(config["random_sd"])
-    leader = _leader(state, n_e)
-    d = float(np.linalg.norm(state.poses[:2, leader] - np.asarray(config["treasure"])))
-    n_a = len(state.perceived)
-    u_hp = float(config["attack_cost"]) * float(config["explorer_hp"])
-    s1 = rng.normal(mean1, sd, len(STRATEGIES))
-    s2 = rng.normal(mean2, sd, len(STRATEGIES))
-    return 100.0 - c1 * s1 * d - c2 * s2 * n_a * u_hp
+def _check_game(game: GameTree, sc: Scenario) -> tuple[Strategy, ...]:
+    """The game's composite strategies, refused unless the episode can execute them all."""
+    strategies = composite_strategies(game)
+    unknown_state = sorted(set(game.state) - set(OBSERVABLES))
+    if unknown_state:
+        raise ConfigError(f"state variable {unknown_state[0]!r} is not observed by the "
+                          "Robotarium episode", file=game.source, key="state",
+                          suggestion=f"observed: {', '.join(OBSERVABLES)}")
+    second = FORMATIONS if sc.multi else MANOEUVRES
+    for index, (names, allowed) in enumerate(((game.levels[0].ally.strategies, POSTURES),
+                                              (game.levels[1].ally.strategies, second))):
+        bad = [s for s in names if s not in allowed]
+        if bad:
+            level = game.levels[index].name
+            raise ConfigError(f"the episode cannot execute strategy {bad[0]!r} with "
+                              f"{sc.n_explorers} explorer(s)", file=game.source,
+                              key=f"levels.{level}.ally",
+                              suggestion=f"level {index + 1} strategies: {', '.join(allowed)}"
+                              + ("" if index == 0 else f" (scenario game: {sc.game})"))
+    return strategies
 
 
-def _leader(state: _State, n_e: int) -> int:
-    alive = np.flatnonzero(state.alive[:n_e])
-    return int(alive[0]) if alive.size else 0
+class _Episode:
+    """One episode: the world, the decision loop and the bookkeeping of its row."""
 
+    def __init__(self, sc: Scenario, spec: MethodSpec, game: GameTree | None,
+                 rng: np.random.Generator, record: bool = False) -> None:
+        if game is None:
+            if spec.plugin.needs_game:
+                raise ConfigError("the gut method needs the scenario's game tree, got none",
+                                  key="game",
+                                  suggestion=f"load conf/game/{sc.game}.yaml and pass game=")
+            game = _load_default_game(sc.game)
+        self.sc, self.spec, self.game, self.rng = sc, spec, game, rng
+        self.strategies = _check_game(game, sc)
+        self.n_e, self.n_a = sc.n_explorers, sc.n_aliens
+        n = self.n_e + self.n_a
+        self.full_energy = np.concatenate((np.full(self.n_e, sc.explorers.energy),
+                                           np.full(self.n_a, sc.aliens.energy)))
+        self.full_hp = np.concatenate((np.full(self.n_e, sc.explorers.hp),
+                                       np.full(self.n_a, sc.aliens.hp)))
+        self.move_cost = np.concatenate((np.full(self.n_e, sc.explorers.move_cost),
+                                         np.full(self.n_a, sc.aliens.move_cost))) / 100.0
+        headings = np.concatenate((np.full(self.n_e, sc.heading), np.full(self.n_a, math.pi)))
+        headings = headings + rng.normal(0.0, 0.05, n)  # break exact symmetries
+        self.state = _State(
+            poses=np.vstack((start_positions(sc), headings)),
+            energy=self.full_energy.copy(),
+            hp=self.full_hp.copy(),
+            alive=np.ones(n, dtype=bool),
+            follow=rng.random(self.n_a) < 0.5,
+        )
+        self.state.leader_target = sc.treasure.copy()
+        self.router = Router(sc.obstacles, clearance=sc.obstacle_clearance,
+                             bounds=ROUTE_BOUNDS) if sc.obstacles else None
+        self.v = min(sc.explorers.speed, sc.velocity_limit)
+        self.v_alien = min(sc.aliens.speed, sc.velocity_limit)
+        self.errors = {"boundary": 0, "collision": 0, "actuator": 0}
+        self.decisions: dict[str, int] = {}
+        self.min_clearance = math.inf
+        self.outcome = "timeout"
+        self.steps = 0
+        self.record = _Record() if record else None
 
-def _decide(
-    config: Mapping[str, Any], method: str, state: _State, n_e: int, rng: np.random.Generator
-) -> tuple[str, str] | None:
-    if not state.perceived:
-        return None  # patrol to the treasure
-    if method == "greedy":
-        scores = _greedy_scores(config, state, n_e)
-    else:
-        scores = _random_scores(config, state, n_e, rng)
-    return STRATEGIES[int(np.argmax(scores))]
+    # -- perception and decision -------------------------------------------------------
+    def leader(self) -> int:
+        alive = np.flatnonzero(self.state.alive[: self.n_e])
+        return int(alive[0]) if alive.size else 0
 
+    def sense(self) -> frozenset[int]:
+        """Alive aliens within the sensing distance of an alive explorer (robot centres)."""
+        p = self.state.poses[:2]
+        gaps = p[:, : self.n_e, None] - p[:, None, self.n_e :]
+        seen = np.hypot(gaps[0], gaps[1]) <= self.sc.sensing
+        seen &= self.state.alive[: self.n_e, None] & self.state.alive[None, self.n_e :]
+        return frozenset(int(a) + self.n_e for a in np.flatnonzero(seen.any(axis=0)))
 
-def _explorer_targets(
-    config: Mapping[str, Any], state: _State, points: np.ndarray, n_e: int
-) -> tuple[np.ndarray, np.ndarray]:
-    """Target point and speed for each explorer (the leader steers, followers keep formation)."""
-    speed = float(config["explorer_speed"])
-    leader = _leader(state, n_e)
-    target = np.asarray(config["treasure"], dtype=float)
-    layout = _TRIANGLE
-    if state.strategy is not None:
-        posture, manoeuvre = state.strategy
-        if manoeuvre == "speed":
-            speed *= float(config["speed_boost"])
-            target = _anchor(state, points, target)
+    def observe(self) -> dict[str, float]:
+        """The decision's inputs (:data:`OBSERVABLES`)."""
+        st, sc = self.state, self.sc
+        team = np.flatnonzero(st.alive[: self.n_e])
+        aliens = sorted(st.sensed)
+        leader = self.leader()
+        return {
+            "n": float(team.size),
+            "m": float(len(aliens)),
+            "e_e": float(np.mean(np.maximum(st.energy[team], 0.0))),
+            "e_a": float(np.mean(np.maximum(st.energy[aliens], 0.0))),
+            "hp_e": float(np.mean(st.hp[team])),
+            "hp_a": float(np.mean(st.hp[aliens])),
+            "v": self.v,
+            "v_fast": min(sc.explorers.speed * sc.speed_boost, sc.velocity_limit),
+            "v_diamond": self.v * sc.diamond_pace,
+            "v_a": self.v_alien,
+            "s": sc.sensing,
+            "u_e": sc.explorers.unit_damage,
+            "u_a": sc.aliens.unit_damage,
+            "d_goal": float(np.hypot(*(st.poses[:2, leader] - sc.treasure))),
+        }
+
+    def decide(self, t: int) -> None:
+        st = self.state
+        sensed = self.sense()
+        changed = sensed != st.sensed
+        due = bool(sensed) and t - st.last_decision >= self.sc.replan_every
+        if not (changed or due):
+            return
+        st.sensed = sensed
+        old = st.strategy
+        if not sensed:
+            st.strategy = None
         else:
-            target = state.waypoint
-            layout = _DIAMOND
-    targets = np.tile(points[:, [leader]], (1, n_e))
-    speeds = np.zeros(n_e)
-    targets[:, leader] = target
-    speeds[leader] = speed
-    if n_e > 1:
-        heading = target - points[:, leader]
+            st.strategy = self.spec.plugin.choose(self.observe(), self.strategies,
+                                                  game=self.game, params=self.spec.params,
+                                                  rng=self.rng)
+            key = "+".join(st.strategy)
+            self.decisions[key] = self.decisions.get(key, 0) + 1
+            st.last_decision = t
+        if st.strategy != old:
+            self.new_waypoint()
+
+    # -- explorers' targets ----------------------------------------------------------------
+    def anchor(self) -> np.ndarray:
+        """Where the posture points the leader: the weakest sensed alien, or the treasure."""
+        st = self.state
+        if st.strategy is None or st.strategy[0] == "defend" or not st.sensed:
+            return self.sc.treasure
+        weakest = min(st.sensed, key=lambda a: (st.hp[a], a))
+        return st.poses[:2, weakest].copy()
+
+    def new_waypoint(self) -> None:
+        """change_direction's random point: in the half-plane toward the anchor."""
+        leader = self.state.poses[:2, self.leader()]
+        toward = self.anchor() - leader
+        angle = math.atan2(toward[1], toward[0]) + self.rng.uniform(-math.pi / 2, math.pi / 2)
+        point = leader + DIRECTION_REACH * np.array([math.cos(angle), math.sin(angle)])
+        self.state.waypoint = np.clip(point, [-1.35, -0.75], [1.35, 0.75])
+
+    def avoid(self, position: np.ndarray, target: np.ndarray) -> np.ndarray:
+        """Defend: bend the way to ``target`` away from the sensed aliens."""
+        st = self.state
+        heading = target - position
         norm = float(np.hypot(*heading))
-        heading = heading / norm if norm > 1e-9 else np.array([1.0, 0.0])
-        rotation = np.array([[heading[0], -heading[1]], [heading[1], heading[0]]])
-        slots = rotation @ (layout * float(config["formation_spacing"])).T
-        followers = [k for k in range(n_e) if k != leader]
-        for slot, k in enumerate(followers, start=1):
-            targets[:, k] = points[:, leader] + slots[:, slot]
-            speeds[k] = float(config["velocity_limit"])
-    return targets, speeds
+        if norm < 1e-9 or not st.sensed:
+            return target
+        push = np.zeros(2)
+        for a in st.sensed:
+            gap = position - st.poses[:2, a]
+            d = float(np.hypot(*gap))
+            push += max(0.0, 1.0 - d / self.sc.sensing) * gap / max(d, 1e-9)
+        direction = heading / norm + self.sc.avoid_gain * push
+        size = float(np.hypot(*direction))
+        if size < 1e-9:
+            return target
+        return position + min(AVOID_LOOKAHEAD, norm) * direction / size
 
+    def explorer_targets(self, points: np.ndarray, t: int) -> tuple[np.ndarray, np.ndarray]:
+        """Target point and speed of every explorer (2, n_e), (n_e,)."""
+        st, sc = self.state, self.sc
+        leader = self.leader()
+        speed = self.v
+        target = self.anchor()
+        shape = "line"
+        strategy = st.strategy
+        if strategy is not None:
+            manoeuvre = strategy[1]
+            if manoeuvre == "change_speed":
+                speed = min(sc.explorers.speed * sc.speed_boost, sc.velocity_limit)
+            elif manoeuvre == "change_direction":
+                if t % sc.waypoint_period == 0:
+                    self.new_waypoint()
+                target = st.waypoint
+            elif manoeuvre == "triangle":
+                shape = "triangle"
+            elif manoeuvre == "diamond":
+                shape = "diamond"
+                speed = self.v * sc.diamond_pace
+            if strategy[0] == "defend":
+                target = self.avoid(points[:, leader], target)
+        st.leader_target = np.asarray(target, dtype=float).copy()
+        targets = np.tile(points[:, [leader]], (1, self.n_e))
+        speeds = np.zeros(self.n_e)
+        targets[:, leader] = target
+        speeds[leader] = speed
+        followers = [k for k in range(self.n_e) if k != leader and st.alive[k]]
+        if followers:
+            theta = st.poses[2, leader]
+            rotation = np.array([[math.cos(theta), -math.sin(theta)],
+                                 [math.sin(theta), math.cos(theta)]])
+            slots = rotation @ formation_offsets(shape, self.n_e, sc.formation_spacing).T
+            for slot, k in enumerate(followers, start=1):
+                targets[:, k] = points[:, leader] + slots[:, slot]
+                speeds[k] = sc.velocity_limit
+        if self.router is not None:
+            for k in range(self.n_e):
+                if st.alive[k]:
+                    targets[:, k] = self.route(k, points[:, k], targets[:, k], t)
+        return targets, speeds
 
-def _anchor(state: _State, points: np.ndarray, treasure: np.ndarray) -> np.ndarray:
-    """Where the posture points the team: the weakest perceived alien, or the treasure."""
-    if state.strategy is None or state.strategy[0] == "defend" or not state.perceived:
-        return treasure
-    weakest = min(state.perceived, key=lambda a: (state.hp[a], a))
-    return points[:, weakest].copy()
+    def route(self, k: int, position: np.ndarray, goal: np.ndarray, t: int) -> np.ndarray:
+        """The next routing point toward ``goal`` (refreshed every ROUTE_EVERY steps)."""
+        assert self.router is not None
+        cached = self.state.routes.get(k)
+        if cached is not None:
+            when, for_goal, point = cached
+            fresh = t - when < ROUTE_EVERY and float(np.hypot(*(for_goal - goal))) < 0.1
+            if fresh and float(np.hypot(*(point - position))) > 0.05:
+                return point
+        point = self.router.waypoint(position, goal)
+        self.state.routes[k] = (t, goal.copy(), point)
+        return point
 
-
-def _new_waypoint(
-    config: Mapping[str, Any], state: _State, points: np.ndarray, rng: np.random.Generator
-) -> np.ndarray:
-    """The "direction" manoeuvre's random point: near the attacked alien, or anywhere."""
-    treasure = np.asarray(config["treasure"], dtype=float)
-    if state.strategy is not None and state.strategy[0] == "attack" and state.perceived:
-        anchor = _anchor(state, points, treasure)
-        radius = 0.5 * float(config["sensing"]) * np.sqrt(rng.random())
-        angle = rng.uniform(-np.pi, np.pi)
-        point = anchor + radius * np.array([np.cos(angle), np.sin(angle)])
-        return np.clip(point, [-1.3, -0.75], [1.3, 0.75])
-    return np.array([rng.uniform(-1.3, 1.3), rng.uniform(-0.75, 0.75)])
-
-
-def _alien_targets(
-    config: Mapping[str, Any], state: _State, points: np.ndarray, n_e: int, t: int
-) -> np.ndarray:
-    posts = np.array(config["aliens"], dtype=float).T
-    sensing = float(config["sensing"])
-    targets = posts.copy()
-    targets[1] += float(config["patrol_amplitude"]) * np.sin(2 * np.pi * t / 300.0)
-    alive_e = np.flatnonzero(state.alive[:n_e])
-    if alive_e.size == 0:
+    # -- aliens ------------------------------------------------------------------------------
+    def alien_targets(self, points: np.ndarray, t: int) -> np.ndarray:
+        st, sc = self.state, self.sc
+        targets = sc.posts.T.copy()
+        targets[1] += sc.patrol_amplitude * math.sin(2 * math.pi * t / sc.patrol_period)
+        team = np.flatnonzero(st.alive[: self.n_e])
+        if team.size == 0:
+            return targets
+        for a in range(self.n_a):
+            me = points[:, self.n_e + a]
+            gaps = points[:, team] - me[:, None]
+            dist = np.hypot(gaps[0], gaps[1])
+            nearest = int(np.argmin(dist))
+            if st.follow[a] and dist[nearest] <= sc.follow_factor * sc.sensing:
+                targets[:, a] = points[:, team[nearest]]
+            elif not st.follow[a] and dist[nearest] <= sc.sensing:
+                targets[:, a] = me - gaps[:, nearest] / max(float(dist[nearest]), 1e-9)
         return targets
-    for a in range(posts.shape[1]):
-        me = points[:, n_e + a]
-        gaps = points[:, alive_e] - me[:, None]
-        dist = np.hypot(gaps[0], gaps[1])
-        nearest = int(np.argmin(dist))
-        if state.alien_mode[a] and dist[nearest] <= 2 * sensing:
-            targets[:, a] = points[:, alive_e[nearest]]
-        elif not state.alien_mode[a] and dist[nearest] <= sensing:
-            targets[:, a] = me - gaps[:, nearest] / max(dist[nearest], 1e-9)
-    return targets
 
-
-def _fight(config: Mapping[str, Any], state: _State, points: np.ndarray, n_e: int) -> None:
-    """One step of attacks: every attacker within sensing distance of a victim hits it once."""
-    sensing = float(config["sensing"])
-    gaps = points[:, :n_e, None] - points[:, None, n_e:]
-    in_range = np.hypot(gaps[0], gaps[1]) <= sensing
-    in_range &= state.alive[:n_e, None] & state.alive[None, n_e:]
-    unit_e = float(config["attack_cost"]) * float(config["explorer_hp"])
-    unit_a = float(config["attack_cost"]) * float(config["alien_hp"])
-    state.hp[:n_e] -= unit_e * in_range.sum(axis=1)
-    state.hp[n_e:] -= unit_a * in_range.sum(axis=0)
-    state.alive &= state.hp > 0
-
-
-def run_episode(scenario: Mapping[str, Any], method: str, rng: np.random.Generator) -> dict:
-    """Run one episode and return its table row (outcome, costs, time and profile errors).
-
-    ``verdict`` is "accepted" when the profile counted no boundary, collision or actuator
-    error, i.e. the official simulator would let the script run on the real robots.
-    """
-    if method not in METHODS:
-        raise GutlabError(
-            f"unknown Robotarium method {method!r}",
-            suggestion=did_you_mean(method, METHODS) or "methods: " + ", ".join(METHODS),
-        )
-    config = scenario_config(scenario)
-    n_e = int(config["n_explorers"])
-    n_a = len(config["aliens"])
-    energy0 = np.concatenate(
-        (
-            np.full(n_e, float(config["explorer_energy"])),
-            np.full(n_a, float(config["alien_energy"])),
-        )
-    )
-    hp0 = np.concatenate(
-        (np.full(n_e, float(config["explorer_hp"])), np.full(n_a, float(config["alien_hp"])))
-    )
-    state = _State(
-        poses=_initial_poses(config, rng),
-        energy=energy0.copy(),
-        hp=hp0.copy(),
-        alive=np.ones(n_e + n_a, dtype=bool),
-        alien_mode=rng.random(n_a) < 0.5,
-    )
-    treasure = np.asarray(config["treasure"], dtype=float)
-    sensing = float(config["sensing"])
-    limit = float(config["velocity_limit"])
-    errors = {"boundary": 0, "collision": 0, "actuator": 0}
-    outcome = "timeout"
-    steps = 0
-    for t in range(int(config["max_steps"])):
-        points = uni_to_si_states(state.poses)
-        # perception: alive aliens within sensing distance of any alive explorer
-        gaps = points[:, :n_e, None] - points[:, None, n_e:]
-        seen = np.hypot(gaps[0], gaps[1]) <= sensing
-        seen &= state.alive[:n_e, None] & state.alive[None, n_e:]
-        perceived = frozenset(int(a) + n_e for a in np.flatnonzero(seen.any(axis=0)))
-        if t % int(config["alien_period"]) == 0 and t > 0:
-            state.alien_mode = rng.random(n_a) < 0.5
-        changed = perceived != state.perceived or t == 0
-        if changed:
-            state.perceived = perceived
-            state.strategy = _decide(config, method, state, n_e, rng)
-        if changed or t % int(config["waypoint_period"]) == 0:
-            state.waypoint = _new_waypoint(config, state, points, rng)
-
-        targets = np.empty((2, n_e + n_a))
-        speeds = np.empty(n_e + n_a)
-        targets[:, :n_e], speeds[:n_e] = _explorer_targets(config, state, points, n_e)
-        targets[:, n_e:] = _alien_targets(config, state, points, n_e, t)
-        speeds[n_e:] = float(config["alien_speed"])
+    # -- one step --------------------------------------------------------------------------
+    def step(self, t: int) -> bool:
+        """Advance one iteration; True when the episode has ended."""
+        st, sc = self.state, self.sc
+        n_e = self.n_e
+        if t % sc.mode_period == 0 and t > 0:
+            st.follow = self.rng.random(self.n_a) < 0.5
+        self.decide(t)
+        points = uni_to_si_states(st.poses)
+        targets = np.empty((2, n_e + self.n_a))
+        speeds = np.empty(n_e + self.n_a)
+        targets[:, :n_e], speeds[:n_e] = self.explorer_targets(points, t)
+        targets[:, n_e:] = self.alien_targets(points, t)
+        speeds[n_e:] = self.v_alien
         gap = targets - points
         norm = np.hypot(gap[0], gap[1])
-        scale = np.minimum(np.minimum(speeds, limit), norm) / np.maximum(norm, 1e-12)
+        scale = np.minimum(np.minimum(speeds, sc.velocity_limit), norm) / np.maximum(norm, 1e-12)
         dxi = gap * scale
-        dxi[:, ~state.alive] = 0.0
-        dxi = limit_norms(si_barrier_certificate(dxi, points), limit)
         # lost robots get a zero nominal input but still obey the certificate (they may be
         # nudged aside): zeroing them after the QP could undo the separation it guarantees
-        dxu = limit_wheel_speeds(si_to_uni(dxi, state.poses))
-        new_poses, step_errors = _advance(state.poses, dxu)
-        errors["boundary"] += step_errors.boundary
-        errors["collision"] += step_errors.collision
-        errors["actuator"] += step_errors.actuator
-        moved = (np.hypot(*(new_poses[:2] - state.poses[:2])) > 1e-6) & state.alive
-        state.energy -= float(config["move_cost"]) * energy0 * moved
-        state.poses = new_poses
-        _fight(config, state, uni_to_si_states(state.poses), n_e)
-        steps = t + 1
+        dxi[:, ~st.alive] = 0.0
+        extra = None
+        if sc.obstacles:
+            extra = barrier_rows(sc.obstacles, points, clearance=sc.obstacle_clearance,
+                                 gain=BARRIER_GAIN)
+        dxi = limit_norms(si_barrier_certificate(dxi, points, extra=extra), sc.velocity_limit)
+        dxu = limit_wheel_speeds(si_to_uni(dxi, st.poses))
+        new_poses, errors = _advance(st.poses, dxu)
+        self.errors["boundary"] += errors.boundary
+        self.errors["collision"] += errors.collision
+        self.errors["actuator"] += errors.actuator
+        moved = (np.hypot(*(new_poses[:2] - st.poses[:2])) > 1e-6) & st.alive
+        st.energy -= self.move_cost * self.full_energy * moved
+        st.poses = new_poses
+        if sc.obstacles:
+            clear = min_distance(sc.obstacles, st.poses[:2, :n_e])
+            self.min_clearance = min(self.min_clearance, float(clear.min()))
+        self.fight()
+        self.steps = t + 1
+        if self.record is not None:
+            self.record.poses.append(st.poses.copy())
+            self.record.alive.append(st.alive.copy())
+            self.record.targets.append(st.leader_target.copy())
+            self.record.strategies.append(st.strategy)
+        return self.finished()
 
-        explorers_alive = state.alive[:n_e]
-        lost = n_e - int(explorers_alive.sum())
-        if (n_e == 1 and lost) or lost == n_e:
-            outcome = "loss"
-            break
-        near = np.hypot(*(state.poses[:2, :n_e] - treasure[:, None])) <= config["goal_radius"]
-        if (near & explorers_alive).any() or not state.alive[n_e:].any():
-            outcome = "win"
-            break
+    def fight(self) -> None:
+        """One step of attacks: every pair within the sensing distance hits each other once."""
+        st, sc, n_e = self.state, self.sc, self.n_e
+        p = st.poses[:2]
+        gaps = p[:, :n_e, None] - p[:, None, n_e:]
+        hit = np.hypot(gaps[0], gaps[1]) <= sc.sensing
+        hit &= st.alive[:n_e, None] & st.alive[None, n_e:]
+        st.hp[:n_e] -= sc.explorers.unit_damage * hit.sum(axis=1)
+        st.hp[n_e:] -= sc.aliens.unit_damage * hit.sum(axis=0)
+        st.alive &= st.hp > 0
 
-    lost_explorers = n_e - int(state.alive[:n_e].sum())
-    return {
-        "scenario": config["name"],
-        "method": method,
-        "outcome": outcome,
-        "steps": steps,
-        "time": steps * DT,
-        "lost_explorers": lost_explorers,
-        "energy_cost": float(energy0[:n_e].sum() - np.maximum(state.energy[:n_e], 0.0).sum()),
-        "hp_cost": float(hp0[:n_e].sum() - np.maximum(state.hp[:n_e], 0.0).sum()),
-        "errors": errors,
-        "verdict": "accepted" if not any(errors.values()) else "rejected",
-    }
+    def finished(self) -> bool:
+        st, sc, n_e = self.state, self.sc, self.n_e
+        team = st.alive[:n_e]
+        lost = n_e - int(team.sum())
+        if lost == n_e or (sc.end == "first_lost" and lost):
+            self.outcome = "loss"
+            return True
+        near = np.hypot(*(st.poses[:2, :n_e] - sc.treasure[:, None])) <= sc.goal_radius
+        if (near & team).any() or not st.alive[n_e:].any():
+            self.outcome = "win"
+            return True
+        return False
+
+    def run(self, progress: Callable[[int, int], None] | None) -> dict[str, Any]:
+        total = self.sc.max_steps
+        for t in range(total):
+            done = self.step(t)
+            if progress is not None and (self.steps % PROGRESS_EVERY == 0 or done):
+                progress(self.steps, total)
+            if done:
+                break
+        return self.row()
+
+    def row(self) -> dict[str, Any]:
+        st, sc, n_e = self.state, self.sc, self.n_e
+        errors = dict(self.errors)
+        if any(errors.values()):
+            verdict = (f"refused: {errors['boundary']} boundary, {errors['collision']} "
+                       f"collision, {errors['actuator']} actuator errors")
+        else:
+            verdict = "would run on the Robotarium"
+        return {
+            "outcome": self.outcome,
+            "steps": self.steps,
+            "time": round(self.steps * DT, 6),
+            "explorers_lost": n_e - int(st.alive[:n_e].sum()),
+            "energy_cost": float(sc.explorers.energy * n_e
+                                 - np.maximum(st.energy[:n_e], 0.0).sum()),
+            "hp_cost": float(sc.explorers.hp * n_e - np.maximum(st.hp[:n_e], 0.0).sum()),
+            "aliens_killed": self.n_a - int(st.alive[n_e:].sum()),
+            "errors": errors,
+            "verdict": verdict,
+            "decisions": dict(sorted(self.decisions.items())),
+            "min_obstacle_distance": (None if not sc.obstacles
+                                      else round(self.min_clearance, 6)),
+        }
 
 
-__all__ = ["METHODS", "SCENARIOS", "STRATEGIES", "run_episode", "scenario_config"]
+def _prepare(scenario: Mapping[str, Any], method: Mapping[str, Any], game: GameTree | None,
+             rng: np.random.Generator, record: bool) -> _Episode:
+    if not isinstance(rng, np.random.Generator):
+        raise ConfigError("rng must be a numpy.random.Generator (seeds are explicit)",
+                          key="rng", suggestion="numpy.random.default_rng(seed)")
+    sc = scenario_config(scenario, source=_source(scenario, "scenario"))
+    spec = method_spec(method, source=_source(method, "method"))
+    return _Episode(sc, spec, game, rng, record=record)
+
+
+def _source(mapping: Mapping[str, Any], group: str) -> str:
+    name = mapping.get("name") if isinstance(mapping, Mapping) else None
+    return f"{group}/{name}.yaml" if name else group
+
+
+def run(
+    scenario: Mapping[str, Any],
+    method: Mapping[str, Any],
+    *,
+    game: GameTree | None,
+    rng: np.random.Generator,
+    progress: Callable[[int, int], None] | None = None,
+) -> dict[str, Any]:
+    """Run one Robotarium episode and return its result row.
+
+    ``scenario`` and ``method`` are the composed mappings of ``conf/scenario/robotarium_*``
+    and ``conf/method/{random,greedy,gut}``; ``game`` the loaded tree of the scenario's
+    ``game`` (required for ``gut``; random and greedy load ``conf/game/<game>.yaml`` when it
+    is None); ``rng`` the job's only source of randomness; ``progress(step, max_steps)`` is
+    called every 100 steps and at the end. The row holds no wall-clock value, so the same
+    inputs and seed give an identical row.
+    """
+    return _prepare(scenario, method, game, rng, record=False).run(progress)
+
+
+def render(
+    scenario: Mapping[str, Any],
+    method: Mapping[str, Any],
+    *,
+    game: GameTree | None,
+    rng: np.random.Generator,
+    png: str,
+    gif: str | None,
+    frames: int = 6,
+) -> None:
+    """Run the episode and draw it to scale: a PNG grid of ``frames`` evenly spaced frames
+    and, if ``gif`` is given, an animated GIF of the whole episode."""
+    from gutlab.robotarium.render import draw_episode
+
+    if frames < 1:
+        raise ConfigError(f"frames must be at least 1, got {frames}", key="frames")
+    episode = _prepare(scenario, method, game, rng, record=True)
+    row = episode.run(None)
+    for path in (png, gif):
+        if path:
+            Path(path).parent.mkdir(parents=True, exist_ok=True)
+    draw_episode(episode.sc, episode.record, row, png=png, gif=gif, frames=frames)
+
+
+__all__ = ["OBSERVABLES", "render", "run"]
