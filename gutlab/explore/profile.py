@@ -27,11 +27,14 @@ def run(
     rng: np.random.Generator,
     progress: Callable[[int, int], None] | None = None,
     source: str | None = None,
+    on_step: Callable[[ExploreWorld], None] | None = None,
 ) -> dict[str, Any]:
     """One Explore episode from composed config mappings; returns its metrics row.
 
     ``game`` is the loaded GUT tree for tree-solving methods; ``progress(step, max_steps)``
-    is called after every step; ``source`` names the scenario file in config errors.
+    is called after every step; ``source`` names the scenario file in config errors;
+    ``on_step(world)`` sees the world after every step, so a renderer records exactly the
+    episode ``gutlab run`` would play instead of rebuilding the deciders itself.
     """
     sc = scenario_from_mapping(scenario, file=source)
     name = str(method["name"])
@@ -39,17 +42,38 @@ def run(
     decider = method_decider(name, settings, tree=game, predictor=sc.information)
     aliens = alien_policy_decider(sc.alien_policy, sc.raw)
 
-    def on_step(world: ExploreWorld) -> None:
+    def after_step(world: ExploreWorld) -> None:
         if progress is not None:
             progress(world.step_count, sc.max_steps)
+        if on_step is not None:
+            on_step(world)
 
     return run_episode(
         sc,
         decider,
         aliens,
         rng=rng,
-        on_step=on_step,
+        on_step=after_step,
         method=name,
         alien_policy=sc.alien_policy,
         information=sc.information,
     )
+
+
+def render(
+    scenario: Mapping[str, Any],
+    method: Mapping[str, Any],
+    *,
+    game: Any = None,
+    rng: np.random.Generator,
+    png: str,
+    gif: str | None = None,
+    frames: int = 6,
+) -> None:
+    """Draw one episode (``gutlab render`` looks for ``render`` beside the profile's ``run``).
+
+    A thin wrapper so matplotlib is imported only when rendering, never by ``gutlab run``.
+    """
+    from gutlab.explore.render import render as draw
+
+    draw(scenario, method, game=game, rng=rng, png=png, gif=gif, frames=frames)

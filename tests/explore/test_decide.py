@@ -30,7 +30,10 @@ from gutlab.tree import load_game
 
 ROOT = Path(__file__).resolve().parents[2]
 GAME = ROOT / "conf" / "game" / "explore.yaml"
-METHODS = sorted((ROOT / "conf" / "method").glob("*.yaml"))
+METHODS = sorted(  # the Explore profile's method files (Robotarium's say profile: robotarium)
+    path for path in (ROOT / "conf" / "method").glob("*.yaml")
+    if yaml.safe_load(path.read_text()).get("profile", "explore") == "explore"
+)
 
 BUILTINS = {
     "method": {
