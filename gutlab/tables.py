@@ -232,7 +232,7 @@ def _group(rows: Iterable[Mapping[str, Any]], trials: int) -> _Grouped:
                          f"{_ranges(missing)}")
         for seed in sorted(kept):
             verdict = kept[seed].get("verdict")
-            if verdict not in (None, "accepted"):
+            if verdict is not None and str(verdict).startswith("refused"):
                 lines.append(f"{cell.label()}: seed {seed} verdict {verdict!r} "
                              f"(the simulator checks failed; counted anyway)")
         cells[cell] = [kept[s] for s in sorted(kept)]

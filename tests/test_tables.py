@@ -284,3 +284,14 @@ def test_csv_numbers_are_fixed_format():
     head, first, *_ = table.to_csv().splitlines()
     assert head.split(",")[-3:] == ["wr", "wr_lo", "wr_hi"]
     assert all(re.fullmatch(r"\d+\.\d{6}", v) for v in first.split(",")[-3:])
+
+
+def test_refused_robotarium_rows_are_reported_and_accepted_ones_are_not():
+    from gutlab.tables import missing_report
+
+    base = {"experiment": "robotarium", "scenario": "robotarium_1v1", "method": "gut",
+            "outcome": "win", "explorers_lost": 0}
+    rows = [{**base, "seed": 0, "verdict": "would run on the Robotarium"},
+            {**base, "seed": 1, "verdict": "refused: 2 boundary, 0 collision, 0 actuator"}]
+    lines = [line for line in missing_report(rows, 2) if "robotarium_1v1 gut" in line]
+    assert len(lines) == 1 and "seed 1" in lines[0] and "refused" in lines[0]
