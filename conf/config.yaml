@@ -10,7 +10,8 @@ defaults:
 
 seed: 0          # every job makes one numpy Generator from this (episode i of a run: seed + i)
 trials: 1        # episodes per `gutlab run` job, seeds seed .. seed + trials - 1
-rule: map        # how the team strategy is picked from the tree: map | sample | first_nonzero
+rule: map        # `gutlab solve`: how the team strategy is picked (map | sample | first_nonzero);
+                 # episodes use their method's rule (method.rule=sample)
 solver: gambit   # equilibrium solver for mixed sub-games (saddle points are found first)
 frames: 6        # `gutlab render`: frames in the PNG grid
 experiment_name: null  # set by the experiment presets; recorded in every row

@@ -247,15 +247,16 @@ def _paper(args: list[str]) -> None:
                               or f"one of {', '.join(EXPERIMENTS)}")
     launcher = (["hydra/launcher=joblib", f"hydra.launcher.n_jobs={jobs}"] if jobs > 1
                 else [])
-    failed = []
     start = time.perf_counter()
+    codes = {}
     for index, name in enumerate(chosen, start=1):
         print(f"[{index}/{len(chosen)}] experiment {name} on {jobs} worker(s)", flush=True)
         command = [sys.executable, "-m", "gutlab", "run", "-m", f"experiment={name}",
                    f"hydra.sweep.dir={results}/runs/{name}", *launcher, *args]
-        if subprocess.run(command).returncode != 0:
-            failed.append(name)
-            print(f"experiment {name} failed; its finished rows are kept", file=sys.stderr)
+        codes[name] = subprocess.run(command).returncode
+    failed = [name for name, code in codes.items() if code != 0]
+    for name in failed:
+        print(f"experiment {name} failed; its finished rows are kept", file=sys.stderr)
     print(f"sweeps done in {time.perf_counter() - start:.1f} s", flush=True)
     trials = _trials(args)
     _tables(["--runs", str(results / "runs"), "--out", str(results), "--trials", str(trials)])

@@ -3,6 +3,9 @@
 # (aliens Greedy/QMIX there), x 3 information models x `trials` seeds; explorers use GUT (FC).
 #   gutlab run -m experiment=prediction [trials=3]
 # `gutlab tables` turns the rows into results/system_utility.*
+defaults:
+  - override /hydra/sweeper: gutlab   # checks one job per configuration, not one per seed
+
 experiment_name: prediction
 trials: 10
 
@@ -12,7 +15,7 @@ hydra:
     subdir: ${hydra:runtime.choices.scenario}/${scenario.information}/seed${seed}
   sweeper:
     params:
+      seed: range(0,${trials})   # outermost: long and short episodes interleave, so workers stay busy
       scenario: explore_20v30,explore_20v25,explore_25v25,explore_25v20,explore_30v20,explore_obstacles
       scenario.information: complete,linear,polynomial
       method: gut_fc
-      seed: range(0,${trials})

@@ -1,0 +1,1 @@
+"""gutlab's Hydra sweeper plugin (found by Hydra through the ``hydra_plugins`` namespace)."""
