@@ -19,6 +19,7 @@ def test_ruff_clean():
         if found is None:
             pytest.skip("ruff is not installed (pip install -e '.[test]' installs it)")
         ruff = Path(found)
-    result = subprocess.run([str(ruff), "check", "gutlab", "hydra_plugins", "tests", "benchmarks"], cwd=ROOT,
-                            capture_output=True, text=True)
+    folders = ["gutlab", "hydra_plugins", "tests", "benchmarks"]
+    result = subprocess.run([str(ruff), "check", *folders], cwd=ROOT, capture_output=True,
+                            text=True)
     assert result.returncode == 0, result.stdout + result.stderr
