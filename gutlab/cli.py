@@ -17,6 +17,7 @@ from typing import Any
 
 from gutlab import __version__
 from gutlab.errors import GutlabError
+from gutlab.paths import config_dir
 
 USAGE = """usage: gutlab <command> [options] [overrides]
 
@@ -39,16 +40,6 @@ Hydra's flags work too: --cfg job, --config-dir DIR, --help.
 
 EXIT_USAGE = 2
 COMMANDS = ("paper", "run", "tables", "figures", "render", "solve", "validate", "list")
-
-
-def config_dir() -> Path:
-    """The built-in config root (``conf/`` beside the package in a source checkout)."""
-    here = Path(__file__).resolve().parent
-    for candidate in (here.parent / "conf", here / "conf"):
-        if (candidate / "config.yaml").is_file():
-            return candidate
-    raise GutlabError(f"cannot find gutlab's conf/ directory next to {here}",
-                      suggestion="install gutlab from a source checkout: pip install -e .")
 
 
 def _fail(error: BaseException) -> None:

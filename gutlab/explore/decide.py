@@ -327,7 +327,7 @@ def load_named_game(game: str, *, aliens: bool = False, solver: str = "gambit") 
     """
     from omegaconf import OmegaConf
 
-    from gutlab.cli import config_dir
+    from gutlab.paths import config_dir
     from gutlab.tree import load_game
 
     if game.endswith((".yaml", ".yml")) or "/" in game:

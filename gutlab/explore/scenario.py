@@ -22,8 +22,9 @@ from typing import Any
 import numpy as np
 
 from gutlab.errors import ConfigError, did_you_mean
+from gutlab.paths import config_dir
 
-SCENARIO_DIR = Path(__file__).resolve().parents[2] / "conf" / "scenario"
+SCENARIO_DIR = config_dir() / "scenario"
 """Where named scenarios live (``conf/scenario`` of the source tree)."""
 
 DEFEND_LAYOUTS = ("polygon", "rows")

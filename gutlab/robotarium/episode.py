@@ -114,7 +114,7 @@ def _load_default_game(name: str) -> GameTree:
     """``conf/game/<name>.yaml``, for callers that give no tree (random and greedy only)."""
     from omegaconf import OmegaConf
 
-    from gutlab.cli import config_dir
+    from gutlab.paths import config_dir
     from gutlab.tree import load_game
 
     path = config_dir() / "game" / f"{name}.yaml"

@@ -18,10 +18,11 @@ from typing import Any
 import numpy as np
 
 from gutlab.errors import ConfigError, did_you_mean
+from gutlab.paths import config_dir
 from gutlab.robotarium.kinematics import ARENA_X, ARENA_Y, MAX_LINEAR_VELOCITY, MAX_ROBOTS
 from gutlab.robotarium.obstacles import Region, circle, is_convex_polygon, min_distance, polygon
 
-SCENARIO_DIR = Path(__file__).resolve().parents[2] / "conf" / "scenario"
+SCENARIO_DIR = config_dir() / "scenario"
 """Where the named scenarios live in a source checkout."""
 
 TOP_KEYS = (
