@@ -24,18 +24,23 @@ def config_hash(cfg: Any) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
-def write_row(path: Path, row: dict[str, Any]) -> None:
-    """Write ``row`` as JSON to ``path`` atomically: a temporary file, then a rename."""
+def write_atomic(path: Path, data: bytes) -> None:
+    """Write ``data`` through a temporary file and a rename, so no reader sees half a file."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    text = json.dumps(row, indent=2, sort_keys=True, default=_plain) + "\n"
     handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
     try:
-        with os.fdopen(handle, "w") as stream:
-            stream.write(text)
+        with os.fdopen(handle, "wb") as stream:
+            stream.write(data)
         os.replace(temporary, path)
     except BaseException:
         Path(temporary).unlink(missing_ok=True)
         raise
+
+
+def write_row(path: Path, row: dict[str, Any]) -> None:
+    """Write ``row`` as JSON to ``path`` atomically (a crash leaves no half-written row)."""
+    text = json.dumps(row, indent=2, sort_keys=True, default=_plain) + "\n"
+    write_atomic(path, text.encode("utf-8"))
 
 
 def _plain(value: Any) -> Any:

@@ -37,8 +37,6 @@ import csv
 import io
 import json
 import math
-import os
-import tempfile
 import zlib
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -46,6 +44,8 @@ from pathlib import Path
 from typing import Any, NamedTuple
 
 import numpy as np
+
+from gutlab.results import write_atomic
 
 Z95 = 1.959963984540054  # standard normal quantile at 0.975
 BOOTSTRAP = 2000
@@ -661,19 +661,6 @@ def build_tables(rows: Iterable[Mapping[str, Any]], *, trials: int,
     tables = [_interaction(cells, trials), _prediction(cells, trials, bootstrap, seed),
               _robotarium(cells, trials, bootstrap, seed)]
     return {t.name: t for t in tables}
-
-
-def write_atomic(path: Path, data: bytes) -> None:
-    """Write ``data`` through a temporary file and a rename, so no reader sees half a file."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    try:
-        with os.fdopen(handle, "wb") as stream:
-            stream.write(data)
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
 
 
 def write_tables(tables: Mapping[str, Table], out_dir: Path) -> list[Path]:
