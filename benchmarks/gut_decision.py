@@ -16,6 +16,7 @@ import numpy as np
 import pygambit
 import yaml
 
+from gutlab.solve import solve_zero_sum
 from gutlab.tree import load_game
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -52,6 +53,7 @@ def main() -> None:
     cases = states(args.states, np.random.default_rng(0))
 
     miss, memo_hit, cache_hit, raw = [], [], [], []
+    mixed_ours, mixed_raw = [], []
     mixed = total = 0
     for state in cases:
         for _ in range(args.repeats):
@@ -77,6 +79,16 @@ def main() -> None:
                 raw_gambit(matrix)
             raw.append(time.perf_counter() - start)
 
+            for sub, matrix in zip(decision.subgames, signed, strict=True):
+                if sub.solution.pure:
+                    continue  # the adapter's own cost: games that do reach Gambit
+                start = time.perf_counter()
+                solve_zero_sum(matrix)
+                mixed_ours.append(time.perf_counter() - start)
+                start = time.perf_counter()
+                raw_gambit(matrix)
+                mixed_raw.append(time.perf_counter() - start)
+
         total += len(decision.subgames)
         mixed += sum(not sub.solution.pure for sub in decision.subgames)
 
@@ -85,6 +97,9 @@ def main() -> None:
     print(f"  cache miss (build + saddle check + gambit):   {median_us(miss):9.1f} us")
     print(f"  raw pygambit on the same sub-games:            {median_us(raw):9.1f} us")
     print(f"  overhead ratio, miss / raw gambit:             {median(miss) / median(raw):9.2f} x")
+    if mixed_ours:
+        print(f"  one mixed sub-game, solve_zero_sum / raw:      {median_us(mixed_ours):7.1f} /"
+              f" {median_us(mixed_raw):.1f} us = {median(mixed_ours) / median(mixed_raw):.2f} x")
     print(f"  matrix cache hit (matrices rebuilt):           {median_us(cache_hit):9.1f} us")
     print(f"  repeated state (decision lookup):              {median_us(memo_hit):9.2f} us")
 
