@@ -15,3 +15,43 @@ def config_dir() -> Path:
             return candidate
     raise GutlabError(f"cannot find gutlab's conf/ directory next to {here}",
                       suggestion="install gutlab from a source checkout: pip install -e .")
+
+
+def config_file(group: str, name: str, *, prefix: str = "") -> Path:
+    """``conf/<group>/<name>.yaml``, or ``name`` itself when it is a path to a YAML file.
+
+    ``prefix`` is prepended to a bare name that lacks it (``1v1`` -> ``robotarium_1v1``) and
+    limits the suggestions. An unknown name is a ConfigError listing the closest names.
+    """
+    from gutlab.errors import ConfigError, did_you_mean
+
+    if name.endswith((".yaml", ".yml")) or "/" in name:
+        path = Path(name)
+        if not path.is_file():
+            raise ConfigError(f"no {group} file {name!r}", key=group)
+        return path
+    folder = config_dir() / group
+    stem = name if name.startswith(prefix) else f"{prefix}{name}"
+    path = folder / f"{stem}.yaml"
+    if not path.is_file():
+        names = sorted(p.stem for p in folder.glob(f"{prefix}*.yaml"))
+        raise ConfigError(f"unknown {group} {name!r}", key=group,
+                          suggestion=did_you_mean(stem, names)
+                          or f"available: {', '.join(names)}")
+    return path
+
+
+def load_game_file(path: Path, *, solver: str = "gambit", transform=None):
+    """A game tree from a YAML file (``transform`` may rewrite the mapping first)."""
+    from omegaconf import OmegaConf
+
+    from gutlab.errors import ConfigError
+    from gutlab.tree import load_game
+
+    try:
+        mapping = OmegaConf.to_container(OmegaConf.load(path), resolve=True)
+    except Exception as error:  # noqa: BLE001 - YAML errors of any kind become one line
+        raise ConfigError(f"cannot read the game: {error}", file=str(path)) from None
+    if transform is not None:
+        mapping = transform(mapping)
+    return load_game(mapping, source=str(path), solver=solver)

@@ -24,7 +24,6 @@ import functools
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any, Protocol
 
 import numpy as np
@@ -325,30 +324,10 @@ def load_named_game(game: str, *, aliens: bool = False, solver: str = "gambit") 
     name in a method file. ``aliens=True`` gives the :func:`swap_sides` version. The tree is
     shared between calls, so its solved-sub-game cache is too.
     """
-    from omegaconf import OmegaConf
+    from gutlab.paths import config_file, load_game_file
 
-    from gutlab.paths import config_dir
-    from gutlab.tree import load_game
-
-    if game.endswith((".yaml", ".yml")) or "/" in game:
-        path = Path(game)
-    else:
-        folder = config_dir() / "game"
-        path = folder / f"{game}.yaml"
-        if not path.is_file():
-            names = sorted(p.stem for p in folder.glob("*.yaml"))
-            raise ConfigError(f"unknown game {game!r}", key="game",
-                              suggestion=did_you_mean(game, names)
-                              or f"available: {', '.join(names)}")
-    if not path.is_file():
-        raise ConfigError(f"no game file {str(path)!r}", key="game")
-    try:
-        mapping = OmegaConf.to_container(OmegaConf.load(path), resolve=True)
-    except Exception as error:  # noqa: BLE001 - YAML errors of any kind become one line
-        raise ConfigError(f"cannot read the game: {error}", file=str(path)) from None
-    if aliens:
-        mapping = swap_sides(mapping)
-    return load_game(mapping, source=str(path), solver=solver)
+    return load_game_file(config_file("game", game), solver=solver,
+                          transform=swap_sides if aliens else None)
 
 
 # -- configuration --------------------------------------------------------------------------

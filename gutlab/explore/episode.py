@@ -4,7 +4,7 @@ The decision layer is injected: ``decider(view, rng) -> list[GroupOrder]`` for t
 and ``alien_decider(view, rng) -> per-alien actions`` for the aliens. That keeps the world
 testable with scripted deciders and lets any method plugin drive it;
 :func:`method_decider` and :func:`alien_policy_decider` bind the real plugins
-(``gutlab.explore.decide.decide`` and ``gutlab.explore.aliens.alien_orders``) by name.
+(``gutlab.explore.decide.Planner`` and ``gutlab.explore.methods.alien_policy``) by name.
 
 When decisions happen (brief §5 [code]: "recomputed when the set of perceived aliens
 changes"): explorers decide at the first step, whenever any explorer's set of perceived
@@ -167,53 +167,32 @@ def method_decider(
 ) -> Decider:
     """The decision layer bound to one method for one episode.
 
-    Uses its per-episode ``Planner`` (kept orders, its own re-decision throttle, called every
-    step) when it has one, else the stateless ``decide(method, view, *, rng, config)``
-    called when a decision is due.
+    A per-episode ``Planner`` (kept orders, its own re-decision throttle), called every step.
     """
-    from gutlab.explore import decide as decision  # the decision side's module
+    from gutlab.explore.decide import Planner
 
-    planner_cls = getattr(decision, "Planner", None)
-    if planner_cls is not None:
-        planner = planner_cls(
-            {"name": method, **dict(config or {})}, tree=tree, predictor=predictor
-        )
+    planner = Planner({"name": method, **dict(config or {})}, tree=tree, predictor=predictor)
 
-        def planned(view: WorldView, rng: np.random.Generator) -> Sequence[GroupOrder]:
-            return planner(view, rng=rng)
+    def planned(view: WorldView, rng: np.random.Generator) -> Sequence[GroupOrder]:
+        return planner(view, rng=rng)
 
-        planned.schedule = "every_step"  # type: ignore[attr-defined]
-        planned.planner = planner  # type: ignore[attr-defined]
-        return planned
-
-    def decider(view: WorldView, rng: np.random.Generator) -> Sequence[GroupOrder]:
-        return decision.decide(method, view, rng=rng, config=config)
-
-    return decider
+    planned.schedule = "every_step"  # type: ignore[attr-defined]
+    planned.planner = planner  # type: ignore[attr-defined]
+    return planned
 
 
 def alien_policy_decider(policy: str, config: Mapping[str, Any] | None = None) -> AlienDecider:
-    """The decision layer's ``alien_orders(policy, view, *, rng, config)`` bound to a policy.
+    """An alien policy bound by name, resolved once per episode.
 
-    Looked up in ``gutlab.explore.aliens``, then ``methods``, then ``decide``: the decision
-    side owns where it lives.
+    Each call decides with a fresh policy object (as ``alien_orders`` does), so the episode's
+    schedule alone decides how often aliens re-pick.
     """
-    import importlib
+    from gutlab.explore.methods import alien_policy
 
-    orders = None
-    for name in ("aliens", "methods", "decide"):
-        try:
-            module = importlib.import_module(f"gutlab.explore.{name}")
-        except ModuleNotFoundError:
-            continue
-        orders = getattr(module, "alien_orders", None)
-        if orders is not None:
-            break
-    if orders is None:
-        raise ImportError("no alien_orders() in gutlab.explore.aliens, .methods or .decide")
+    make = alien_policy(policy, config)
 
     def decider(view: WorldView, rng: np.random.Generator) -> Any:
-        return orders(policy, view, rng=rng, config=config)
+        return make()(view, rng=rng)
 
     return decider
 

@@ -18,7 +18,7 @@ registers itself on import.
 from __future__ import annotations
 
 import inspect
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -383,14 +383,13 @@ class GutAlienPolicy:
         return AlienOrders(mode, target)
 
 
-def alien_orders(policy: str, view: WorldView, *, rng: np.random.Generator,
-                 config: Mapping[str, Any] | None = None, **params: Any) -> AlienOrders:
-    """One-shot alien decision by policy name, for a caller that schedules decisions itself.
+def alien_policy(policy: str, config: Mapping[str, Any] | None = None,
+                 **params: Any) -> Callable[[], Any]:
+    """A maker of fresh ``policy`` objects bound to the scenario's numbers (resolved once).
 
     ``config`` is the scenario mapping: the aliens' ``perception``, ``speed`` and
     ``retreat_hp`` (as ``flee_hp``) are read from its ``aliens`` section; ``params`` override
-    them or add others the policy takes (``tree=``, ``rule=``). A fresh policy per call, so a
-    random policy redraws every call: the caller's schedule decides how often that is.
+    them or add others the policy takes (``tree=``, ``rule=``).
     """
     from gutlab.registry import registry
 
@@ -405,4 +404,14 @@ def alien_orders(policy: str, view: WorldView, *, rng: np.random.Generator,
     accepted = inspect.signature(factory).parameters
     kwargs = {k: v for k, v in given.items() if v is not None and k in accepted}
     kwargs.update(params)
-    return factory(**kwargs)(view, rng=rng)
+    return lambda: factory(**kwargs)
+
+
+def alien_orders(policy: str, view: WorldView, *, rng: np.random.Generator,
+                 config: Mapping[str, Any] | None = None, **params: Any) -> AlienOrders:
+    """One-shot alien decision by policy name, for a caller that schedules decisions itself.
+
+    A fresh policy per call, so a random policy redraws every call: the caller's schedule
+    decides how often that is. See :func:`alien_policy` for ``config`` and ``params``.
+    """
+    return alien_policy(policy, config, **params)()(view, rng=rng)

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from gutlab.errors import ConfigError, did_you_mean
-from gutlab.paths import config_dir
+from gutlab.paths import config_dir, config_file
 
 SCENARIO_DIR = config_dir() / "scenario"
 """Where named scenarios live (``conf/scenario`` of the source tree)."""
@@ -480,16 +480,7 @@ def load_scenario(name_or_path: str | Path, overrides: Mapping[str, Any] | None 
 
     ``overrides`` is a nested mapping merged last (e.g. ``{"aliens": {"count": 40}}``).
     """
-    path = Path(name_or_path)
-    if not path.suffix:
-        path = SCENARIO_DIR / f"{name_or_path}.yaml"
-    if not path.exists():
-        known = sorted(p.stem for p in SCENARIO_DIR.glob("explore_*.yaml"))
-        raise ConfigError(
-            f"no scenario {str(name_or_path)!r}",
-            file=str(path),
-            suggestion=did_you_mean(str(name_or_path), known) or "known: " + ", ".join(known),
-        )
+    path = config_file("scenario", str(name_or_path), prefix="explore_")
     data = compose_file(path)
     if overrides:
         data = _merge(data, _plain(overrides))

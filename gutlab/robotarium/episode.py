@@ -112,17 +112,9 @@ class _Record:
 
 def _load_default_game(name: str) -> GameTree:
     """``conf/game/<name>.yaml``, for callers that give no tree (random and greedy only)."""
-    from omegaconf import OmegaConf
+    from gutlab.paths import config_file, load_game_file
 
-    from gutlab.paths import config_dir
-    from gutlab.tree import load_game
-
-    path = config_dir() / "game" / f"{name}.yaml"
-    if not path.is_file():
-        raise ConfigError(f"no game file for {name!r}", key="game",
-                          suggestion=f"expected {path}")
-    mapping = OmegaConf.to_container(OmegaConf.load(path), resolve=True)
-    return load_game(mapping, source=str(path))
+    return load_game_file(config_file("game", name))
 
 
 def _check_game(game: GameTree, sc: Scenario) -> tuple[Strategy, ...]:

@@ -18,11 +18,10 @@ from typing import Any
 import numpy as np
 
 from gutlab.errors import ConfigError, did_you_mean
-from gutlab.paths import config_dir
+from gutlab.paths import config_file
 from gutlab.robotarium.kinematics import ARENA_X, ARENA_Y, MAX_LINEAR_VELOCITY, MAX_ROBOTS
 from gutlab.robotarium.obstacles import Region, circle, is_convex_polygon, min_distance, polygon
 
-SCENARIO_DIR = config_dir() / "scenario"
 """Where the named scenarios live in a source checkout."""
 
 TOP_KEYS = (
@@ -333,15 +332,7 @@ def _check_placement(scenario: Scenario) -> None:
 def load_scenario(name: str) -> Scenario:
     """A named scenario (``robotarium_1v1`` or ``1v1``) or a YAML path, validated."""
 
-    path = Path(name)
-    if not name.endswith((".yaml", ".yml")):
-        stem = name if name.startswith("robotarium_") else f"robotarium_{name}"
-        path = SCENARIO_DIR / f"{stem}.yaml"
-        if not path.is_file():
-            names = sorted(p.stem for p in SCENARIO_DIR.glob("robotarium_*.yaml"))
-            raise ConfigError(f"unknown Robotarium scenario {name!r}", key="scenario",
-                              suggestion=did_you_mean(stem, names)
-                              or f"available: {', '.join(names)}")
+    path = config_file("scenario", name, prefix="robotarium_")
     return scenario_config(_read(path), source=str(path))
 
 
@@ -359,8 +350,7 @@ def scenario_mapping(name: str, **overrides: Any) -> dict[str, Any]:
     """The raw mapping of a named scenario with top-level or dotted overrides
     (``{"aliens.speed": 0.2}``): what a test or a notebook passes to ``run``."""
 
-    stem = name if name.startswith("robotarium_") else f"robotarium_{name}"
-    mapping = _read(SCENARIO_DIR / f"{stem}.yaml")
+    mapping = _read(config_file("scenario", name, prefix="robotarium_"))
     for key, value in overrides.items():
         target = mapping
         *parents, last = key.split(".")
