@@ -250,8 +250,7 @@ def _paper(args: list[str]) -> None:
         print(f"experiment {name} failed; its finished rows are kept", file=sys.stderr)
     print(f"sweeps done in {time.perf_counter() - start:.1f} s", flush=True)
     trials = _trials(args)
-    _tables(["--runs", str(results / "runs"), "--out", str(results), "--trials", str(trials)])
-    _figures(["--runs", str(results / "runs"), "--out", str(results), "--trials", str(trials)])
+    _write_outputs(results / "runs", results, trials)
     if failed:
         raise GutlabError(f"experiments {', '.join(failed)} did not finish",
                           suggestion="run `gutlab paper` again: finished jobs are skipped")
@@ -280,37 +279,35 @@ def _trials(overrides: Sequence[str]) -> int:
     return 10
 
 
-def _tables(args: list[str]) -> None:
-    """Aggregate the rows under --runs into the paper's tables in --out."""
-    from gutlab.tables import build_tables, missing_report, write_tables
-
+def _output_args(args: list[str], command: str) -> tuple[Path, Path, int]:
+    """``--runs DIR --out DIR --trials N`` of `gutlab tables` / `gutlab figures`."""
     runs = Path(_pop_option(args, "--runs") or "results/runs")
     out = Path(_pop_option(args, "--out") or "results")
     trials = int(_pop_option(args, "--trials") or 10)
     if args:
         raise GutlabError(f"unexpected arguments {' '.join(args)}",
-                          suggestion="gutlab tables [--runs DIR] [--out DIR] [--trials N]")
+                          suggestion=f"gutlab {command} [--runs DIR] [--out DIR] [--trials N]")
+    return runs, out, trials
+
+
+def _write_outputs(runs: Path, out: Path, trials: int, *, tables: bool = True,
+                   figures: bool = True) -> None:
+    """Read the paper's rows once; write the tables and/or figures into ``out``."""
     loaded = _paper_rows(runs)
-    for problem in loaded.problems:
-        print(f"warning: {problem}", file=sys.stderr)
-    for line in missing_report(loaded.rows, trials):
-        print(f"missing: {line}", file=sys.stderr)
-    written = write_tables(build_tables(loaded.rows, trials=trials), out)
-    print(f"{len(loaded.rows)} rows -> " + ", ".join(str(p) for p in written))
+    if tables:
+        from gutlab.tables import build_tables, missing_report, write_tables
 
+        for problem in loaded.problems:
+            print(f"warning: {problem}", file=sys.stderr)
+        for line in missing_report(loaded.rows, trials):
+            print(f"missing: {line}", file=sys.stderr)
+        written = write_tables(build_tables(loaded.rows, trials=trials), out)
+        print(f"{len(loaded.rows)} rows -> " + ", ".join(str(p) for p in written))
+    if figures:
+        from gutlab.figures import draw_figures
 
-def _figures(args: list[str]) -> None:
-    """Draw the paper's figure panels from the rows under --runs into --out."""
-    from gutlab.figures import draw_figures
-
-    runs = Path(_pop_option(args, "--runs") or "results/runs")
-    out = Path(_pop_option(args, "--out") or "results")
-    trials = int(_pop_option(args, "--trials") or 10)
-    if args:
-        raise GutlabError(f"unexpected arguments {' '.join(args)}",
-                          suggestion="gutlab figures [--runs DIR] [--out DIR] [--trials N]")
-    written = draw_figures(_paper_rows(runs).rows, out, trials=trials)
-    print("figures -> " + ", ".join(str(p) for p in written))
+        written = draw_figures(loaded.rows, out, trials=trials)
+        print("figures -> " + ", ".join(str(p) for p in written))
 
 
 def _validate(cfg: Any) -> None:
@@ -437,9 +434,9 @@ def main(argv: Sequence[str] | None = None) -> None:
         elif command == "paper":
             _paper(rest)
         elif command == "tables":
-            _tables(rest)
+            _write_outputs(*_output_args(rest, "tables"), figures=False)
         elif command == "figures":
-            _figures(rest)
+            _write_outputs(*_output_args(rest, "figures"), tables=False)
         elif command == "validate":
             run_hydra("validate", rest, _validate, QUIET)
         else:
