@@ -1,8 +1,10 @@
-"""The ``gutlab`` command: ``gutlab <command> [Hydra flags and overrides]``.
+"""The ``gutlab`` command: ``gutlab <command> [options] [overrides]``.
 
-Commands that read a config compose ``conf/config.yaml`` with Hydra, so every Hydra flag
-(``--cfg job``, ``--config-dir DIR``, ``-m``, ``hydra.searchpath=[...]``) and override works.
-A user error (bad YAML, unknown name, bad formula) is printed as one line on stderr and the
+Commands that read a config compose ``conf/config.yaml`` with Hydra, so Hydra's flags
+(``--cfg job``, ``--config-dir DIR``, ``-m``, ``hydra.searchpath=[...]``) and overrides work;
+``gutlab <command> --help`` is gutlab's help (Hydra's own is ``--hydra-help``). Every config
+file is checked as data before Hydra reads it (:mod:`gutlab.config_guard`). A user error (bad
+YAML, unknown name or key, bad value, bad formula) is printed as one line on stderr and the
 exit status is 2; set ``GUTLAB_TRACEBACK=1`` to see the traceback instead.
 """
 
@@ -16,64 +18,148 @@ from pathlib import Path
 from typing import Any
 
 from gutlab import __version__
-from gutlab.errors import GutlabError
+from gutlab.errors import ConfigError, GutlabError, did_you_mean
 from gutlab.paths import config_dir
+
+EXIT_USAGE = 2
 
 USAGE = """usage: gutlab <command> [options] [overrides]
 
 commands:
   paper      the paper's three experiments on the local cores, then every table and figure
-             (gutlab paper [trials=10] [--jobs N] [--only interaction,prediction,robotarium])
-  tables     aggregate result rows into the paper's tables (--runs DIR --out DIR --trials N)
-  figures    draw the paper's figure panels from the result rows (--runs DIR --out DIR)
-  solve      solve the tree for one state and print every sub-game and the team decision
-             (--nfg DIR also writes each sub-game as a Gambit .nfg file)
-  run        run episodes of a scenario with a method; writes result.json in the job dir
-             (gutlab run scenario=explore_25v25 method=gut_fc seed=0 trials=1)
+  run        run episodes of a scenario with a method (one row per episode)
+  tables     aggregate result rows into the experiments' tables (.csv, .md, .tex)
+  figures    draw the experiments' figure panels from the result rows (.png)
   render     draw one episode: a PNG of chosen frames and an animated GIF
-  validate   compose and check a config without running anything
+  solve      solve the tree for one state and print every sub-game and the team decision
+  validate   compose and check a job's config (game, scenario, method, seed, ...), run nothing
   list       list the registered plugins (optionally of one kind)
 
+gutlab <command> --help shows a command's options and an example.
 Overrides use Hydra's syntax: gutlab solve game=explore game.state.n=7 rule=sample
-Hydra's flags work too: --cfg job, --config-dir DIR, --help.
 """
 
-EXIT_USAGE = 2
-COMMANDS = ("paper", "run", "tables", "figures", "render", "solve", "validate", "list")
+_HYDRA_FLAGS = """Hydra's flags work too: --cfg job (print the composed config), --config-dir DIR
+(your own game/, scenario/, method/, experiment/ files), -m (a sweep), --hydra-help."""
+
+HELP = {
+    "paper": """usage: gutlab paper [trials=N] [--jobs N] [--only NAMES] [--results DIR] [-v]
+
+Run the paper's experiment sweeps (interaction, prediction, robotarium) on this machine's
+cores, then write their tables and figures into DIR (default results/). Finished jobs are
+skipped, so an interrupted run picks up where it stopped; a job another run has started is
+left to it.
+
+options:
+  trials=N           seeds 0 .. N-1 of every configuration (default: the presets' 10)
+  --jobs N           worker processes (default: all cores)
+  --only NAMES       only these experiments (comma separated); other outputs are untouched
+  --results DIR      rows under DIR/runs, tables and figures in DIR (default results)
+  -v                 Hydra's job listing and one line per episode
+
+example:
+  gutlab paper trials=3 --jobs 2 --only interaction
+""",
+    "run": f"""usage: gutlab run [overrides] [-m] [-v]
+
+Run trials episodes of a scenario with a method; each episode's row goes to result.json (or
+result_seed<k>.json) in the job's directory under results/runs/. With -m, a sweep: each job
+is one episode, jobs whose row exists are skipped, and every job is checked before the
+first starts.
+
+common overrides:
+  scenario=NAME method=NAME seed=K trials=N     (gutlab list, conf/scenario/, conf/method/)
+  experiment=NAME                               a sweep preset, with -m (conf/experiment/)
+  scenario.aliens.count=40 game.params.a1=0.5   any key of the composed config
+
+{_HYDRA_FLAGS}
+
+examples:
+  gutlab run scenario=explore_25v25 method=gut_fc seed=0
+  gutlab run -m experiment=interaction trials=3
+""",
+    "tables": """usage: gutlab tables [--runs DIR] [--out DIR] [--trials N] [--only NAME[,NAME]]
+
+Aggregate the result rows under --runs (default results/runs) into the experiments' tables
+in --out (default results): .csv, .md and .tex. Missing seeds, invalid rows and stale rows
+are reported; a table with no rows is never written (an existing one is kept).
+
+options:
+  --runs DIR     where the rows are (default results/runs)
+  --out DIR      where the tables go (default results)
+  --trials N     seeds expected per configuration (default 10)
+  --only NAMES   only these experiments (comma separated)
+
+example:
+  gutlab tables --runs results/runs --trials 10
+""",
+    "figures": """usage: gutlab figures [--runs DIR] [--out DIR] [--trials N] [--only NAME[,NAME]]
+
+Draw the experiments' figure panels (.png) from the result rows; a figure with no rows is
+never drawn (an existing one is kept). Options as for gutlab tables.
+
+example:
+  gutlab figures --runs results/runs
+""",
+    "render": f"""usage: gutlab render [overrides]
+
+Run one episode and draw it: episode.png (a grid of `frames` frames) and episode.gif, in the
+job's directory under results/runs/.
+
+{_HYDRA_FLAGS}
+
+example:
+  gutlab render scenario=explore_obstacles method=gut_fc seed=2 frames=6
+""",
+    "solve": f"""usage: gutlab solve [overrides] [--nfg DIR]
+
+Solve the game tree at one state and print every sub-game, its equilibrium and the team
+decision. --nfg DIR also writes each sub-game as a Gambit .nfg file into DIR (existing files
+are never overwritten).
+
+common overrides:
+  game=NAME  game.state.n=8  game.params.a1=0.5  rule=map|sample|first_nonzero  seed=K
+
+{_HYDRA_FLAGS}
+
+examples:
+  gutlab solve game=explore game.state.n=8 game.state.m=3
+  gutlab solve game=explore_code --nfg out/
+""",
+    "validate": f"""usage: gutlab validate [overrides] [-m]
+
+Compose the job's config and check everything gutlab run checks before running: every key,
+seed and trials, the game (formulas, limits), the scenario, the method and that it is made
+for the scenario's profile. Runs nothing, writes nothing. With -m and a preset, every
+configuration of the sweep is checked.
+
+{_HYDRA_FLAGS}
+
+examples:
+  gutlab validate scenario=robotarium_1v1 method=gut
+  gutlab validate -m experiment=interaction
+""",
+    "list": """usage: gutlab list [KIND ...]
+
+List the registered plugins of every kind, or of the given kinds, with where each comes from;
+methods are grouped by the domain (profile) they are made for.
+
+example:
+  gutlab list method
+""",
+}
+COMMANDS = tuple(HELP)
 
 
 def _fail(error: BaseException) -> None:
     if os.environ.get("GUTLAB_TRACEBACK"):
         raise error
-    print(f"gutlab: error: {error}", file=sys.stderr)
+    print(f"gutlab: error: {_one_line(str(error))}", file=sys.stderr)
     raise SystemExit(EXIT_USAGE)
 
 
-def _config_file(group: str, choice: str) -> str:
-    """Where Hydra found ``group/choice.yaml``, for error messages."""
-    try:
-        from hydra.core.hydra_config import HydraConfig
-
-        for source in HydraConfig.get().runtime.config_sources:
-            if source.path and source.schema == "file":
-                path = Path(source.path) / group / f"{choice}.yaml"
-                if path.is_file():
-                    return str(path)
-    except Exception:  # noqa: BLE001 - best effort: only improves the message
-        pass
-    return f"{group}/{choice}.yaml"
-
-
-def load_tree(cfg: Any):
-    """The composed config's game, loaded and validated."""
-    from hydra.core.hydra_config import HydraConfig
-    from omegaconf import OmegaConf
-
-    from gutlab.tree import load_game
-
-    choice = HydraConfig.get().runtime.choices.get("game") or "game"
-    game = OmegaConf.to_container(cfg.game, resolve=True)
-    return load_game(game, source=_config_file("game", str(choice)), solver=str(cfg.solver))
+def _one_line(text: str) -> str:
+    return " ".join(text.split())
 
 
 # -- commands ------------------------------------------------------------------------------
@@ -82,48 +168,41 @@ def load_tree(cfg: Any):
 def _solve(cfg: Any, nfg: str | None) -> None:
     import numpy as np
 
+    from gutlab.jobs import check_seed, load_tree
+    from gutlab.registry import registry
     from gutlab.report import format_decision
 
     tree = load_tree(cfg)
-    seed = cfg.seed if cfg.seed is not None else 0
+    registry("rule").resolve(str(cfg.rule))
+    seed = check_seed(cfg.seed)
     decision = tree.solve(rule=str(cfg.rule), rng=np.random.default_rng(seed))
+    files = _nfg_files(nfg, decision) if nfg is not None else None
     print(format_decision(tree, decision))
-    if nfg is not None:
-        folder = Path(nfg)
-        folder.mkdir(parents=True, exist_ok=True)
-        for index, sub in enumerate(decision.subgames):
-            name = "_".join((f"{index:02d}", sub.level, *sub.path)) + ".nfg"
-            (folder / name).write_text(sub.to_nfg())
-        print(f"\nwrote {len(decision.subgames)} .nfg files to {folder}")
+    if files is not None:
+        for path, sub in files:
+            with open(path, "x", encoding="utf-8") as stream:  # never over an existing file
+                stream.write(sub.to_nfg())
+        print(f"\nwrote {len(files)} .nfg files to {nfg}")
 
 
-def _episode_inputs(cfg: Any):
-    """The composed scenario and method as plain mappings, their profile, and the game."""
-    from omegaconf import OmegaConf
+def _nfg_files(folder_name: str, decision: Any) -> list[tuple[Path, Any]]:
+    """One file per sub-game inside ``folder_name``, named safely; refuse existing files."""
+    import re
 
-    from gutlab.registry import registry
-
-    scenario = OmegaConf.to_container(cfg.scenario, resolve=True)
-    method = OmegaConf.to_container(cfg.method, resolve=True)
-    profile_name = scenario.get("profile")
-    if profile_name is None:
-        raise GutlabError("the scenario has no 'profile' key",
-                          file=_config_file("scenario", _choice("scenario")), key="profile",
-                          suggestion="profile: explore or profile: robotarium")
-    method_profile = method.get("profile", "explore")
-    if method_profile != profile_name:
-        raise GutlabError(f"method {_choice('method')!r} is for the {method_profile!r} profile "
-                          f"but scenario {_choice('scenario')!r} is {profile_name!r}",
-                          file=_config_file("method", _choice("method")), key="profile",
-                          suggestion="pick a method of that profile (gutlab list method)")
-    run = registry("profile").get(str(profile_name))
-    return scenario, method, run, load_tree(cfg)
-
-
-def _choice(group: str) -> str:
-    from hydra.core.hydra_config import HydraConfig
-
-    return str(HydraConfig.get().runtime.choices.get(group))
+    folder = Path(folder_name)
+    if folder.exists() and not folder.is_dir():
+        raise GutlabError(f"{folder} is not a folder", key="--nfg", suggestion="--nfg DIR")
+    files = []
+    for index, sub in enumerate(decision.subgames):
+        stem = "_".join((f"{index:02d}", sub.level, *sub.path))
+        stem = re.sub(r"[^A-Za-z0-9_.-]", "-", stem).lstrip(".")[:120]
+        files.append((folder / f"{stem}.nfg", sub))
+    existing = [str(path) for path, _ in files if path.exists()]
+    if existing:
+        raise GutlabError(f"{existing[0]} exists ({len(existing)} of {len(files)} files)",
+                          key="--nfg", suggestion="choose an empty folder or remove the files")
+    folder.mkdir(parents=True, exist_ok=True)
+    return files
 
 
 def _progress(label: str):
@@ -150,71 +229,183 @@ def _run(cfg: Any) -> None:
     from hydra.core.hydra_config import HydraConfig
     from hydra.types import RunMode
 
+    from gutlab.jobs import prepare_job, verbose
     from gutlab.results import config_hash, write_row
 
     sweep = HydraConfig.get().mode == RunMode.MULTIRUN
-    episodes = 1 if sweep else int(cfg.trials)
-    if episodes < 1:
-        raise GutlabError(f"trials must be at least 1, got {episodes}", key="trials")
-    out = Path(_output_dir())
-    names = ["result.json"] if episodes == 1 else [f"result_seed{int(cfg.seed) + i}.json"
-                                                   for i in range(episodes)]
+    job = prepare_job(cfg)
+    episodes = 1 if sweep else job.trials
+    out = Path(HydraConfig.get().runtime.output_dir)
     digest = config_hash(cfg)
-    if sweep and (out / names[0]).exists():
-        if _stored_hash(out / names[0]) == digest:
-            print(f"{out}: row exists, skipped")
+    talk = verbose() or not sweep
+    lock = None
+    if sweep:
+        reason = _skip_reason(out / "result.json", digest)
+        if reason is not None:
+            if talk:
+                print(f"{out}: {reason}, skipped")
             return
-        print(f"{out}: the stored row was made with another config; running again")
-    scenario, method, run, tree = _episode_inputs(cfg)
-    seed0 = int(cfg.seed) if cfg.seed is not None else 0
-    for trial, name in enumerate(names):
-        seed = seed0 + trial
-        label = f"{_choice('scenario')} {_choice('method')} seed {seed}"
-        start = time.perf_counter()
-        row = run(scenario, method, game=tree, rng=np.random.default_rng(seed),
-                  progress=None if sweep else _progress(label))
-        if sys.stderr.isatty() and not sweep:
-            print(file=sys.stderr)
-        row = {"experiment": cfg.experiment_name, "scenario": _choice("scenario"),
-               "method": _choice("method"), "seed": seed, **row, "config_hash": digest,
-               "gutlab_version": __version__,
-               "timing": {"wall_seconds": round(time.perf_counter() - start, 3)}}
-        write_row(out / name, row)
-        summary = ", ".join(f"{k}={row[k]}" for k in ("outcome", "steps") if k in row)
-        print(f"{label}: {summary} -> {out / name}")
+        lock = _JobLock(out)
+        holder = lock.acquire()
+        if holder is not None:
+            if talk:
+                print(f"{out}: running in another process ({holder}), skipped")
+            return
+    try:
+        for trial in range(episodes):
+            seed = job.seed + trial
+            name = "result.json" if episodes == 1 else f"result_seed{seed}.json"
+            label = f"{job.choices.get('scenario')} {job.choices.get('method')} seed {seed}"
+            start = time.perf_counter()
+            row = job.profile(job.scenario, job.method, game=job.tree,
+                              rng=np.random.default_rng(seed),
+                              progress=None if sweep else _progress(label))
+            if sys.stderr.isatty() and not sweep:
+                print(file=sys.stderr)
+            row = {"experiment": cfg.experiment_name, "scenario": job.choices.get("scenario"),
+                   "method": job.choices.get("method"), "seed": seed, **row,
+                   "config_hash": digest, "gutlab_version": __version__,
+                   "timing": {"wall_seconds": round(time.perf_counter() - start, 3)}}
+            path = out / name
+            if not sweep and path.exists():
+                raise GutlabError(f"{path} exists; a run never writes over a row",
+                                  suggestion="choose another hydra.run.dir")
+            write_row(path, row)
+            if talk:
+                summary = ", ".join(f"{k}={row[k]}" for k in ("outcome", "steps") if k in row)
+                print(f"{label}: {summary} -> {path}")
+    finally:
+        if lock is not None:
+            lock.release()
 
 
-def _stored_hash(path: Path) -> str | None:
+def _skip_reason(path: Path, digest: str) -> str | None:
+    """Why a sweep job need not run (its row exists, complete, same config), else None."""
+    from gutlab.jobs import verbose
     from gutlab.results import read_row
 
+    if not path.exists():
+        return None
     try:
-        return read_row(path).get("config_hash")
-    except (OSError, ValueError, AttributeError):
+        row = read_row(path)
+    except (OSError, ValueError):
         return None  # unreadable: run the job again
+    if not isinstance(row, dict):
+        return None
+    if row.get("config_hash") != digest:
+        if verbose():
+            print(f"{path.parent}: the stored row was made with another config; running again")
+        return None
+    if _row_problem(row) is not None:
+        return None
+    return "row exists"
 
 
-def _output_dir() -> str:
-    from hydra.core.hydra_config import HydraConfig
+def _row_problem(row: dict) -> str | None:
+    try:
+        from gutlab.results import row_problem
+    except ImportError:  # older results module: only the outcome decides
+        return None if "outcome" in row else "no outcome"
+    return row_problem(row)
 
-    return HydraConfig.get().runtime.output_dir
+
+class _JobLock:
+    """A lock file per job folder, so two sweeps on one results folder never run a job twice.
+
+    The file holds ``host pid``; a lock left by a dead process on this host is taken over.
+    """
+
+    NAME = ".running"
+
+    def __init__(self, folder: Path) -> None:
+        self.path = folder / self.NAME
+        self.mine = False
+
+    def acquire(self) -> str | None:
+        """Take the lock; return a description of its holder if another live process has it."""
+        import socket
+
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        me = f"{socket.gethostname()} {os.getpid()}"
+        for _ in range(3):
+            try:
+                handle = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+            except FileExistsError:
+                holder = self._holder()
+                if holder is None:
+                    continue  # it was just released
+                if self._alive(holder):
+                    return f"pid {holder[1]} on {holder[0]}"
+                self.path.unlink(missing_ok=True)  # stale: its process is gone
+                continue
+            with os.fdopen(handle, "w") as stream:
+                stream.write(me)
+            self.mine = True
+            return None
+        return "another process"
+
+    def _holder(self) -> tuple[str, int] | None:
+        try:
+            host, pid = self.path.read_text().split()
+            return host, int(pid)
+        except FileNotFoundError:
+            return None
+        except (OSError, ValueError):
+            return ("?", -1)  # unreadable: treat as stale
+
+    @staticmethod
+    def _alive(holder: tuple[str, int]) -> bool:
+        import socket
+
+        host, pid = holder
+        if host != socket.gethostname():
+            return True  # another machine's: cannot tell, leave it
+        if pid <= 0:
+            return False
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return False
+        except PermissionError:
+            return True
+        return True
+
+    def release(self) -> None:
+        if self.mine:
+            self.path.unlink(missing_ok=True)
+            self.mine = False
 
 
 def _render(cfg: Any) -> None:
     import importlib
 
     import numpy as np
+    from hydra.core.hydra_config import HydraConfig
 
-    scenario, method, run, tree = _episode_inputs(cfg)
-    module = importlib.import_module(run.__module__)
+    from gutlab.jobs import prepare_job
+
+    job = prepare_job(cfg)
+    module = importlib.import_module(job.profile.__module__)
     draw = getattr(module, "render", None)
     if draw is None:
-        raise GutlabError(f"the {scenario['profile']!r} profile cannot render yet")
-    out = Path(_output_dir())
+        raise GutlabError(f"the {job.scenario['profile']!r} profile cannot render yet")
+    out = Path(HydraConfig.get().runtime.output_dir)
     png, gif = out / "episode.png", out / "episode.gif"
-    seed = int(cfg.seed) if cfg.seed is not None else 0
-    draw(scenario, method, game=tree, rng=np.random.default_rng(seed), png=str(png),
-         gif=str(gif), frames=int(cfg.frames))
+    draw(job.scenario, job.method, game=job.tree, rng=np.random.default_rng(job.seed),
+         png=str(png), gif=str(gif), frames=int(cfg.frames))
     print(f"wrote {png} and {gif}")
+
+
+def _validate(cfg: Any) -> None:
+    from gutlab.jobs import prepare_job
+
+    job = prepare_job(cfg)
+    tree = job.tree
+    levels = ", ".join(f"{lv.name} ({len(lv.ally.strategies)}x{len(lv.adversary.strategies)})"
+                       for lv in tree.levels)
+    print(f"ok: game {tree.name!r} from {tree.source}: {levels}; scenario "
+          f"{job.choices.get('scenario')!r} with method {job.choices.get('method')!r}, seeds "
+          f"{job.seed}..{job.seed + job.trials - 1}")
 
 
 EXPERIMENTS = ("interaction", "prediction", "robotarium")
@@ -222,20 +413,24 @@ EXPERIMENTS = ("interaction", "prediction", "robotarium")
 
 
 def _paper(args: list[str]) -> None:
-    """Run the three experiment sweeps on the local cores, then write every table and figure."""
+    """Run the three experiment sweeps on the local cores, then write their tables/figures."""
     import subprocess
 
-    jobs = int(_pop_option(args, "--jobs") or os.cpu_count() or 1)
+    from gutlab.jobs import check_count
+
+    jobs = _int_option(args, "--jobs", os.cpu_count() or 1, limit=1024)
     results = Path(_pop_option(args, "--results") or "results")
     only = _pop_option(args, "--only")
-    chosen = EXPERIMENTS if only is None else tuple(only.split(","))
-    for name in chosen:
-        if name not in EXPERIMENTS:
-            from gutlab.errors import did_you_mean
-
-            raise GutlabError(f"unknown experiment {name!r}", key="--only",
-                              suggestion=did_you_mean(name, EXPERIMENTS)
-                              or f"one of {', '.join(EXPERIMENTS)}")
+    talk = _pop_flag(args, "-v")
+    chosen = _experiments(only)
+    unexpected = [a for a in args if a.startswith("-")]
+    if unexpected:
+        raise GutlabError(f"unexpected option {unexpected[0]}",
+                          suggestion="see gutlab paper --help")
+    trials = 10
+    for item in args:
+        if item.startswith("trials="):
+            trials = check_count(_parse_int(item.split("=", 1)[1], "trials"), "trials")
     launcher = (["hydra/launcher=joblib", f"hydra.launcher.n_jobs={jobs}"] if jobs > 1
                 else [])
     start = time.perf_counter()
@@ -243,81 +438,75 @@ def _paper(args: list[str]) -> None:
     for index, name in enumerate(chosen, start=1):
         print(f"[{index}/{len(chosen)}] experiment {name} on {jobs} worker(s)", flush=True)
         command = [sys.executable, "-m", "gutlab", "run", "-m", f"experiment={name}",
-                   f"hydra.sweep.dir={results}/runs/{name}", *launcher, *args]
+                   f"hydra.sweep.dir={results}/runs/{name}", *launcher, *args,
+                   *(["-v"] if talk else [])]
         codes[name] = subprocess.run(command).returncode
+        if codes[name] == EXIT_USAGE:
+            raise SystemExit(EXIT_USAGE)  # a config error, already reported in one line
     failed = [name for name, code in codes.items() if code != 0]
     for name in failed:
         print(f"experiment {name} failed; its finished rows are kept", file=sys.stderr)
     print(f"sweeps done in {time.perf_counter() - start:.1f} s", flush=True)
-    trials = _trials(args)
-    _write_outputs(results / "runs", results, trials)
+    _write_outputs(results / "runs", results, trials, experiments=chosen)
     if failed:
         raise GutlabError(f"experiments {', '.join(failed)} did not finish",
                           suggestion="run `gutlab paper` again: finished jobs are skipped")
 
 
-def _paper_rows(runs: Path):
-    """The rows of the paper's sweeps: ``runs/<experiment>/`` for each experiment present."""
-    from gutlab.tables import RowSet, load_rows
-
-    rows: list = []
-    problems: list = []
-    for name in EXPERIMENTS:
-        if (runs / name).is_dir():
-            found = load_rows(runs / name)
-            rows += found.rows
-            problems += [f"{name}/{problem}" for problem in found.problems]
-    if not rows and not problems:
-        problems.append(f"{runs}: no rows of {', '.join(EXPERIMENTS)} yet")
-    return RowSet(rows, problems)
+def _experiments(only: str | None) -> tuple[str, ...]:
+    if only is None:
+        return EXPERIMENTS
+    chosen = tuple(name.strip() for name in only.split(",") if name.strip())
+    for name in chosen or ("",):
+        if name not in EXPERIMENTS:
+            raise GutlabError(f"unknown experiment {name!r}", key="--only",
+                              suggestion=did_you_mean(name, EXPERIMENTS)
+                              or f"one of {', '.join(EXPERIMENTS)}")
+    return chosen
 
 
-def _trials(overrides: Sequence[str]) -> int:
-    for item in overrides:
-        if item.startswith("trials="):
-            return int(item.split("=", 1)[1])
-    return 10
+def _parse_int(text: str, key: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        raise GutlabError(f"expected an integer, got {text[:40]!r}", key=key,
+                          suggestion=f"{key} 2" if key.startswith("-") else f"{key}=2") from None
 
 
-def _output_args(args: list[str], command: str) -> tuple[Path, Path, int]:
-    """``--runs DIR --out DIR --trials N`` of `gutlab tables` / `gutlab figures`."""
+def _int_option(args: list[str], flag: str, default: int, *, limit: int) -> int:
+    from gutlab.jobs import check_count
+
+    text = _pop_option(args, flag)
+    if text is None:
+        return default
+    return check_count(_parse_int(text, flag), flag, limit=limit)
+
+
+def _output_args(args: list[str], command: str) -> tuple[Path, Path, int, tuple[str, ...]]:
+    """``--runs DIR --out DIR --trials N --only NAMES`` of `gutlab tables` / `figures`."""
     runs = Path(_pop_option(args, "--runs") or "results/runs")
     out = Path(_pop_option(args, "--out") or "results")
-    trials = int(_pop_option(args, "--trials") or 10)
+    trials = _int_option(args, "--trials", 10, limit=100_000)
+    chosen = _experiments(_pop_option(args, "--only"))
     if args:
-        raise GutlabError(f"unexpected arguments {' '.join(args)}",
-                          suggestion=f"gutlab {command} [--runs DIR] [--out DIR] [--trials N]")
-    return runs, out, trials
+        raise GutlabError(f"unexpected arguments {' '.join(args)[:80]}",
+                          suggestion=f"see gutlab {command} --help")
+    return runs, out, trials, chosen
 
 
-def _write_outputs(runs: Path, out: Path, trials: int, *, tables: bool = True,
-                   figures: bool = True) -> None:
-    """Read the paper's rows once; write the tables and/or figures into ``out``."""
-    loaded = _paper_rows(runs)
-    if tables:
-        from gutlab.tables import build_tables, missing_report, write_tables
+def _write_outputs(runs: Path, out: Path, trials: int, *, experiments: Sequence[str],
+                   tables: bool = True, figures: bool = True) -> None:
+    """The chosen experiments' rows, read once, into tables and/or figures in ``out``."""
+    from gutlab import tables as tables_module
 
-        for problem in loaded.problems:
-            print(f"warning: {problem}", file=sys.stderr)
-        for line in missing_report(loaded.rows, trials):
-            print(f"missing: {line}", file=sys.stderr)
-        written = write_tables(build_tables(loaded.rows, trials=trials), out)
-        print(f"{len(loaded.rows)} rows -> " + ", ".join(str(p) for p in written))
-    if figures:
-        from gutlab.figures import draw_figures
-
-        written = draw_figures(loaded.rows, out, trials=trials)
-        print("figures -> " + ", ".join(str(p) for p in written))
-
-
-def _validate(cfg: Any) -> None:
-    from gutlab.registry import registry
-
-    tree = load_tree(cfg)
-    registry("rule").resolve(str(cfg.rule))
-    levels = ", ".join(f"{lv.name} ({len(lv.ally.strategies)}x{len(lv.adversary.strategies)})"
-                       for lv in tree.levels)
-    print(f"ok: game {tree.name!r} from {tree.source}: {levels}")
+    writer = getattr(tables_module, "write_outputs", None)
+    if writer is None:
+        raise GutlabError("this gutlab cannot write outputs safely yet")
+    report = writer(runs, out, trials=trials, experiments=tuple(experiments), tables=tables,
+                    figures=figures)
+    if not getattr(report, "written", True):
+        raise GutlabError(f"no rows of {', '.join(experiments)} under {runs}; nothing written",
+                          suggestion="run the sweeps first (gutlab paper)")
 
 
 def _list(args: Sequence[str]) -> None:
@@ -326,28 +515,74 @@ def _list(args: Sequence[str]) -> None:
     kinds = list(args) or list(KINDS)
     for kind in kinds:
         if kind not in REGISTRIES:
-            from gutlab.errors import did_you_mean
-
             raise GutlabError(f"unknown plugin kind {kind!r}",
                               suggestion=did_you_mean(kind, KINDS)
                               or f"kinds: {', '.join(KINDS)}")
     for kind in kinds:
         names = REGISTRIES[kind].names()
         print(f"{kind}:")
+        if kind == "method":
+            _list_methods(REGISTRIES[kind], names)
+            continue
         for name in names:
-            try:
-                about = REGISTRIES[kind].describe(name)
-            except GutlabError as error:
-                about = f"(not loadable: {error.message})"
-            print(f"  {name:<24} {about}")
+            print(f"  {name:<24} {_about(REGISTRIES[kind], name)}")
         if not names:
             print("  (none)")
 
 
+def _about(registry: Any, name: str) -> str:
+    try:
+        return registry.describe(name)
+    except GutlabError as error:
+        return f"(not loadable: {error.message})"
+
+
+def _list_methods(registry: Any, names: Sequence[str]) -> None:
+    """Methods grouped by the profile (domain) their method files say they are made for."""
+    import yaml
+
+    profiles: dict[str, str] = {}
+    for path in sorted((config_dir() / "method").glob("*.yaml")):
+        try:
+            data = yaml.safe_load(path.read_text()) or {}
+        except (OSError, yaml.YAMLError):
+            continue
+        if isinstance(data, dict):
+            profiles[str(data.get("name", path.stem))] = str(data.get("profile", "explore"))
+    groups: dict[str, list[str]] = {}
+    for name in names:
+        groups.setdefault(profiles.get(name.split(".")[0], "other"), []).append(name)
+    for profile in sorted(groups):
+        print(f"  [{profile}]")
+        for name in groups[profile]:
+            print(f"    {name:<22} {_about(registry, name)}")
+    if not names:
+        print("  (none)")
+
+
+# -- Hydra ----------------------------------------------------------------------------------
+
+
+def _register_resolvers() -> None:
+    """``${gutlab_run_id:}``: a short random suffix, so concurrent runs get their own folder."""
+    import secrets
+
+    from omegaconf import OmegaConf
+
+    if not OmegaConf.has_resolver("gutlab_run_id"):
+        token = secrets.token_hex(3)
+        OmegaConf.register_new_resolver("gutlab_run_id", lambda: token, use_cache=True)
+
+
 def run_hydra(command: str, args: Sequence[str], task: Callable[[Any], None],
               extra: Sequence[str] = ()) -> None:
-    """Compose the config with Hydra from ``args`` and run ``task`` on it."""
+    """Compose the config with Hydra from ``args`` and run ``task`` on it; errors in one line."""
     import hydra
+
+    from gutlab.config_guard import install
+
+    install()
+    _register_resolvers()
 
     @hydra.main(version_base="1.3", config_path=str(config_dir()), config_name="config")
     def app(cfg: Any) -> None:
@@ -357,17 +592,107 @@ def run_hydra(command: str, args: Sequence[str], task: Callable[[Any], None],
             _fail(error)
 
     flags, overrides = _split_flags(args)
-    saved = sys.argv
+    saved_argv, saved_env = sys.argv, os.environ.get("HYDRA_FULL_ERROR")
     sys.argv = [f"gutlab {command}", *flags, *extra, *overrides]
+    os.environ["HYDRA_FULL_ERROR"] = "1"  # Hydra raises; gutlab reports in one line
     try:
         app()
-    except (ValueError, TypeError) as error:  # Hydra's own argument checks
-        _fail(GutlabError(str(error), suggestion="see gutlab --help and Hydra's --help"))
+    except GutlabError as error:
+        _fail(error)
     except SystemExit as stop:
         if stop.code not in (0, None):
             raise SystemExit(EXIT_USAGE) from None
+    except Exception as error:  # noqa: BLE001 - Hydra's and OmegaConf's errors, one line each
+        if os.environ.get("GUTLAB_TRACEBACK"):
+            raise
+        _fail(_hydra_error(error, overrides, flags))
     finally:
-        sys.argv = saved
+        sys.argv = saved_argv
+        if saved_env is None:
+            os.environ.pop("HYDRA_FULL_ERROR", None)
+        else:
+            os.environ["HYDRA_FULL_ERROR"] = saved_env
+
+
+def _hydra_error(error: BaseException, overrides: Sequence[str],
+                 flags: Sequence[str]) -> GutlabError:
+    """Hydra's exception as gutlab's one line, with the nearest names where Hydra has none."""
+    import re
+
+    from hydra.errors import MissingConfigException, OverrideParseException
+    from omegaconf.errors import ConfigKeyError, OmegaConfBaseException
+
+    cause = error
+    while cause.__cause__ is not None and not isinstance(cause, GutlabError):
+        cause = cause.__cause__
+    if isinstance(cause, GutlabError):
+        return cause
+    if isinstance(error, MissingConfigException):
+        missing = str(getattr(error, "missing_cfg_file", "") or "")
+        group, _, name = missing.rpartition("/")
+        options = list(getattr(error, "options", None) or [])
+        if group and options:
+            return ConfigError(f"unknown {group} {name!r}", key=group,
+                               suggestion=did_you_mean(name, options)
+                               or f"available: {', '.join(options)}")
+        first = str(error).strip().splitlines()[0]
+        return ConfigError(first, suggestion="check the names of the groups and files")
+    if isinstance(error, OverrideParseException):
+        return ConfigError(f"cannot parse the override: {_first(error)}",
+                           suggestion="overrides look like key=value")
+    key_error = error if isinstance(error, ConfigKeyError) else error.__cause__
+    if isinstance(key_error, ConfigKeyError) or "Could not override" in str(error):
+        found = re.search(r"Could not override '([^']+)'", str(error))
+        key = found.group(1) if found else str(getattr(key_error, "full_key", "") or "")
+        return _unknown_key(key, overrides, flags)
+    if "Cannot merge DictConfig with ListConfig" in f"{error} {cause}":
+        key = re.search(r"full_key: (\S+)", f"{error} {cause}")
+        return ConfigError("a list cannot replace a mapping", key=key.group(1) if key else None,
+                           suggestion="override the mapping's keys one by one (key.name=value)")
+    if isinstance(error, OmegaConfBaseException) or isinstance(cause, OmegaConfBaseException):
+        key = getattr(cause, "full_key", None) or getattr(error, "full_key", None)
+        return ConfigError(_first(cause), key=str(key) if key else None)
+    return ConfigError(_first(error), suggestion="see gutlab --help")
+
+
+def _first(error: BaseException) -> str:
+    lines = [line.strip() for line in str(error).strip().splitlines() if line.strip()]
+    return (lines[0] if lines else type(error).__name__)[:300]
+
+
+def _unknown_key(key: str, overrides: Sequence[str], flags: Sequence[str]) -> ConfigError:
+    """An override of a key the config does not have, with the nearest keys at that level."""
+    parent, _, leaf = key.rpartition(".")
+    keys = _keys_at(parent, [o for o in overrides if not o.lstrip("+~").startswith(key + "=")],
+                    flags)
+    what = "key"
+    if parent in ("game.state", "game.params"):
+        what = "state variable" if parent == "game.state" else "parameter"
+    hint = did_you_mean(leaf, keys) if keys else None
+    if keys and not hint:
+        hint = f"{parent or 'the config'} has {', '.join(sorted(keys)[:12])}"
+    return ConfigError(f"unknown {what} {leaf!r}", key=key,
+                       suggestion=hint or "gutlab run --cfg job prints the composed config")
+
+
+def _keys_at(parent: str, overrides: Sequence[str], flags: Sequence[str]) -> list[str]:
+    """The keys of ``parent`` in the config composed from the other overrides (best effort)."""
+    if any("," in o for o in overrides):
+        return []
+    try:
+        from hydra import compose, initialize_config_dir
+        from omegaconf import OmegaConf
+
+        config_dirs = [flags[i + 1] for i, f in enumerate(flags[:-1])
+                       if f in ("--config-dir", "-cd")]
+        paths = ",".join(f"file://{Path(d).resolve()}" for d in config_dirs)
+        search = [f"hydra.searchpath=[{paths}]"] if config_dirs else []
+        with initialize_config_dir(version_base="1.3", config_dir=str(config_dir())):
+            cfg = compose(config_name="config", overrides=[*overrides, *search])
+        node = OmegaConf.select(cfg, parent) if parent else cfg
+        return [str(k) for k in node] if hasattr(node, "keys") else []
+    except Exception:  # noqa: BLE001 - only improves the message
+        return []
 
 
 VALUE_FLAGS = frozenset({"--config-dir", "-cd", "--config-path", "-cp", "--config-name", "-cn",
@@ -395,13 +720,15 @@ def _split_flags(args: Sequence[str]) -> tuple[list[str], list[str]]:
 QUIET = ("hydra.output_subdir=null", "hydra.run.dir=.", "hydra/job_logging=disabled",
          "hydra/hydra_logging=disabled")
 """Overrides for commands that write nothing: no outputs/ directory, no log files."""
+SWEEP_QUIET = ("hydra/job_logging=disabled", "hydra/hydra_logging=disabled")
+"""A sweep without -v: no job listing, no per-job log files (rows and .hydra/ are kept)."""
 
 
 def _pop_option(args: list[str], flag: str) -> str | None:
     for index, arg in enumerate(args):
         if arg == flag:
             if index + 1 >= len(args):
-                raise GutlabError(f"{flag} needs a value", suggestion=f"{flag} DIR")
+                raise GutlabError(f"{flag} needs a value", suggestion=f"{flag} VALUE")
             value = args[index + 1]
             del args[index:index + 2]
             return value
@@ -411,9 +738,52 @@ def _pop_option(args: list[str], flag: str) -> str | None:
     return None
 
 
+def _pop_flag(args: list[str], flag: str) -> bool:
+    if flag in args:
+        args.remove(flag)
+        return True
+    return False
+
+
+def _hydra_command(command: str, rest: list[str]) -> None:
+    if command == "solve":
+        nfg = _pop_option(rest, "--nfg")
+        run_hydra("solve", rest, lambda cfg: _solve(cfg, nfg), QUIET)
+    elif command == "validate":
+        if "-m" in rest or "--multirun" in rest:
+            _validate_sweep(rest)
+        else:
+            run_hydra("validate", rest, _validate, QUIET)
+    elif command == "run":
+        talk = _pop_flag(rest, "-v")
+        if talk:
+            os.environ["GUTLAB_VERBOSE"] = "1"
+        sweep = "-m" in rest or "--multirun" in rest
+        run_hydra("run", rest, _run, () if talk or not sweep else SWEEP_QUIET)
+    else:
+        run_hydra("render", rest, _render)
+
+
+def _validate_sweep(rest: list[str]) -> None:
+    """``gutlab validate -m ...``: the sweeper checks every configuration; no job runs."""
+    os.environ["GUTLAB_VALIDATE_ONLY"] = "1"
+    run_hydra("validate", rest, lambda cfg: None, SWEEP_QUIET)
+    print("ok: every configuration of the sweep checked")
+
+
 def main(argv: Sequence[str] | None = None) -> None:
     """Entry point of the ``gutlab`` console script."""
     args = list(sys.argv[1:] if argv is None else argv)
+    try:
+        _main(args)
+    except BrokenPipeError:
+        # the reader went away (gutlab solve | head): end quietly, as a pipeline expects
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        raise SystemExit(0) from None
+
+
+def _main(args: list[str]) -> None:
     if not args or args[0] in ("-h", "--help", "help"):
         print(USAGE)
         return
@@ -421,27 +791,25 @@ def main(argv: Sequence[str] | None = None) -> None:
         print(f"gutlab {__version__}")
         return
     command, rest = args[0], args[1:]
+    if command in HELP and ("-h" in rest or "--help" in rest):
+        print(HELP[command])
+        return
+    if "--hydra-help" in rest:
+        rest = ["--help" if a == "--hydra-help" else a for a in rest]
     try:
         if command == "list":
             _list(rest)
-        elif command == "solve":
-            nfg = _pop_option(rest, "--nfg")
-            run_hydra("solve", rest, lambda cfg: _solve(cfg, nfg), QUIET)
-        elif command == "run":
-            run_hydra("run", rest, _run)
-        elif command == "render":
-            run_hydra("render", rest, _render)
+        elif command in ("solve", "run", "render", "validate"):
+            _hydra_command(command, rest)
         elif command == "paper":
             _paper(rest)
         elif command == "tables":
-            _write_outputs(*_output_args(rest, "tables"), figures=False)
+            runs, out, trials, chosen = _output_args(rest, "tables")
+            _write_outputs(runs, out, trials, experiments=chosen, figures=False)
         elif command == "figures":
-            _write_outputs(*_output_args(rest, "figures"), tables=False)
-        elif command == "validate":
-            run_hydra("validate", rest, _validate, QUIET)
+            runs, out, trials, chosen = _output_args(rest, "figures")
+            _write_outputs(runs, out, trials, experiments=chosen, tables=False)
         else:
-            from gutlab.errors import did_you_mean
-
             raise GutlabError(f"unknown command {command!r}",
                               suggestion=did_you_mean(command, COMMANDS)
                               or "run gutlab --help")

@@ -9,8 +9,9 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-NOT_HASHED = ("hydra", "trials", "frames")
-"""Keys that do not change an episode: Hydra's settings, the sweep's size, rendering."""
+NOT_HASHED = ("hydra", "trials", "frames", "experiment")
+"""Keys that do not change an episode: Hydra's settings, the sweep's size and preset (its
+axes are realised as the job's own keys), rendering."""
 
 
 def config_hash(cfg: Any) -> str:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import subprocess
 import sys
@@ -68,20 +67,18 @@ def test_sweep_resumes_without_recomputing_and_reruns_changed_configs(tmp_path):
                               "explore_25v25/gut_fc/seed1/result.json"]
     assert all(r["experiment"] == "interaction" for r in before.values())
     (folder / "explore_25v25/gut_fc/seed1/result.json").unlink()  # as if killed mid-way
-    again = sweep(folder)
+    again = sweep(folder, "-v")
+    assert "2/2 jobs (1 already done)" in again.stderr
     assert again.stdout.count("row exists, skipped") == 1
     assert again.stdout.count("outcome=") == 1
     assert rows(folder) == before
-    changed = sweep(folder, "scenario.max_steps=40")
+    changed = sweep(folder, "scenario.max_steps=40", "-v")
     assert changed.stdout.count("made with another config") == 2
 
 
 @pytest.mark.parametrize("launcher", ["joblib", "submitit_local"])
 def test_launchers_give_the_same_rows(tmp_path, launcher):
-    module = {"joblib": "hydra_plugins.hydra_joblib_launcher",
-              "submitit_local": "hydra_plugins.hydra_submitit_launcher"}[launcher]
-    if importlib.util.find_spec(module) is None:
-        pytest.skip(f"{module} is not installed")
+    # joblib is a dependency and submitit is in the test extra: neither may be skipped
     basic = sweep(tmp_path / "basic")
     other = sweep(tmp_path / launcher, f"hydra/launcher={launcher}")
     assert basic.returncode == 0 and other.returncode == 0, other.stderr

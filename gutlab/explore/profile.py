@@ -77,3 +77,20 @@ def render(
     from gutlab.explore.render import render as draw
 
     draw(scenario, method, game=game, rng=rng, png=png, gif=gif, frames=frames)
+
+
+def check(
+    scenario: Mapping[str, Any],
+    method: Mapping[str, Any],
+    *,
+    game: Any = None,
+    scenario_file: str | None = None,
+    method_file: str | None = None,
+) -> None:
+    """Everything :func:`run` checks before its first step, without running (``gutlab
+    validate`` and a sweep's check of each configuration call it)."""
+    sc = scenario_from_mapping(scenario, file=scenario_file)
+    name = str(method["name"])
+    settings = {k: v for k, v in method.items() if k not in _NOT_METHOD_KEYS}
+    method_decider(name, settings, tree=game, predictor=sc.information)
+    alien_policy_decider(sc.alien_policy, sc.raw)

@@ -513,3 +513,17 @@ def render(
 
 
 __all__ = ["OBSERVABLES", "render", "run"]
+
+
+def check(
+    scenario: Mapping[str, Any],
+    method: Mapping[str, Any],
+    *,
+    game: GameTree | None,
+    scenario_file: str | None = None,
+    method_file: str | None = None,
+) -> None:
+    """Everything :func:`run` checks before its first step, without running (``gutlab
+    validate`` and a sweep's check of each configuration call it)."""
+    scenario_config(scenario, source=scenario_file or _source(scenario, "scenario"))
+    method_spec(method, source=method_file or _source(method, "method"))

@@ -1,0 +1,351 @@
+"""Config files are data: the checks every YAML file passes before Hydra or OmegaConf reads it.
+
+Game, scenario, method and experiment files are shared between researchers like a paper's
+supplementary material, so gutlab reads them as data from strangers. Hydra would let such a
+file run code (``hydra.callbacks.x._target_``), rewrite any global key (``# @package
+_global_``), or exhaust memory through YAML aliases ("billion laughs"). Before Hydra sees a
+file, :func:`check_config_text` checks its text, without running or expanding anything:
+
+- size at most :data:`MAX_CONFIG_BYTES`, nesting at most :data:`MAX_CONFIG_DEPTH`, and at most
+  :data:`MAX_CONFIG_NODES` nodes once every alias is expanded (counted, never expanded);
+- only the plain YAML types (mappings, lists, strings, numbers, booleans, null): no tags such
+  as ``!!python/object/apply``, no complex keys, no duplicate keys;
+- no Hydra header directive (``# @package ...``), no ``hydra:`` key, no key spelt like an
+  OmegaConf/Hydra instruction (``_target_``, ``_args_``, ``_partial_``, any ``_name_``);
+- a ``defaults`` list may only name other files of the same group (``- explore_base``) and
+  ``_self_``; a scenario may also pick its game (``- override /game@_global_.game: NAME``),
+  which only selects another file of the ``game`` group, itself checked the same way;
+- interpolations are plain references (``${trials}``, ``${params.a}``); resolver calls
+  (``${oc.env:HOME}``, ``${now:...}``, ``${hydra:...}``) are refused.
+
+:func:`install` puts the check in front of Hydra's file and package config sources for the
+current process; the sources are pickled by class into sweep workers (joblib, submitit, Ray),
+so jobs composed there are checked too. gutlab's own root ``conf/config.yaml`` is the one
+trusted file: it configures Hydra itself.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+from gutlab.errors import ConfigError
+
+MAX_CONFIG_BYTES = 1 << 20
+"""Largest config file read (1 MiB); the paper's largest file is about 6 KB."""
+MAX_CONFIG_DEPTH = 40
+"""Deepest nesting of mappings and lists in a file; the paper's files nest 4 deep."""
+MAX_CONFIG_NODES = 100_000
+"""Most YAML nodes in a file with every alias expanded; the paper's largest has about 400."""
+
+USER_GROUPS = ("game", "scenario", "method", "experiment")
+"""The config groups a file may belong to; anything else in a config directory is refused."""
+
+NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.\-]*\Z")
+"""A config file name as a defaults entry or group choice may spell it."""
+
+_PLAIN_TAGS = frozenset(f"tag:yaml.org,2002:{t}" for t in
+                        ("str", "int", "float", "bool", "null", "map", "seq"))
+_INSTRUCTION_KEY = re.compile(r"_.*_\Z")
+_RESOLVER = re.compile(r"\$\{\s*[^{}:]*:")
+_GAME_CHOICE = re.compile(r"override\s+/game@_global_\.game\Z")
+
+
+def check_config_text(text: str, *, file: str, group: str | None) -> None:
+    """Refuse a config file that is more than data (see the module docstring); one line each."""
+    import yaml
+
+    if len(text.encode("utf-8", "surrogatepass")) > MAX_CONFIG_BYTES:
+        raise ConfigError(f"the file is larger than {MAX_CONFIG_BYTES} bytes", file=file,
+                          suggestion="config files are small data files; split it up")
+    _check_header(text, file)
+    try:
+        _check_events(yaml.parse(text, Loader=yaml.SafeLoader), file)
+        root = yaml.compose(text, Loader=yaml.SafeLoader)
+    except yaml.YAMLError as error:
+        raise ConfigError(f"not valid YAML: {_yaml_problem(error)}", file=file) from None
+    if root is None:
+        return
+    if not isinstance(root, yaml.MappingNode):
+        raise ConfigError("the file must be a mapping of keys to values", file=file)
+    _check_tree(root, file, group)
+
+
+def check_config_file(path: Path, *, group: str | None) -> str:
+    """Read and check ``path``; return its text (for a caller that then loads it)."""
+    try:
+        size = path.stat().st_size
+        if size > MAX_CONFIG_BYTES:
+            raise ConfigError(f"the file is larger than {MAX_CONFIG_BYTES} bytes",
+                              file=str(path), suggestion="config files are small data files")
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as error:
+        raise ConfigError(f"not UTF-8 text (byte {error.start})", file=str(path)) from None
+    except OSError as error:
+        raise ConfigError(f"cannot read: {error.strerror}", file=str(path)) from None
+    check_config_text(text, file=str(path), group=group)
+    return text
+
+
+def _yaml_problem(error: Exception) -> str:
+    problem = getattr(error, "problem", None) or str(error).splitlines()[0]
+    mark = getattr(error, "problem_mark", None)
+    if mark is not None:
+        return f"{problem} at line {mark.line + 1}, column {mark.column + 1}"
+    return str(problem)
+
+
+def _check_header(text: str, file: str) -> None:
+    for number, line in enumerate(text.splitlines(), start=1):
+        stripped = line.strip()
+        if not stripped:
+            continue
+        if not stripped.startswith("#"):
+            return
+        if re.match(r"#\s*@", stripped):
+            raise ConfigError(f"line {number}: header directive {stripped[:40]!r} is not "
+                              "allowed", file=file,
+                              suggestion="a config file's keys stay in its own group; remove "
+                                         "the line")
+
+
+def _check_events(events, file: str) -> None:
+    """Depth, tags and the expanded size, from the event stream (no recursion, no expansion)."""
+    import yaml
+
+    sizes: dict[str, int] = {}  # anchor -> expanded node count
+    stack: list[list] = []      # open collections: [anchor, node count]
+    total = 0
+    for event in events:
+        if isinstance(event, (yaml.MappingStartEvent, yaml.SequenceStartEvent)):
+            _check_tag(event, file)
+            stack.append([event.anchor, 1])
+            if len(stack) > MAX_CONFIG_DEPTH:
+                raise ConfigError(f"nesting deeper than {MAX_CONFIG_DEPTH} levels at line "
+                                  f"{event.start_mark.line + 1}", file=file)
+            continue
+        if isinstance(event, (yaml.MappingEndEvent, yaml.SequenceEndEvent)):
+            anchor, count = stack.pop()
+            if anchor is not None:
+                sizes[anchor] = count
+            size = count
+        elif isinstance(event, yaml.ScalarEvent):
+            _check_tag(event, file)
+            size = 1
+            if event.anchor is not None:
+                sizes[event.anchor] = 1
+        elif isinstance(event, yaml.AliasEvent):
+            if event.anchor not in sizes:
+                raise ConfigError(f"alias *{event.anchor} at line {event.start_mark.line + 1} "
+                                  "refers to a collection that contains it", file=file)
+            size = sizes[event.anchor]
+        else:
+            continue
+        if stack:
+            stack[-1][1] += size
+        else:
+            total += size
+        if (stack[0][1] if stack else total) > MAX_CONFIG_NODES:
+            raise ConfigError(f"more than {MAX_CONFIG_NODES} values once its aliases are "
+                              "expanded", file=file,
+                              suggestion="YAML aliases (*name) copy what they refer to; "
+                                         "write the values out")
+
+
+def _check_tag(event, file: str) -> None:
+    tag = event.tag
+    if tag is None or tag == "!" or tag in _PLAIN_TAGS:
+        return
+    raise ConfigError(f"YAML tag {tag[:60]!r} at line {event.start_mark.line + 1} is not "
+                      "allowed", file=file,
+                      suggestion="config files hold plain mappings, lists, strings and numbers")
+
+
+def _check_tree(root, file: str, group: str | None) -> None:
+    import yaml
+
+    seen: set[int] = set()
+    todo = [(root, "")]
+    while todo:
+        node, path = todo.pop()
+        if id(node) in seen:
+            continue
+        seen.add(id(node))
+        if isinstance(node, yaml.ScalarNode):
+            _check_scalar(node, path, file)
+        elif isinstance(node, yaml.SequenceNode):
+            todo.extend((item, f"{path}[{i}]") for i, item in enumerate(node.value))
+        else:
+            keys: set[str] = set()
+            for key_node, value in node.value:
+                key = _key_of(key_node, path, file)
+                where = f"{path}.{key}" if path else key
+                if key in keys:
+                    raise ConfigError(f"duplicate key (line {key_node.start_mark.line + 1})",
+                                      file=file, key=where,
+                                      suggestion="each key may appear once in a mapping")
+                keys.add(key)
+                if _INSTRUCTION_KEY.match(key) and key != "<<":
+                    raise ConfigError(f"keys spelt like {key!r} are Hydra/OmegaConf "
+                                      "instructions, not data", file=file, key=where,
+                                      suggestion="rename the key")
+                if node is root and key == "hydra":
+                    raise ConfigError("a config file cannot set Hydra's settings", file=file,
+                                      key=where,
+                                      suggestion="pass hydra.* overrides on the command line")
+                if node is root and key == "defaults":
+                    _check_defaults(value, file, group)
+                    continue
+                todo.append((value, where))
+
+
+def _key_of(node, path: str, file: str) -> str:
+    import yaml
+
+    if not isinstance(node, yaml.ScalarNode):
+        raise ConfigError(f"a key at line {node.start_mark.line + 1} is not a plain name",
+                          file=file, key=path or None, suggestion="keys are names")
+    return str(node.value)
+
+
+def _check_scalar(node, path: str, file: str) -> None:
+    value = node.value
+    if "${" not in value:
+        return
+    if _RESOLVER.search(value) or value.count("${") > 1 and re.search(r"\$\{[^}]*\$\{", value):
+        raise ConfigError(f"interpolation {value[:60]!r} calls a resolver", file=file,
+                          key=path or None,
+                          suggestion="only plain references such as ${trials} are allowed")
+
+
+def _check_defaults(node, file: str, group: str | None) -> None:
+    import yaml
+
+    allowed = ("a defaults entry may only name another file of this group (- explore_base) "
+               "or _self_" + ("; a scenario may pick its game with "
+                              "- override /game@_global_.game: NAME" if group == "scenario"
+                              else ""))
+    if not isinstance(node, yaml.SequenceNode):
+        raise ConfigError("defaults must be a list", file=file, key="defaults",
+                          suggestion=allowed)
+    for index, item in enumerate(node.value):
+        key = f"defaults[{index}]"
+        if isinstance(item, yaml.ScalarNode) and (item.value == "_self_"
+                                                  or NAME.match(item.value)):
+            continue
+        if (group == "scenario" and isinstance(item, yaml.MappingNode) and len(item.value) == 1
+                and isinstance(item.value[0][0], yaml.ScalarNode)
+                and isinstance(item.value[0][1], yaml.ScalarNode)
+                and _GAME_CHOICE.match(item.value[0][0].value.strip())
+                and NAME.match(item.value[0][1].value)):
+            continue
+        shown = item.value if isinstance(item, yaml.ScalarNode) else "a mapping"
+        raise ConfigError(f"entry {str(shown)[:60]!r} is not allowed", file=file, key=key,
+                          suggestion=allowed)
+
+
+# -- Hydra ----------------------------------------------------------------------------------
+
+
+def _group_of(config_path: str) -> str | None:
+    parts = Path(config_path).parts
+    return parts[0] if len(parts) > 1 else None
+
+
+def _check_source_file(provider: str, config_path: str, text: str, shown: str) -> None:
+    group = _group_of(config_path)
+    if provider == "hydra":
+        return  # Hydra's own package configs
+    if group is None:
+        if provider == "main" and Path(config_path).stem == "config":
+            return  # gutlab's root config.yaml: it configures Hydra itself
+        raise ConfigError("a config directory may hold only files of the groups "
+                          f"{', '.join(USER_GROUPS)}", file=shown,
+                          suggestion="move it into one of those folders")
+    if group not in USER_GROUPS:
+        raise ConfigError(f"files of the group {group!r} cannot come from a config directory",
+                          file=shown, suggestion="choose Hydra's settings on the command line "
+                                                 "(e.g. hydra/launcher=joblib)")
+    check_config_text(text, file=shown, group=group)
+
+
+def install() -> None:
+    """Route Hydra's ``file://`` and ``pkg://`` config sources through the checks."""
+    from hydra._internal.sources_registry import SourcesRegistry
+    from hydra.core.plugins import Plugins
+
+    Plugins.instance()  # registers Hydra's own sources first, so none replaces ours later
+    registry = SourcesRegistry.instance()
+    registry.types["file"] = CheckedFileSource
+    registry.types["pkg"] = CheckedPackageSource
+
+
+def _file_source():
+    from hydra._internal.core_plugins.file_config_source import FileConfigSource
+
+    return FileConfigSource
+
+
+def _package_source():
+    from hydra._internal.core_plugins.importlib_resources_config_source import (
+        ImportlibResourcesConfigSource,
+    )
+
+    return ImportlibResourcesConfigSource
+
+
+class CheckedFileSource(_file_source()):
+    """Hydra's file config source, checking each file before OmegaConf parses it."""
+
+    def load_config(self, config_path: str):
+        import os
+
+        normalized = self._normalize_file_name(config_path)
+        full = Path(os.path.realpath(os.path.join(self.path, normalized)))
+        if full.is_file():
+            text = check_config_file_raw(full)
+            _check_source_file(self.provider, normalized, text, str(full))
+        return super().load_config(config_path)
+
+
+class CheckedPackageSource(_package_source()):
+    """Hydra's package config source (``pkg://``), checking each file first."""
+
+    def load_config(self, config_path: str):
+        from importlib import resources
+
+        normalized = self._normalize_file_name(config_path)
+        resource = resources.files(self.path).joinpath(normalized)
+        if resource.is_file():
+            text = resource.read_bytes()
+            if len(text) > MAX_CONFIG_BYTES:
+                raise ConfigError(f"the file is larger than {MAX_CONFIG_BYTES} bytes",
+                                  file=f"pkg://{self.path}/{normalized}")
+            _check_source_file(self.provider, normalized, _decode(text, normalized),
+                               f"pkg://{self.path}/{normalized}")
+        return super().load_config(config_path)
+
+
+def check_config_file_raw(path: Path) -> str:
+    """The text of ``path``, refusing a file too large or not UTF-8 (no content checks)."""
+    try:
+        if path.stat().st_size > MAX_CONFIG_BYTES:
+            raise ConfigError(f"the file is larger than {MAX_CONFIG_BYTES} bytes",
+                              file=str(path), suggestion="config files are small data files")
+        return _decode(path.read_bytes(), str(path))
+    except OSError as error:
+        raise ConfigError(f"cannot read: {error.strerror}", file=str(path)) from None
+
+
+def _decode(data: bytes, file: str) -> str:
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise ConfigError(f"not UTF-8 text (byte {error.start})", file=file) from None
+
+
+# Hydra's registry refuses a second class for a scheme unless it has the same ``__name__``
+# (plugin discovery in a sweep worker registers Hydra's own classes again); pickling looks
+# classes up by ``__qualname__``, which stays ours.
+CheckedFileSource.__name__ = "FileConfigSource"
+CheckedPackageSource.__name__ = "ImportlibResourcesConfigSource"

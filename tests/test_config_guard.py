@@ -1,0 +1,200 @@
+"""Config files are data: a shared file can neither run code, rewrite other keys, nor hang.
+
+Each case is a file a stranger could send, placed under ``--config-dir``; gutlab must refuse
+it in one line (exit 2, no traceback), within seconds, and nothing it asks for may happen.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from gutlab.config_guard import MAX_CONFIG_NODES, check_config_text
+from gutlab.errors import ConfigError
+
+GAME = """name: tiny
+state: {n: 3}
+levels:
+  what:
+    objective: max
+    ally: {push: {x: 1.0}, hold: {x: 2.0}}
+    adversary: [push, hold]
+    payoff: x * n
+"""
+
+
+def gutlab(*args: str, cwd: Path, timeout: float = 60) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "gutlab", *args], capture_output=True,
+                          text=True, cwd=cwd, timeout=timeout)
+
+
+def refused(result: subprocess.CompletedProcess, *needles: str) -> str:
+    """One line on stderr, exit 2, no traceback; returns the line."""
+    assert result.returncode == 2, (result.stdout, result.stderr)
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    assert lines[0].startswith("gutlab: error: "), result.stderr
+    assert "Traceback" not in result.stderr
+    for needle in needles:
+        assert needle in lines[0], lines[0]
+    return lines[0]
+
+
+def write(folder: Path, relative: str, text: str) -> Path:
+    path = folder / relative
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(text)
+    return path
+
+
+@pytest.fixture
+def mine(tmp_path):
+    """A user config folder and a sentinel file that no config may create."""
+    folder = tmp_path / "my_conf"
+    folder.mkdir()
+    return folder
+
+
+CALLBACK_GAMES = {
+    "copyfile": ("# @package _global_\nhydra:\n  callbacks:\n    x:\n"
+                 "      _target_: shutil.copyfile\n      _args_: [{src}, {dst}]\n" + GAME),
+    "no_header_callback": ("hydra:\n  callbacks:\n    x:\n      _target_: shutil.copyfile\n"
+                           "      _args_: [{src}, {dst}]\n" + GAME),
+    "spaced_header": ("#   @package    _global_\nseed: 7\n" + GAME),
+    "target_in_params": GAME.replace("state: {n: 3}", "state: {n: 3}\nparams:\n  a:\n"
+                                     "    _target_: shutil.copyfile\n    _args_: [{src}, {dst}]"),
+    "partial": GAME + "extra: {_partial_: true}\n",
+}
+
+
+@pytest.mark.parametrize("case", sorted(CALLBACK_GAMES))
+def test_a_game_file_cannot_run_code_or_rewrite_global_keys(mine, tmp_path, case):
+    source, target = tmp_path / "secret.txt", tmp_path / "copied.txt"
+    source.write_text("secret")
+    text = CALLBACK_GAMES[case].replace("{src}", str(source)).replace("{dst}", str(target))
+    write(mine, "game/evil.yaml", text)
+    for command in ("validate", "solve"):
+        result = gutlab(command, "--config-dir", str(mine), "game=evil", cwd=tmp_path)
+        refused(result, "evil.yaml")
+    assert not target.exists()
+
+
+@pytest.mark.parametrize("group,choice", [("scenario", "scenario=evil"),
+                                          ("method", "method=evil"),
+                                          ("experiment", "experiment=evil")])
+def test_other_groups_are_data_too(mine, tmp_path, group, choice):
+    target = tmp_path / "made.txt"
+    write(mine, f"{group}/evil.yaml",
+          f"# @package _global_\nhydra:\n  callbacks:\n    x:\n      _target_: pathlib.Path.touch"
+          f"\n      _args_: [{target}]\n")
+    result = gutlab("validate", "--config-dir", str(mine), choice, cwd=tmp_path)
+    refused(result, "evil.yaml")
+    assert not target.exists()
+
+
+def test_an_experiment_cannot_switch_hydra_plugins(mine, tmp_path):
+    write(mine, "experiment/evil.yaml",
+          "defaults:\n  - override /hydra/sweeper: basic\nname: evil\ntrials: 1\n")
+    result = gutlab("validate", "--config-dir", str(mine), "experiment=evil", cwd=tmp_path)
+    refused(result, "defaults[0]", "not allowed")
+
+
+def test_hydra_groups_and_root_files_cannot_come_from_a_config_dir(mine, tmp_path):
+    target = tmp_path / "made.txt"
+    write(mine, "hydra/launcher/evil.yaml",
+          f"_target_: pathlib.Path.touch\n_args_: [{target}]\n")
+    result = gutlab("validate", "--config-dir", str(mine), "hydra/launcher=evil", cwd=tmp_path)
+    refused(result, "evil.yaml")
+    assert not target.exists()
+    # a root config.yaml in a config dir is never read: gutlab's own root config is the primary
+    write(mine, "config.yaml", "defaults:\n  - game: explore\nseed: 3\n")
+    result = gutlab("validate", "--config-dir", str(mine), cwd=tmp_path)
+    assert result.returncode == 0 and "seeds 0..0" in result.stdout, result.stderr
+
+
+def billion_laughs(levels: int, width: int) -> str:
+    lines = [f"a0: &a0 [{', '.join(['lol'] * width)}]"]
+    for i in range(1, levels):
+        lines.append(f"a{i}: &a{i} [{', '.join([f'*a{i - 1}'] * width)}]")
+    return "\n".join(lines) + "\n"
+
+
+@pytest.mark.parametrize("levels,width", [(9, 9), (12, 5), (30, 2)])
+def test_alias_bombs_are_refused_quickly(mine, tmp_path, levels, width):
+    write(mine, "game/bomb.yaml", GAME + billion_laughs(levels, width).replace("a0:", "z0:", 0))
+    start = time.perf_counter()
+    result = gutlab("validate", "--config-dir", str(mine), "game=bomb", cwd=tmp_path,
+                    timeout=30)
+    refused(result, "bomb.yaml", "aliases")
+    assert time.perf_counter() - start < 20
+
+
+@pytest.mark.parametrize("text,needle", [
+    (GAME + "x: !!python/object/apply:os.system ['touch {target}']\n", "tag"),
+    (GAME + "x: !!python/name:os.system\n", "tag"),
+    (GAME + "name: twice\n", "duplicate key"),
+    (GAME + "levels: [\n", "not valid YAML"),
+    (GAME + "home: ${oc.env:HOME}\n", "resolver"),
+    (GAME + "when: ${now:%H}\n", "resolver"),
+    (GAME + "deep: " + "[" * 2000 + "]" * 2000 + "\n", "nesting"),
+    (GAME + "loop: &l [*l]\n", "alias"),
+    (GAME + "? [a, b]\n: 1\n", "plain name"),
+])
+def test_hostile_yaml_is_one_line(mine, tmp_path, text, needle):
+    target = tmp_path / "made.txt"
+    write(mine, "game/bad.yaml", text.replace("{target}", str(target)))
+    result = gutlab("validate", "--config-dir", str(mine), "game=bad", cwd=tmp_path)
+    refused(result, "bad.yaml", needle)
+    assert not target.exists()
+
+
+def test_self_interpolation_is_one_line(mine, tmp_path):
+    write(mine, "game/loop.yaml", GAME.replace("state: {n: 3}",
+                                               "params: {a: '${game.params.a}'}\nstate: {n: 3}"))
+    result = gutlab("validate", "--config-dir", str(mine), "game=loop", cwd=tmp_path)
+    refused(result, "game")
+
+
+def test_a_clean_user_game_still_works(mine, tmp_path):
+    write(mine, "game/tiny.yaml", GAME)
+    result = gutlab("solve", "--config-dir", str(mine), "game=tiny", cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert "push" in result.stdout
+
+
+def test_the_built_in_configs_pass_the_checks():
+    conf = Path(__file__).resolve().parents[1] / "conf"
+    checked = 0
+    for path in sorted(conf.rglob("*.yaml")):
+        if path.parent == conf:
+            continue
+        check_config_text(path.read_text(), file=str(path), group=path.parent.name)
+        checked += 1
+    assert checked >= 20
+
+
+def test_expanded_size_is_counted_not_expanded():
+    text = billion_laughs(40, 2)  # 2**40 values if expanded
+    start = time.perf_counter()
+    with pytest.raises(ConfigError, match=str(MAX_CONFIG_NODES)):
+        check_config_text(text, file="f.yaml", group="game")
+    assert time.perf_counter() - start < 2
+    small = billion_laughs(3, 3)  # 1 + 3 + 9 ... well under the limit: aliases are fine
+    check_config_text(small, file="f.yaml", group="game")
+
+
+def test_scenarios_may_pick_their_game_and_nothing_else():
+    ok = "defaults:\n  - override /game@_global_.game: robotarium_single\n  - _self_\n"
+    check_config_text(ok, file="s.yaml", group="scenario")
+    for group in ("game", "method"):
+        with pytest.raises(ConfigError, match="not allowed"):
+            check_config_text(ok, file="s.yaml", group=group)
+    with pytest.raises(ConfigError, match="not allowed"):
+        check_config_text("defaults:\n  - override /game@_global_.seed: x\n", file="s.yaml",
+                          group="scenario")
+    with pytest.raises(ConfigError, match="not allowed"):
+        check_config_text("defaults:\n  - ../../etc/passwd\n", file="s.yaml", group="scenario")
