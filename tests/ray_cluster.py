@@ -1,0 +1,137 @@
+"""A throw-away single-node Ray cluster on 127.0.0.1 for the tests, stopped even on failure.
+
+`ray start --head` runs in a process group of its own, and stopping the cluster signals that
+group only: `ray stop` would stop every Ray process of the user on the machine, other
+people's clusters included.
+"""
+
+from __future__ import annotations
+
+import os
+import secrets
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+
+START_TIMEOUT_SECONDS = 120
+"""How long `ray start --head` may take. It takes about 6 s on this 2-core machine; 120 s
+only trips on a hang, and then the test fails instead of waiting forever."""
+
+STOP_GRACE_SECONDS = 5
+"""How long the cluster gets to exit after SIGTERM before SIGKILL. Ray's gcs_server and
+autoscaler monitor ignore SIGTERM for 30 s and more here, so a longer grace only loses time;
+nothing of the cluster is kept after the test."""
+
+STOP_TIMEOUT_SECONDS = 10
+"""How long the killed processes may take to disappear; they go within a second."""
+
+OBJECT_STORE_BYTES = 100_000_000
+"""The object store's size. A sweep job ships a config and a few rows (kilobytes); without
+a limit Ray sizes the store at 30 % of the machine's memory."""
+
+
+@dataclass(frozen=True)
+class RayCluster:
+    """A running local cluster: its address and the environment a driver needs to join it."""
+
+    address: str
+    driver_env: dict[str, str]
+
+
+def free_port() -> int:
+    """A TCP port on 127.0.0.1 that nothing listens on right now."""
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+def _ray_command() -> list[str]:
+    script = Path(sys.executable).parent / "ray"
+    if script.exists():
+        return [str(script)]
+    found = shutil.which("ray")
+    if found is None:
+        raise RuntimeError("the ray command is not installed next to this Python "
+                           "(pip install -e '.[ray]' installs it)")
+    return [found]
+
+
+def _cluster_env() -> dict[str, str]:
+    """The variables that keep the cluster on 127.0.0.1 and let a driver join it."""
+    return {
+        # Otherwise Ray replaces 127.0.0.1 by the machine's outward address and binds there
+        # (ray._private.services.resolve_ip_for_localhost); 0 keeps the single-node setup.
+        "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0",
+        # Ray turns token authentication on by default and refuses to start without a token.
+        "RAY_AUTH_TOKEN": secrets.token_hex(32),
+        # Fixed by default (44227, 44217): two clusters on one machine would collide.
+        "DASHBOARD_METRIC_PORT": str(free_port()),
+        "AUTOSCALER_METRIC_PORT": str(free_port()),
+        "RAY_USAGE_STATS_ENABLED": "0",
+    }
+
+
+def _group_alive(group: int) -> bool:
+    try:
+        os.killpg(group, 0)
+    except ProcessLookupError:
+        return False
+    return True
+
+
+def _stop_group(group: int) -> None:
+    """SIGTERM the cluster's process group, SIGKILL what is left after the grace period."""
+    for sig, wait in ((signal.SIGTERM, STOP_GRACE_SECONDS),
+                      (signal.SIGKILL, STOP_TIMEOUT_SECONDS)):
+        try:
+            os.killpg(group, sig)
+        except ProcessLookupError:
+            return
+        deadline = time.monotonic() + wait
+        while time.monotonic() < deadline:
+            if not _group_alive(group):
+                return
+            time.sleep(0.2)
+    raise RuntimeError(f"the Ray cluster's processes (group {group}) survived SIGKILL")
+
+
+@contextmanager
+def local_ray_cluster(num_cpus: int = 2) -> Iterator[RayCluster]:
+    """Start a head node on 127.0.0.1 with ``num_cpus`` workers; stop it on leaving."""
+    port = free_port()
+    env = _cluster_env()
+    # Ray's socket paths must stay under 108 characters: pytest's tmp_path is too deep.
+    temp_dir = tempfile.mkdtemp(prefix="gutlab-ray-")
+    command = [*_ray_command(), "start", "--head", "--node-ip-address=127.0.0.1",
+               f"--port={port}", f"--num-cpus={num_cpus}", "--include-dashboard=false",
+               "--disable-usage-stats", f"--temp-dir={temp_dir}",
+               f"--object-store-memory={OBJECT_STORE_BYTES}",
+               f"--ray-client-server-port={free_port()}",
+               f"--dashboard-agent-listen-port={free_port()}"]
+    starter = subprocess.Popen(command, env={**os.environ, **env}, stdout=subprocess.PIPE,
+                               stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    try:
+        try:
+            output, _ = starter.communicate(timeout=START_TIMEOUT_SECONDS)
+        except subprocess.TimeoutExpired as error:
+            raise RuntimeError(f"`ray start` did not finish in {START_TIMEOUT_SECONDS} s"
+                               ) from error
+        if starter.returncode != 0:
+            raise RuntimeError(f"`ray start` failed (exit {starter.returncode}):\n{output}")
+        yield RayCluster(address=f"127.0.0.1:{port}", driver_env=env)
+    finally:
+        if starter.poll() is None:  # a hung `ray start`: reap it so its group can empty
+            starter.kill()
+            starter.wait(timeout=STOP_TIMEOUT_SECONDS)
+        try:
+            _stop_group(starter.pid)
+        finally:
+            shutil.rmtree(temp_dir, ignore_errors=True)
