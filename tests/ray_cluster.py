@@ -1,8 +1,8 @@
 """A throw-away single-node Ray cluster on 127.0.0.1 for the tests, stopped even on failure.
 
 `ray start --head` runs in a process group of its own, and stopping the cluster signals that
-group only: `ray stop` would stop every Ray process of the user on the machine, other
-people's clusters included.
+group and its descendants (Ray's workers) by process id only: `ray stop` would stop every Ray
+process of the user on the machine, other people's clusters included.
 """
 
 from __future__ import annotations
@@ -79,28 +79,52 @@ def _cluster_env() -> dict[str, str]:
     }
 
 
-def _group_alive(group: int) -> bool:
-    try:
-        os.killpg(group, 0)
-    except ProcessLookupError:
-        return False
-    return True
+def _process_table() -> dict[int, tuple[int, int]]:
+    """Every live process as pid -> (parent pid, process group), read from /proc."""
+    table = {}
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            stat = (entry / "stat").read_text()
+        except OSError:
+            continue  # gone meanwhile
+        state, parent, group = stat[stat.rindex(")") + 2:].split()[:3]
+        if state != "Z":  # a zombie has exited already
+            table[int(entry.name)] = (int(parent), int(group))
+    return table
 
 
-def _stop_group(group: int) -> None:
-    """SIGTERM the cluster's process group, SIGKILL what is left after the grace period."""
+def _cluster_processes(group: int) -> set[int]:
+    """The processes of ``group`` and their descendants: Ray's workers leave the group."""
+    table = _process_table()
+    found = {pid for pid, (_, pgid) in table.items() if pgid == group}
+    grew = True
+    while grew:
+        children = {pid for pid, (parent, _) in table.items() if parent in found}
+        grew = not children <= found
+        found |= children
+    return found
+
+
+def _stop_cluster(group: int) -> None:
+    """SIGTERM the cluster's processes, SIGKILL what is left after the grace period."""
+    targets = _cluster_processes(group)
     for sig, wait in ((signal.SIGTERM, STOP_GRACE_SECONDS),
                       (signal.SIGKILL, STOP_TIMEOUT_SECONDS)):
-        try:
-            os.killpg(group, sig)
-        except ProcessLookupError:
-            return
+        targets = (targets | _cluster_processes(group)) & set(_process_table())
+        for pid in targets:
+            try:
+                os.kill(pid, sig)
+            except ProcessLookupError:
+                pass
         deadline = time.monotonic() + wait
-        while time.monotonic() < deadline:
-            if not _group_alive(group):
-                return
+        while targets and time.monotonic() < deadline:
             time.sleep(0.2)
-    raise RuntimeError(f"the Ray cluster's processes (group {group}) survived SIGKILL")
+            targets &= set(_process_table())
+        if not targets:
+            return
+    raise RuntimeError(f"processes {sorted(targets)} of the Ray cluster survived SIGKILL")
 
 
 @contextmanager
@@ -132,6 +156,6 @@ def local_ray_cluster(num_cpus: int = 2) -> Iterator[RayCluster]:
             starter.kill()
             starter.wait(timeout=STOP_TIMEOUT_SECONDS)
         try:
-            _stop_group(starter.pid)
+            _stop_cluster(starter.pid)
         finally:
             shutil.rmtree(temp_dir, ignore_errors=True)
