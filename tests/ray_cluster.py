@@ -7,6 +7,7 @@ process of the user on the machine, other people's clusters included.
 
 from __future__ import annotations
 
+import ipaddress
 import os
 import secrets
 import shutil
@@ -25,10 +26,10 @@ START_TIMEOUT_SECONDS = 120
 """How long `ray start --head` may take. It takes about 6 s on this 2-core machine; 120 s
 only trips on a hang, and then the test fails instead of waiting forever."""
 
-STOP_GRACE_SECONDS = 5
-"""How long the cluster gets to exit after SIGTERM before SIGKILL. Ray's gcs_server and
-autoscaler monitor ignore SIGTERM for 30 s and more here, so a longer grace only loses time;
-nothing of the cluster is kept after the test."""
+STOP_GRACE_SECONDS = 1
+"""How long the cluster gets to exit after SIGTERM before SIGKILL. Ray's gcs_server, raylet
+and autoscaler monitor outlive SIGTERM by 30 s and more here, so a longer grace only loses
+time; nothing of the cluster is kept after the test."""
 
 STOP_TIMEOUT_SECONDS = 10
 """How long the killed processes may take to disappear; they go within a second."""
@@ -107,6 +108,39 @@ def _cluster_processes(group: int) -> set[int]:
     return found
 
 
+def _listening_addresses(pids: set[int]) -> set[str]:
+    """The local addresses that ``pids`` listen on for TCP, from /proc/net/tcp{,6}."""
+    inodes = set()
+    for pid in pids:
+        try:
+            fds = os.listdir(f"/proc/{pid}/fd")
+        except OSError:
+            continue  # gone meanwhile
+        for fd in fds:
+            try:
+                link = os.readlink(f"/proc/{pid}/fd/{fd}")
+            except OSError:
+                continue  # closed meanwhile
+            if link.startswith("socket:["):
+                inodes.add(link[len("socket:["):-1])
+    found = set()
+    for table in ("tcp", "tcp6"):
+        for line in Path(f"/proc/net/{table}").read_text().splitlines()[1:]:
+            fields = line.split()
+            if fields[3] == "0A" and fields[9] in inodes:  # 0A: LISTEN
+                raw = bytes.fromhex(fields[1].split(":")[0])
+                # the kernel prints each 32-bit word of the address in host (little) order
+                ordered = b"".join(raw[i:i + 4][::-1] for i in range(0, len(raw), 4))
+                found.add(str(ipaddress.ip_address(ordered)))
+    return found
+
+
+def _is_loopback(address: str) -> bool:
+    ip = ipaddress.ip_address(address)
+    mapped = getattr(ip, "ipv4_mapped", None)
+    return ip.is_loopback or (mapped is not None and mapped.is_loopback)
+
+
 def _stop_cluster(group: int) -> None:
     """SIGTERM the cluster's processes, SIGKILL what is left after the grace period."""
     targets = _cluster_processes(group)
@@ -150,6 +184,10 @@ def local_ray_cluster(num_cpus: int = 2) -> Iterator[RayCluster]:
                                ) from error
         if starter.returncode != 0:
             raise RuntimeError(f"`ray start` failed (exit {starter.returncode}):\n{output}")
+        outward = {a for a in _listening_addresses(_cluster_processes(starter.pid))
+                   if not _is_loopback(a)}
+        if outward:
+            raise RuntimeError(f"the Ray cluster listens beyond 127.0.0.1: {sorted(outward)}")
         yield RayCluster(address=f"127.0.0.1:{port}", driver_env=env)
     finally:
         if starter.poll() is None:  # a hung `ray start`: reap it so its group can empty
