@@ -670,7 +670,8 @@ def _unknown_key(key: str, overrides: Sequence[str], flags: Sequence[str]) -> Co
         what = "state variable" if parent == "game.state" else "parameter"
     hint = did_you_mean(leaf, keys) if keys else None
     if keys and not hint:
-        hint = f"{parent or 'the config'} has {', '.join(sorted(keys)[:12])}"
+        more = ", ..." if len(keys) > 12 else ""
+        hint = f"{parent or 'the config'} has {', '.join(sorted(keys)[:12])}{more}"
     return ConfigError(f"unknown {what} {leaf!r}", key=key,
                        suggestion=hint or "gutlab run --cfg job prints the composed config")
 

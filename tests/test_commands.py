@@ -80,7 +80,10 @@ BAD = [
     (["game.state.nn=1"],
      "game.state.nn: unknown state variable 'nn' (did you mean 'n'?)"),
     (["game.params.a9=1"],
-     "game.params.a9: unknown parameter 'a9' (did you mean 'a1' or 'a2' or 'a3'?)"),
+     "game.params.a9: unknown parameter 'a9' (game.params has a1, a2, a3, a4, a5, b0, b1, "
+     "b11, b12_a, b12_e, b13, b2, ...)"),
+    (["game.params.a11=1"],
+     "game.params.a11: unknown parameter 'a11' (did you mean 'a1' or 'b11'?)"),
     (["+no_such_key=1"],
      "no_such_key: unknown key (the root keys are game, scenario, method, experiment, seed, "
      "trials, rule, solver, frames, experiment_name)"),

@@ -44,7 +44,7 @@ def test_ray_launcher_gives_the_basic_launchers_rows(tmp_path: Path, ray_cluster
     # cluster: it sets object_store_memory itself, and ray.init refuses it with an address.
     on_ray = gutlab("run", "-m", *SWEEP, f"hydra.sweep.dir={tmp_path / 'ray'}",
                     "hydra/launcher=ray", f"hydra.launcher.ray.init.address={ray_cluster.address}",
-                    "+hydra.launcher.ray.init.object_store_memory=null", cwd=tmp_path)
+                    "+hydra.launcher.ray.init.object_store_memory=null", "-v", cwd=tmp_path)
     assert on_ray.returncode == 0, on_ray.stderr
     log = on_ray.stdout + on_ray.stderr
     assert f"Ray Launcher is launching {JOBS} jobs" in log
