@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Collection, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from io import BytesIO
 from pathlib import Path
@@ -231,30 +231,51 @@ def _save(fig: Figure, path: Path) -> None:
     tb.write_atomic(path, buffer.getvalue())
 
 
-def draw_figures(rows: Iterable[Mapping[str, Any]], out_dir: Path, *, trials: int | None = None,
-                 bootstrap: int = tb.BOOTSTRAP, seed: int = tb.BOOTSTRAP_SEED) -> list[Path]:
-    """Write the three figures into ``out_dir``; the paths written, in a fixed order.
+FIGURES = {"interaction": ("interaction_costs.png", _interaction),
+           "prediction": ("prediction_obstacles.png", _prediction),
+           "robotarium": ("robotarium_costs.png", _robotarium)}
+"""Each experiment's figure: its file name and how it is drawn from the tables' cells."""
+
+
+def build_figures(rows: Iterable[Mapping[str, Any]], *, trials: int | None = None,
+                  bootstrap: int = tb.BOOTSTRAP, seed: int = tb.BOOTSTRAP_SEED,
+                  experiments: Collection[str] = tb.EXPERIMENTS) -> dict[str, Figure]:
+    """The figures of ``experiments`` that have rows, by file name, drawn from the cells
+    :func:`gutlab.tables.group_cells` makes of ``rows``: figures and tables agree.
 
     ``trials`` bounds the seeds used as in :func:`gutlab.tables.build_tables`; None takes
-    every seed present (figures do not need to know the sweep size). A figure with no rows
-    is still written, saying "no rows", so the set of files never depends on the data.
+    every seed present (figures do not need to know the sweep size).
     """
     rows = list(rows)
     if trials is None:
-        seeds = [int(r["seed"]) for r in rows if tb.row_problem(r) is None]
+        seeds = [int(r["seed"]) for r in rows if tb.table_problem(r) is None]
         trials = max(seeds, default=0) + 1
     cells = tb.group_cells(rows, trials)
     st = Stats(bootstrap, seed)
+    figures = {}
+    with matplotlib.rc_context(RC):
+        for experiment, (name, draw) in FIGURES.items():
+            if experiment in experiments and any(
+                    cells[c] for c in cells if c.experiment == experiment):
+                figures[name] = draw(cells, st)
+    return figures
+
+
+def draw_figures(rows: Iterable[Mapping[str, Any]], out_dir: Path, *, trials: int | None = None,
+                 bootstrap: int = tb.BOOTSTRAP, seed: int = tb.BOOTSTRAP_SEED,
+                 experiments: Collection[str] = tb.EXPERIMENTS) -> list[Path]:
+    """Write the figures of :func:`build_figures` into ``out_dir``; the paths, in order.
+
+    An experiment without rows gets no figure, so its existing file is left as it was.
+    """
     out_dir = Path(out_dir)
     written = []
     with matplotlib.rc_context(RC):
-        figures = (("interaction_costs.png", _interaction), ("prediction_obstacles.png",
-                    _prediction), ("robotarium_costs.png", _robotarium))
-        for name, make in figures:
-            path = out_dir / name
-            _save(make(cells, st), path)
-            written.append(path)
+        for name, figure in build_figures(rows, trials=trials, bootstrap=bootstrap, seed=seed,
+                                          experiments=experiments).items():
+            _save(figure, out_dir / name)
+            written.append(out_dir / name)
     return written
 
 
-__all__ = ["draw_figures"]
+__all__ = ["build_figures", "draw_figures"]

@@ -1,9 +1,10 @@
 """The paper's tables (brief §7–8) from the episode rows a sweep leaves on disk.
 
 A sweep writes one JSON object per episode (``result*.json``, see :mod:`gutlab.results`);
-this module reads whatever rows exist, says which are missing, duplicated or unreadable, and
-turns the rest into three tables, each written as CSV (numbers for scripts), Markdown (for a
-quick look) and LaTeX (booktabs, for the paper):
+:func:`write_outputs` (what ``gutlab tables``, ``figures`` and ``paper`` run) reads the rows
+there are, says which are missing, duplicated, unreadable or untrustworthy, and turns the
+rest, grouped per cell with pandas, into three tables, each written as CSV (numbers for
+scripts), Markdown (for a quick look) and LaTeX (booktabs, for the paper):
 
 - ``interaction_win_rate`` (E1): win rate per ratio and method, with a Wilson 95 % interval
   and the number of trials behind it;
@@ -13,8 +14,9 @@ quick look) and LaTeX (booktabs, for the paper):
 
 Statistics, chosen so that a re-run on the same rows gives byte-identical files:
 
-- win rates carry the Wilson score interval, which stays inside [0, 1] and is sensible at
-  0/n and n/n, where the normal approximation collapses;
+- win rates carry the Wilson score interval (scipy's ``binomtest(k, n).proportion_ci``),
+  which stays inside [0, 1] and is sensible at 0/n and n/n, where the normal approximation
+  collapses;
 - a per-won-round cost is the mean cost over *all* trials divided by the win rate (the
   authors' result sheets), i.e. total cost / wins; it is undefined without a win and printed
   as "—". Its interval is a percentile bootstrap over trials (``bootstrap`` resamples, a
@@ -37,22 +39,32 @@ import csv
 import io
 import json
 import math
+import sys
 import zlib
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Collection, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, NamedTuple
 
 import numpy as np
 
-from gutlab.results import write_atomic
+from gutlab.errors import GutlabError, did_you_mean
+from gutlab.results import (
+    PATH_COLUMN,
+    experiment_of,
+    row_problem,
+    rows_frame,
+    scan_rows,
+    write_atomic,
+)
 
-Z95 = 1.959963984540054  # standard normal quantile at 0.975
+CONFIDENCE = 0.95
+"""Coverage of every interval in the tables and figures."""
 BOOTSTRAP = 2000
 BOOTSTRAP_SEED = 0
 DASH = "—"
-OUTCOMES = ("win", "loss", "timeout")
-REQUIRED = ("scenario", "method", "seed", "outcome")
+NOT_RERUN = "rerunning will not replace it: move it out of the runs directory"
+"""The remedy of a row no sweep of the paper writes (see :func:`table_problem`)."""
 
 
 class Cell(NamedTuple):
@@ -106,7 +118,7 @@ def expected_cells() -> list[Cell]:
 class RowSet:
     """The rows found under a directory and the files that could not be used, with why.
 
-    ``rows`` are in path order; each carries ``_source``, its file relative to the root, so
+    ``rows`` are in path order; each carries ``path``, its file relative to the root, so
     reports can name the file behind a duplicate. ``problems`` are one line per bad file.
     """
 
@@ -115,62 +127,43 @@ class RowSet:
 
 
 def load_rows(root: Path) -> RowSet:
-    """Every ``result*.json`` under ``root`` (recursively), keeping going past bad files.
+    """Every trusted ``result*.json`` under ``root`` that a table can use, and the rest.
 
-    A sweep interrupted mid-write or a crashed job must not stop aggregation of the others, so
-    a file that is not valid JSON, not an object, or lacks the keys a table needs is reported
-    in ``problems`` instead of raising.
+    Kept for the CLI until it calls :func:`write_outputs`; for one's own analysis use
+    :func:`gutlab.results.load_rows`, which gives a DataFrame.
     """
     root = Path(root)
-    rows: list[dict[str, Any]] = []
-    problems: list[str] = []
     if not root.is_dir():
         return RowSet([], [f"{root}: no such directory"])
-    for path in sorted(root.rglob("result*.json")):
-        if not path.is_file():
-            continue
-        name = path.relative_to(root).as_posix()
-        try:
-            row = json.loads(path.read_text(encoding="utf-8"))
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-            problems.append(f"{name}: unreadable ({type(exc).__name__}: {exc})")
-            continue
-        if not isinstance(row, dict):
-            problems.append(f"{name}: not a JSON object")
-            continue
-        row["_source"] = name
-        why = row_problem(row)
+    scan = scan_rows(root)
+    rows, problems = [], list(scan.problems)
+    for row in scan.rows:
+        why = table_problem(row)
         if why:
-            problems.append(f"{name}: {why}")
-            continue
-        rows.append(row)
-    return RowSet(rows, problems)
+            problems.append(f"{row[PATH_COLUMN]}: {why}")
+        else:
+            rows.append(row)
+    return RowSet(rows, sorted(problems))
 
 
-def experiment_of(row: Mapping[str, Any]) -> str | None:
-    """The table a row belongs to (``experiment``, or the config's ``experiment_name``)."""
-    value = row.get("experiment")
-    if value is None:
-        value = row.get("experiment_name")
-    return value if isinstance(value, str) else None
+def table_problem(row: Mapping[str, Any]) -> str | None:
+    """Why a row cannot enter the paper's tables, or None when it can.
 
-
-def row_problem(row: Mapping[str, Any]) -> str | None:
-    """Why a row cannot enter a table, or None when it can."""
-    missing = [key for key in REQUIRED if key not in row]
-    if experiment_of(row) is None:
-        missing.insert(0, "experiment")
-    if missing:
-        return "missing key " + ", ".join(repr(k) for k in missing)
-    if experiment_of(row) not in EXPERIMENTS:
-        return f"unknown experiment {experiment_of(row)!r} (expected one of {EXPERIMENTS})"
-    if row["outcome"] not in OUTCOMES:
-        return f"unknown outcome {row['outcome']!r} (expected one of {OUTCOMES})"
-    seed = row["seed"]
-    if isinstance(seed, bool) or not isinstance(seed, int):
-        return f"seed {seed!r} is not an integer"
-    if experiment_of(row) == "prediction" and not isinstance(row.get("information"), str):
-        return "a prediction row needs 'information' (complete, linear or polynomial)"
+    :func:`gutlab.results.row_problem` first (a rerun fixes those); then what no rerun of
+    the paper's sweeps changes: a row of no experiment or of an experiment with no table.
+    """
+    why = row_problem(row)
+    if why:
+        return why
+    experiment = experiment_of(row)
+    if experiment is None:
+        return ("missing key 'experiment' (a single `gutlab run`, in no table; "
+                f"{NOT_RERUN})")
+    if experiment not in EXPERIMENTS:
+        return f"unknown experiment {experiment!r} (expected one of {EXPERIMENTS}; {NOT_RERUN})"
+    if experiment == "prediction" and not isinstance(row.get("information"), str):
+        return ("a prediction row needs 'information' (complete, linear or polynomial; "
+                f"{NOT_RERUN})")
     return None
 
 
@@ -185,64 +178,99 @@ def cell_of(row: Mapping[str, Any]) -> Cell:
     return Cell(experiment, str(row["scenario"]), str(row["method"]), information)
 
 
-def _canonical(row: Mapping[str, Any]) -> tuple[int, str, str]:
-    """An order independent of how rows were listed, so duplicates resolve the same way."""
-    return (int(row["seed"]), str(row.get("_source", "")),
-            json.dumps(row, sort_keys=True, default=str))
-
-
 @dataclass
 class _Grouped:
     cells: dict[Cell, list[dict[str, Any]]]
     lines: list[str]
 
 
-def _group(rows: Iterable[Mapping[str, Any]], trials: int) -> _Grouped:
-    """Rows per expected cell (seed-sorted, deduplicated, in range) and a report of the rest."""
+CELL_COLUMNS = ("_experiment", "_scenario", "_method", "_information")
+"""Columns :func:`_group` adds to the rows' frame to group them by cell."""
+
+
+def _group(rows: Iterable[Mapping[str, Any]], trials: int,
+           experiments: Collection[str] = EXPERIMENTS) -> _Grouped:
+    """Rows per expected cell (seed-sorted, deduplicated, in range) and a report of the rest.
+
+    Only the cells of ``experiments`` are expected; rows are grouped with pandas, in a
+    canonical order (seed, path, content) so duplicates resolve the same way whatever order
+    the rows came in, and handed back as plain mappings without the keys a row lacked.
+    """
     if trials < 1:
         raise ValueError(f"trials must be at least 1, got {trials}")
-    expected = expected_cells()
-    found: dict[Cell, list[dict[str, Any]]] = {}
     lines: list[str] = []
+    valid, cells_of, orders = [], [], []
     for row in rows:
-        why = row_problem(row)
+        why = table_problem(row)
         if why:
-            lines.append(f"invalid row {row.get('_source', '(in memory)')}: {why}")
+            lines.append(f"invalid row {_where(row)}: {why}")
             continue
-        found.setdefault(cell_of(row), []).append(dict(row))
+        valid.append(row)
+        cells_of.append(cell_of(row))
+        orders.append(json.dumps(row, sort_keys=True, default=str))
+    frame = rows_frame(valid)
+    for index, column in enumerate(CELL_COLUMNS):
+        frame[column] = [cell[index] or "" for cell in cells_of]
+    frame["_order"] = orders
+    frame["_where"] = [_where(row) for row in valid]
+    if not valid:
+        frame["seed"] = []
+    frame = frame.sort_values(["seed", "_where", "_order"], kind="stable")
+    groups = {Cell(*(value or None for value in key)): group
+              for key, group in frame.groupby(list(CELL_COLUMNS), sort=False)}
     cells: dict[Cell, list[dict[str, Any]]] = {}
-    for cell in expected:
-        kept: dict[int, dict[str, Any]] = {}
-        outside: list[int] = []
-        for row in sorted(found.pop(cell, []), key=_canonical):
+    for cell in expected_cells():
+        if cell.experiment not in experiments:
+            continue
+        group = groups.pop(cell, frame.iloc[:0])
+        in_range = group["seed"].between(0, trials - 1)
+        outside = sorted(set(int(s) for s in group.loc[~in_range, "seed"]))
+        kept_frame = group[in_range]
+        repeated = kept_frame["seed"].duplicated(keep="first")
+        first = kept_frame[~repeated].set_index("seed", drop=False)
+        for _, row in kept_frame[repeated].iterrows():
             seed = int(row["seed"])
-            if not 0 <= seed < trials:
-                outside.append(seed)
-            elif seed in kept:
-                lines.append(f"{cell.label()}: duplicate seed {seed} "
-                             f"({_where(row)}; kept {_where(kept[seed])})")
-            else:
-                kept[seed] = row
+            lines.append(f"{cell.label()}: duplicate seed {seed} "
+                         f"({_where(row)}; kept {_where(first.loc[seed])})")
         if outside:
-            lines.append(f"{cell.label()}: seeds {_ranges(sorted(set(outside)))} outside "
+            lines.append(f"{cell.label()}: seeds {_ranges(outside)} outside "
                          f"0..{trials - 1}, ignored")
-        missing = [s for s in range(trials) if s not in kept]
+        kept = _records(first)
+        seeds = [int(row["seed"]) for row in kept]
+        missing = [s for s in range(trials) if s not in seeds]
         if missing:
             lines.append(f"{cell.label()}: {len(kept)}/{trials} trials, missing seeds "
                          f"{_ranges(missing)}")
-        for seed in sorted(kept):
-            verdict = kept[seed].get("verdict")
+        for seed, row in zip(seeds, kept, strict=True):
+            verdict = row.get("verdict")
             if verdict is not None and str(verdict).startswith("refused"):
                 lines.append(f"{cell.label()}: seed {seed} verdict {verdict!r} "
                              f"(the simulator checks failed; counted anyway)")
-        cells[cell] = [kept[s] for s in sorted(kept)]
-    for cell in sorted(found, key=lambda c: tuple("" if v is None else v for v in c)):
-        lines.append(f"{cell.label()}: {len(found[cell])} rows in no table (unexpected cell)")
+        cells[cell] = kept
+    for cell in sorted(groups, key=lambda c: tuple("" if v is None else v for v in c)):
+        if cell.experiment in experiments:
+            lines.append(f"{cell.label()}: {len(groups[cell])} rows in no table "
+                         "(unexpected cell)")
     return _Grouped(cells, lines)
 
 
+def _records(frame: Any) -> list[dict[str, Any]]:
+    """A frame's rows as mappings again, without the grouping columns and the keys a row
+    lacked (NaN: trusted rows hold no NaN, so a NaN is a key that row did not have)."""
+    internal = {*CELL_COLUMNS, "_order", "_where"}
+    return [{key: value for key, value in record.items()
+             if key not in internal and not _absent(value)}
+            for record in frame.to_dict("records")]
+
+
+def _absent(value: Any) -> bool:
+    return value is None or (isinstance(value, float) and math.isnan(value))
+
+
 def _where(row: Mapping[str, Any]) -> str:
-    return str(row.get("_source", "(in memory)"))
+    """The file behind a row, for reports."""
+    path = row.get(PATH_COLUMN)
+    return path if isinstance(path, str) and path else "(in memory)"
 
 
 def _ranges(values: Sequence[int]) -> str:
@@ -262,27 +290,27 @@ def _ranges(values: Sequence[int]) -> str:
     return ", ".join(parts)
 
 
-def missing_report(rows: Iterable[Mapping[str, Any]], trials: int) -> list[str]:
+def missing_report(rows: Iterable[Mapping[str, Any]], trials: int,
+                   experiments: Collection[str] = EXPERIMENTS) -> list[str]:
     """One line per gap: missing seeds, duplicates, out-of-range seeds, invalid or stray rows.
 
-    Empty when every expected cell holds exactly the seeds ``0 .. trials-1``. Unreadable files
-    never become rows; they are in :attr:`RowSet.problems`.
+    Empty when every expected cell of ``experiments`` holds exactly the seeds
+    ``0 .. trials-1``. Unreadable files never become rows; they are in
+    :attr:`RowSet.problems`.
     """
-    return _group(rows, trials).lines
+    return _group(rows, trials, experiments).lines
 
 
 # --- statistics ---------------------------------------------------------------------------
 
-def wilson(wins: int, n: int, z: float = Z95) -> tuple[float, float]:
-    """Wilson score interval for a binomial proportion (95 % by default); (nan, nan) at n=0."""
+def wilson(wins: int, n: int, confidence: float = CONFIDENCE) -> tuple[float, float]:
+    """Wilson score interval for a binomial proportion (scipy's); (nan, nan) at n=0."""
     if n <= 0:
         return (math.nan, math.nan)
-    p = wins / n
-    z2 = z * z
-    denom = 1.0 + z2 / n
-    centre = (p + z2 / (2 * n)) / denom
-    half = z / denom * math.sqrt(p * (1.0 - p) / n + z2 / (4 * n * n))
-    return (max(0.0, centre - half), min(1.0, centre + half))
+    from scipy.stats import binomtest
+
+    interval = binomtest(wins, n).proportion_ci(confidence_level=confidence, method="wilson")
+    return (float(interval.low), float(interval.high))
 
 
 def per_win(costs: Sequence[float], wins: Sequence[bool]) -> float | None:
@@ -351,9 +379,10 @@ def metric(row: Mapping[str, Any], *keys: str) -> float | None:
         value = row.get(key)
         if value is not None and not isinstance(value, bool):
             try:
-                return float(value)
+                number = float(value)
             except (TypeError, ValueError):
                 return None
+            return None if math.isnan(number) else number
     return None
 
 
@@ -677,7 +706,107 @@ def write_tables(tables: Mapping[str, Table], out_dir: Path) -> list[Path]:
     return written
 
 
-__all__ = ["Cell", "RowSet", "Table", "TableRow", "bootstrap_per_win", "build_tables",
-           "bootstrap_mean", "expected_cells", "group_cells", "load_rows", "metric",
-           "missing_report",
-           "per_win", "wilson", "write_atomic", "write_tables"]
+TABLE_OF = {"interaction": "interaction_win_rate", "prediction": "system_utility",
+            "robotarium": "robotarium"}
+"""The table each experiment's rows fill."""
+
+
+@dataclass(frozen=True)
+class OutputReport:
+    """What :func:`write_outputs` did: the files written and what it left alone, and why."""
+
+    written: tuple[Path, ...]
+    rows: int
+    left_out: int
+    missing: tuple[str, ...]
+    lines: tuple[str, ...]
+
+    @property
+    def nothing_written(self) -> bool:
+        """True when no table or figure was written (the CLI exits 2 then)."""
+        return not self.written
+
+
+def _stderr(line: str) -> None:
+    print(line, file=sys.stderr)
+
+
+def write_outputs(runs: Path, out: Path, *, trials: int,
+                  experiments: Sequence[str] | None = None, tables: bool = True,
+                  figures: bool = True, expected_hashes: Mapping[str, str] | None = None,
+                  echo: Callable[[str], None] = print,
+                  warn: Callable[[str], None] = _stderr) -> OutputReport:
+    """Read the paper's rows once and write the tables and/or figures of their experiments.
+
+    Rows of experiment ``e`` are read from ``runs/e/`` (every experiment of the paper with
+    such a folder when ``experiments`` is None). For each experiment with at least one
+    trusted row it writes, into ``out``, its table as ``.csv``, ``.md`` and ``.tex`` (when
+    ``tables``) and its figure as ``.png`` (when ``figures``), atomically, with the
+    permissions the umask gives. ``warn`` gets one line per row file left out (unreadable,
+    :func:`gutlab.results.row_problem`, a ``config_hash`` other than ``expected_hashes`` has
+    for its path relative to ``runs``, a row under another experiment's folder), one per gap
+    in the cells (missing, duplicate or out-of-range seeds; only with ``tables``) and one
+    per experiment with no trusted row; ``echo`` gets the files written.
+
+    It never writes a table or figure without rows, so an experiment missing from ``runs``
+    leaves its committed files as they were, and it never touches the files of an
+    experiment outside ``experiments``. Nothing written is said in the report
+    (:attr:`OutputReport.nothing_written`) and in a last ``warn`` line.
+    """
+    if trials < 1:
+        raise GutlabError(f"trials must be at least 1, got {trials}", key="--trials")
+    for name in experiments or ():
+        if name not in EXPERIMENTS:
+            raise GutlabError(f"unknown experiment {name!r}", key="experiments",
+                              suggestion=did_you_mean(name, EXPERIMENTS)
+                              or f"one of {', '.join(EXPERIMENTS)}")
+    runs, out = Path(runs), Path(out)
+    wanted = tuple(experiments) if experiments is not None else EXPERIMENTS
+    rows: list[dict[str, Any]] = []
+    problems: list[str] = []
+    for name in wanted:
+        scan = scan_rows(runs, only=name, expected_hashes=expected_hashes)
+        problems += scan.problems
+        for row in scan.rows:
+            why = table_problem(row)
+            if why is None and experiment_of(row) != name:
+                why = (f"a row of experiment {experiment_of(row)!r} under {name}/ "
+                       f"({NOT_RERUN})")
+            if why:
+                problems.append(f"{row[PATH_COLUMN]}: {why}")
+            else:
+                rows.append(row)
+    present = tuple(name for name in wanted if any(experiment_of(r) == name for r in rows))
+    missing = tuple(name for name in wanted if name not in present)
+    lines = [f"warning: {problem}" for problem in problems]
+    if problems:
+        lines.append(f"warning: {len(problems)} row file(s) left out of the cells (above)")
+    lines += [f"warning: {name}: no trusted rows under {runs / name}; its table and figure "
+              "are left as they were" for name in missing]
+    if tables and present:
+        lines += [f"missing: {line}" for line in missing_report(rows, trials, present)]
+    for line in lines:
+        warn(line)
+    written: list[Path] = []
+    if tables and present:
+        built = build_tables(rows, trials=trials)
+        paths = write_tables({TABLE_OF[name]: built[TABLE_OF[name]] for name in present}, out)
+        echo(f"{len(rows)} rows -> " + ", ".join(str(p) for p in paths))
+        written += paths
+    if figures and present:
+        from gutlab.figures import draw_figures
+
+        paths = draw_figures(rows, out, trials=trials, experiments=present)
+        echo("figures -> " + ", ".join(str(p) for p in paths))
+        written += paths
+    if not written:
+        last = f"nothing written: no trusted rows of {', '.join(wanted)} under {runs}"
+        warn(last)
+        lines.append(last)
+    return OutputReport(tuple(written), len(rows), len(problems), missing, tuple(lines))
+
+
+__all__ = ["Cell", "OutputReport", "RowSet", "Table", "TableRow", "bootstrap_mean",
+           "bootstrap_per_win", "build_tables", "expected_cells", "group_cells", "load_rows",
+           "metric", "missing_report", "per_win", "table_problem", "wilson", "write_atomic",
+           "write_outputs", "write_tables"]

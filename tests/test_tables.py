@@ -252,7 +252,7 @@ def test_out_of_range_seeds_and_unexpected_cells_are_reported():
     first = tb.expected_cells()[0].label()
     assert report == [
         "invalid row (in memory): unknown outcome 'draw' (expected one of ('win', 'loss', "
-        "'timeout'))",
+        "'timeout'); run its job again)",
         f"{first}: seeds 7 outside 0..1, ignored",
         "interaction explore_20v30 gut_xx complete: 1 rows in no table (unexpected cell)"]
     assert tb.missing_report(make_rows(trials=2), trials=2) == []
@@ -295,3 +295,141 @@ def test_refused_robotarium_rows_are_reported_and_accepted_ones_are_not():
             {**base, "seed": 1, "verdict": "refused: 2 boundary, 0 collision, 0 actuator"}]
     lines = [line for line in missing_report(rows, 2) if "robotarium_1v1 gut" in line]
     assert len(lines) == 1 and "seed 1" in lines[0] and "refused" in lines[0]
+
+
+# --- write_outputs: what the CLI writes ---------------------------------------------------
+
+OUTPUTS = {"interaction": ["interaction_win_rate.csv", "interaction_win_rate.md",
+                           "interaction_win_rate.tex", "interaction_costs.png"],
+           "prediction": ["system_utility.csv", "system_utility.md", "system_utility.tex",
+                          "prediction_obstacles.png"],
+           "robotarium": ["robotarium.csv", "robotarium.md", "robotarium.tex",
+                          "robotarium_costs.png"]}
+
+
+def committed(out: Path) -> dict[str, bytes]:
+    """Stand-ins for the committed tables and figures in ``out``."""
+    out.mkdir(parents=True, exist_ok=True)
+    files = {name: f"committed {name}\n".encode() for names in OUTPUTS.values()
+             for name in names}
+    for name, data in files.items():
+        (out / name).write_bytes(data)
+    return files
+
+
+def test_a_fresh_clone_keeps_the_committed_tables(tmp_path):
+    out = tmp_path / "results"
+    before = committed(out)
+    said, warned = [], []
+    report = tb.write_outputs(out / "runs", out, trials=10, echo=said.append,
+                              warn=warned.append)
+    assert report.nothing_written and report.written == () and said == []
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    assert report.missing == tb.EXPERIMENTS
+    assert warned[-1].startswith("nothing written: no trusted rows of interaction, "
+                                 "prediction, robotarium under")
+    assert sum("left as they were" in line for line in warned) == 3
+
+
+def test_only_the_experiments_asked_for_are_written_and_reported(tmp_path):
+    robot = tb.Cell("robotarium", "robotarium_1v2", "greedy", None)
+    inter = tb.Cell("interaction", "explore_25v25", "gut_pc", "complete")
+    write_rows(tmp_path / "runs", make_rows(trials=2, skip=frozenset({(robot, 1), (inter, 0)})))
+    out = tmp_path / "results"
+    before = committed(out)
+    warned = []
+    report = tb.write_outputs(tmp_path / "runs", out, trials=2, experiments=("robotarium",),
+                              warn=warned.append, echo=lambda line: None)
+    assert sorted(p.name for p in report.written) == sorted(OUTPUTS["robotarium"])
+    for name in OUTPUTS["interaction"] + OUTPUTS["prediction"]:
+        assert (out / name).read_bytes() == before[name], name
+    assert (out / "robotarium.md").read_bytes() != before["robotarium.md"]
+    assert warned == ["missing: robotarium robotarium_1v2 greedy: 1/2 trials, missing seeds 1"]
+    assert report.rows == 17 and report.missing == () and not report.nothing_written
+
+
+def test_every_experiment_found_is_written(tmp_path):
+    write_rows(tmp_path / "runs", [r for r in make_rows(trials=2)
+                                   if r["experiment"] != "prediction"])
+    out = tmp_path / "results"
+    before = committed(out)
+    warned = []
+    report = tb.write_outputs(tmp_path / "runs", out, trials=2, warn=warned.append,
+                              echo=lambda line: None)
+    assert sorted(p.name for p in report.written) == sorted(OUTPUTS["interaction"]
+                                                            + OUTPUTS["robotarium"])
+    assert all((out / name).read_bytes() == before[name] for name in OUTPUTS["prediction"])
+    assert report.missing == ("prediction",)
+    assert [line for line in warned if "prediction" in line] == [
+        f"warning: prediction: no trusted rows under {tmp_path / 'runs' / 'prediction'}; its "
+        "table and figure are left as they were"]
+
+
+def test_impossible_values_are_reported_by_path_and_key_and_left_out(tmp_path):
+    rows = make_rows(trials=2)
+    runs = tmp_path / "runs"
+    write_rows(runs, rows)
+    job = runs / "robotarium" / "robotarium_4v3" / "gut" / "-"
+    bad = {"seed0/result.json": {"lost_explorers": "abc"}, "seed1/result.json":
+           {"lost_explorers": -5}}
+    for name, change in bad.items():
+        row = json.loads((job / name).read_text())
+        (job / name).write_text(json.dumps({**row, **change}))
+    nan = runs / "robotarium" / "robotarium_1v1" / "gut" / "-" / "seed0" / "result.json"
+    nan.write_text(json.dumps({**json.loads(nan.read_text()), "energy_cost": math.nan}))
+
+    found = tb.load_rows(runs / "robotarium")
+    assert len(found.rows) == 9 * 2 - 3
+    assert [p.split(": ")[:2] for p in found.problems] == [
+        ["robotarium_1v1/gut/-/seed0/result.json", "energy_cost is nan, not a finite number >= 0"
+         " (run its job again)"],
+        ["robotarium_4v3/gut/-/seed0/result.json",
+         "lost_explorers is 'abc', not a count (a whole number >= 0) (run its job again)"],
+        ["robotarium_4v3/gut/-/seed1/result.json",
+         "lost_explorers is -5, not a count (a whole number >= 0) (run its job again)"]]
+    table = tb.build_tables(found.rows, trials=2, bootstrap=20)["robotarium"]
+    record = next(r for r in table.records if (r["scenario"], r["method"]) ==
+                  ("robotarium_4v3", "gut"))
+    assert record["n"] == 0 and "-5" not in table.to_markdown()
+
+    warned = []
+    report = tb.write_outputs(runs, tmp_path / "out", trials=2, warn=warned.append,
+                              echo=lambda line: None)
+    assert report.left_out == 3
+    assert "warning: 3 row file(s) left out of the cells (above)" in warned
+    assert any(line.startswith("warning: robotarium/robotarium_4v3/gut/-/seed1/result.json: "
+                               "lost_explorers is -5") for line in warned)
+
+
+def test_rows_of_another_config_or_version_are_left_out(tmp_path):
+    rows = [r for r in make_rows(trials=1) if r["experiment"] == "robotarium"]
+    for row in rows:
+        row["config_hash"] = "aaaaaaaaaaaaaaaa"
+    rows[0]["gutlab_version"] = "0.0.1"
+    write_rows(tmp_path / "runs", rows)
+    stale = "robotarium/robotarium_1v1/greedy/-/seed0/result.json"
+    warned = []
+    report = tb.write_outputs(tmp_path / "runs", tmp_path / "out", trials=1,
+                              expected_hashes={stale: "bbbbbbbbbbbbbbbb"},
+                              warn=warned.append, echo=lambda line: None)
+    assert report.rows == 7 and report.left_out == 2
+    first = "robotarium/robotarium_1v1/random/-/seed0/result.json"
+    assert f"warning: {first}: made by gutlab '0.0.1', this is '0.1.0' (run its job again to " \
+           "remake it)" in warned
+    assert any(line.startswith(f"warning: {stale}: config_hash 'aaaaaaaaaaaaaaaa' is not its "
+                               "config's 'bbbbbbbbbbbbbbbb'") for line in warned)
+
+
+def test_a_row_in_no_table_says_a_rerun_will_not_help(tmp_path):
+    row = {"experiment": "mine", "scenario": "explore_25v25", "method": "gut_fc", "seed": 0,
+           "outcome": "win"}
+    assert tb.table_problem(row).endswith("rerunning will not replace it: move it out of the "
+                                          "runs directory)")
+    assert tb.table_problem({**row, "experiment": "interaction"}) is None
+
+
+def test_unknown_experiment_asked_for_is_a_user_error(tmp_path):
+    from gutlab.errors import GutlabError
+
+    with pytest.raises(GutlabError, match="unknown experiment 'robotarum'.*did you mean"):
+        tb.write_outputs(tmp_path, tmp_path, trials=1, experiments=("robotarum",))
