@@ -192,56 +192,57 @@ def _group(rows: Iterable[Mapping[str, Any]], trials: int,
            experiments: Collection[str] = EXPERIMENTS) -> _Grouped:
     """Rows per expected cell (seed-sorted, deduplicated, in range) and a report of the rest.
 
-    Only the cells of ``experiments`` are expected; rows are grouped with pandas, in a
-    canonical order (seed, path, content) so duplicates resolve the same way whatever order
-    the rows came in, and handed back as plain mappings without the keys a row lacked.
+    Only the cells of ``experiments`` are expected. The rows' frame
+    (:func:`gutlab.results.rows_frame`, as :func:`gutlab.results.load_rows` gives it) is
+    sorted in a canonical order (seed, path, content), so duplicates resolve the same way
+    whatever order the rows came in, and grouped by cell with pandas; each cell then holds
+    the rows themselves, not their frame records, so no value changes type on the way.
     """
     if trials < 1:
         raise ValueError(f"trials must be at least 1, got {trials}")
     lines: list[str] = []
-    valid, cells_of, orders = [], [], []
+    valid = []
     for row in rows:
         why = table_problem(row)
         if why:
             lines.append(f"invalid row {_where(row)}: {why}")
-            continue
-        valid.append(row)
-        cells_of.append(cell_of(row))
-        orders.append(json.dumps(row, sort_keys=True, default=str))
+        else:
+            valid.append(dict(row))
     frame = rows_frame(valid)
+    cells_of = [cell_of(row) for row in valid]
     for index, column in enumerate(CELL_COLUMNS):
-        frame[column] = [cell[index] or "" for cell in cells_of]
-    frame["_order"] = orders
+        frame[column] = [cell[index] or "" for cell in cells_of]  # groupby drops None
+    frame["_row"] = range(len(valid))
     frame["_where"] = [_where(row) for row in valid]
+    frame["_order"] = [json.dumps(row, sort_keys=True, default=str) for row in valid]
     if not valid:
         frame["seed"] = []
     frame = frame.sort_values(["seed", "_where", "_order"], kind="stable")
-    groups = {Cell(*(value or None for value in key)): group
-              for key, group in frame.groupby(list(CELL_COLUMNS), sort=False)}
+    groups = {Cell(experiment, scenario, method, information or None): group
+              for (experiment, scenario, method, information), group
+              in frame.groupby(list(CELL_COLUMNS), sort=False)}
     cells: dict[Cell, list[dict[str, Any]]] = {}
     for cell in expected_cells():
         if cell.experiment not in experiments:
             continue
         group = groups.pop(cell, frame.iloc[:0])
         in_range = group["seed"].between(0, trials - 1)
-        outside = sorted(set(int(s) for s in group.loc[~in_range, "seed"]))
-        kept_frame = group[in_range]
-        repeated = kept_frame["seed"].duplicated(keep="first")
-        first = kept_frame[~repeated].set_index("seed", drop=False)
-        for _, row in kept_frame[repeated].iterrows():
-            seed = int(row["seed"])
+        outside = sorted({int(s) for s in group.loc[~in_range, "seed"]})
+        repeated = group["seed"].duplicated(keep="first") & in_range
+        kept = [valid[i] for i in group.loc[in_range & ~repeated, "_row"]]
+        first = {int(row["seed"]): row for row in kept}
+        for i in group.loc[repeated, "_row"]:
+            seed = int(valid[i]["seed"])
             lines.append(f"{cell.label()}: duplicate seed {seed} "
-                         f"({_where(row)}; kept {_where(first.loc[seed])})")
+                         f"({_where(valid[i])}; kept {_where(first[seed])})")
         if outside:
             lines.append(f"{cell.label()}: seeds {_ranges(outside)} outside "
                          f"0..{trials - 1}, ignored")
-        kept = _records(first)
-        seeds = [int(row["seed"]) for row in kept]
-        missing = [s for s in range(trials) if s not in seeds]
+        missing = [s for s in range(trials) if s not in first]
         if missing:
             lines.append(f"{cell.label()}: {len(kept)}/{trials} trials, missing seeds "
                          f"{_ranges(missing)}")
-        for seed, row in zip(seeds, kept, strict=True):
+        for seed, row in first.items():
             verdict = row.get("verdict")
             if verdict is not None and str(verdict).startswith("refused"):
                 lines.append(f"{cell.label()}: seed {seed} verdict {verdict!r} "
@@ -252,19 +253,6 @@ def _group(rows: Iterable[Mapping[str, Any]], trials: int,
             lines.append(f"{cell.label()}: {len(groups[cell])} rows in no table "
                          "(unexpected cell)")
     return _Grouped(cells, lines)
-
-
-def _records(frame: Any) -> list[dict[str, Any]]:
-    """A frame's rows as mappings again, without the grouping columns and the keys a row
-    lacked (NaN: trusted rows hold no NaN, so a NaN is a key that row did not have)."""
-    internal = {*CELL_COLUMNS, "_order", "_where"}
-    return [{key: value for key, value in record.items()
-             if key not in internal and not _absent(value)}
-            for record in frame.to_dict("records")]
-
-
-def _absent(value: Any) -> bool:
-    return value is None or (isinstance(value, float) and math.isnan(value))
 
 
 def _where(row: Mapping[str, Any]) -> str:
