@@ -1,6 +1,7 @@
 """The paper's figure panels (brief §7–8) as PNG, from the same episode rows as the tables.
 
-Three figures, one PNG each, every panel a grouped bar chart of a mean with its 95 % interval:
+Three figures, one PNG each, every panel a grouped bar chart of a mean with its 95 % interval;
+a figure with no row to show is not drawn, so an existing file of it is left as it was:
 
 - ``interaction_costs.png`` (E1): per ratio and method, explorer average HP cost, explorers
   lost per alien killed, HP cost per alien killed;
@@ -231,16 +232,21 @@ def _save(fig: Figure, path: Path) -> None:
     tb.write_atomic(path, buffer.getvalue())
 
 
-FIGURES = {"interaction": ("interaction_costs.png", _interaction),
-           "prediction": ("prediction_obstacles.png", _prediction),
-           "robotarium": ("robotarium_costs.png", _robotarium)}
-"""Each experiment's figure: its file name and how it is drawn from the tables' cells."""
+def _obstacle_cell(cell: tb.Cell) -> bool:
+    return cell.scenario in dict(tb.PREDICTION_OBSTACLES)
+
+
+FIGURES = {"interaction": ("interaction_costs.png", _interaction, lambda cell: True),
+           "prediction": ("prediction_obstacles.png", _prediction, _obstacle_cell),
+           "robotarium": ("robotarium_costs.png", _robotarium, lambda cell: True)}
+"""Each experiment's figure: its file name, how it is drawn from the tables' cells and which
+of the experiment's cells it shows (E2's figure only the obstacle scenario)."""
 
 
 def build_figures(rows: Iterable[Mapping[str, Any]], *, trials: int | None = None,
                   bootstrap: int = tb.BOOTSTRAP, seed: int = tb.BOOTSTRAP_SEED,
                   experiments: Collection[str] = tb.EXPERIMENTS) -> dict[str, Figure]:
-    """The figures of ``experiments`` that have rows, by file name, drawn from the cells
+    """The figures of ``experiments`` with rows to show, by file name, drawn from the cells
     :func:`gutlab.tables.group_cells` makes of ``rows``: figures and tables agree.
 
     ``trials`` bounds the seeds used as in :func:`gutlab.tables.build_tables`; None takes
@@ -254,9 +260,9 @@ def build_figures(rows: Iterable[Mapping[str, Any]], *, trials: int | None = Non
     st = Stats(bootstrap, seed)
     figures = {}
     with matplotlib.rc_context(RC):
-        for experiment, (name, draw) in FIGURES.items():
+        for experiment, (name, draw, shows) in FIGURES.items():
             if experiment in experiments and any(
-                    cells[c] for c in cells if c.experiment == experiment):
+                    cells[c] for c in cells if c.experiment == experiment and shows(c)):
                 figures[name] = draw(cells, st)
     return figures
 

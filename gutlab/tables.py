@@ -782,10 +782,17 @@ def write_outputs(runs: Path, out: Path, *, trials: int,
         echo(f"{len(rows)} rows -> " + ", ".join(str(p) for p in paths))
         written += paths
     if figures and present:
-        from gutlab.figures import draw_figures
+        from gutlab.figures import FIGURES, draw_figures
 
         paths = draw_figures(rows, out, trials=trials, experiments=present)
-        echo("figures -> " + ", ".join(str(p) for p in paths))
+        for name in present:
+            figure = FIGURES[name][0]
+            if out / figure not in paths:
+                line = f"warning: {name}: no rows its figure shows; {figure} is left as it was"
+                warn(line)
+                lines.append(line)
+        if paths:
+            echo("figures -> " + ", ".join(str(p) for p in paths))
         written += paths
     if not written:
         last = f"nothing written: no trusted rows of {', '.join(wanted)} under {runs}"

@@ -433,3 +433,18 @@ def test_unknown_experiment_asked_for_is_a_user_error(tmp_path):
 
     with pytest.raises(GutlabError, match="unknown experiment 'robotarum'.*did you mean"):
         tb.write_outputs(tmp_path, tmp_path, trials=1, experiments=("robotarum",))
+
+
+def test_a_figure_without_its_rows_is_left_alone(tmp_path):
+    rows = [r for r in make_rows(trials=1) if r["experiment"] == "prediction"
+            and r["scenario"] != "explore_obstacles"]      # E2's figure shows obstacles only
+    write_rows(tmp_path / "runs", rows)
+    out = tmp_path / "results"
+    before = committed(out)
+    warned = []
+    report = tb.write_outputs(tmp_path / "runs", out, trials=1, warn=warned.append,
+                              echo=lambda line: None)
+    assert sorted(p.name for p in report.written) == sorted(OUTPUTS["prediction"][:3])
+    assert (out / "prediction_obstacles.png").read_bytes() == before["prediction_obstacles.png"]
+    assert ("warning: prediction: no rows its figure shows; prediction_obstacles.png is left "
+            "as it was") in warned
