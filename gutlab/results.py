@@ -239,7 +239,9 @@ def scan_rows(root: Path, *, only: str | None = None,
             continue
         name = path.relative_to(root).as_posix()
         why, row = _read(path)
-        if row is not None:
+        if row is not None and PATH_COLUMN in row:
+            why = f"key {PATH_COLUMN!r} is reserved for the row's file ({RERUN})"
+        elif row is not None:
             why = row_problem(row) or _hash_problem(row, expected_hashes, name)
         if why:
             scan.problems.append(f"{name}: {why}")

@@ -726,8 +726,8 @@ def write_outputs(runs: Path, out: Path, *, trials: int,
                   warn: Callable[[str], None] = _stderr) -> OutputReport:
     """Read the paper's rows once and write the tables and/or figures of their experiments.
 
-    Rows of experiment ``e`` are read from ``runs/e/`` (every experiment of the paper with
-    such a folder when ``experiments`` is None). For each experiment with at least one
+    Rows of experiment ``e`` are read from ``runs/e/`` for each of ``experiments`` (None: the
+    paper's three; one without rows is reported missing). For each experiment with at least one
     trusted row it writes, into ``out``, its table as ``.csv``, ``.md`` and ``.tex`` (when
     ``tables``) and its figure as ``.png`` (when ``figures``), atomically, with the
     permissions the umask gives. ``warn`` gets one line per row file left out (unreadable,

@@ -146,3 +146,11 @@ def test_importing_results_does_not_import_pandas():
                           check=True, env={**os.environ, "PYTHONPATH": str(
                               Path(gutlab.__file__).resolve().parent.parent)})
     assert done.stdout.strip() == "False"
+
+
+def test_a_row_cannot_name_its_own_path(tmp_path):
+    write(tmp_path, "a/result.json", {**ROW, "path": "b/result.json"})
+    scan = results.scan_rows(tmp_path)
+    assert scan.rows == []
+    assert scan.problems == ["a/result.json: key 'path' is reserved for the row's file "
+                             "(run its job again)"]
