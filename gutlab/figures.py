@@ -1,6 +1,7 @@
 """The paper's figure panels (brief §7–8) as PNG, from the same episode rows as the tables.
 
-Three figures, one PNG each, every panel a grouped bar chart of a mean with its 95 % interval:
+Three figures, one PNG each, every panel a grouped bar chart of a mean with its 95 % interval;
+a figure with no row to show is not drawn, so an existing file of it is left as it was:
 
 - ``interaction_costs.png`` (E1): per ratio and method, explorer average HP cost, explorers
   lost per alien killed, HP cost per alien killed;
@@ -24,7 +25,7 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Collection, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from io import BytesIO
 from pathlib import Path
@@ -231,30 +232,56 @@ def _save(fig: Figure, path: Path) -> None:
     tb.write_atomic(path, buffer.getvalue())
 
 
-def draw_figures(rows: Iterable[Mapping[str, Any]], out_dir: Path, *, trials: int | None = None,
-                 bootstrap: int = tb.BOOTSTRAP, seed: int = tb.BOOTSTRAP_SEED) -> list[Path]:
-    """Write the three figures into ``out_dir``; the paths written, in a fixed order.
+def _obstacle_cell(cell: tb.Cell) -> bool:
+    return cell.scenario in dict(tb.PREDICTION_OBSTACLES)
+
+
+FIGURES = {"interaction": ("interaction_costs.png", _interaction, lambda cell: True),
+           "prediction": ("prediction_obstacles.png", _prediction, _obstacle_cell),
+           "robotarium": ("robotarium_costs.png", _robotarium, lambda cell: True)}
+"""Each experiment's figure: its file name, how it is drawn from the tables' cells and which
+of the experiment's cells it shows (E2's figure only the obstacle scenario)."""
+
+
+def build_figures(rows: Iterable[Mapping[str, Any]], *, trials: int | None = None,
+                  bootstrap: int = tb.BOOTSTRAP, seed: int = tb.BOOTSTRAP_SEED,
+                  experiments: Collection[str] = tb.EXPERIMENTS) -> dict[str, Figure]:
+    """The figures of ``experiments`` with rows to show, by file name, drawn from the cells
+    :func:`gutlab.tables.group_cells` makes of ``rows``: figures and tables agree.
 
     ``trials`` bounds the seeds used as in :func:`gutlab.tables.build_tables`; None takes
-    every seed present (figures do not need to know the sweep size). A figure with no rows
-    is still written, saying "no rows", so the set of files never depends on the data.
+    every seed present (figures do not need to know the sweep size).
     """
     rows = list(rows)
     if trials is None:
-        seeds = [int(r["seed"]) for r in rows if tb.row_problem(r) is None]
+        seeds = [int(r["seed"]) for r in rows if tb.table_problem(r) is None]
         trials = max(seeds, default=0) + 1
     cells = tb.group_cells(rows, trials)
     st = Stats(bootstrap, seed)
+    figures = {}
+    with matplotlib.rc_context(RC):
+        for experiment, (name, draw, shows) in FIGURES.items():
+            if experiment in experiments and any(
+                    cells[c] for c in cells if c.experiment == experiment and shows(c)):
+                figures[name] = draw(cells, st)
+    return figures
+
+
+def draw_figures(rows: Iterable[Mapping[str, Any]], out_dir: Path, *, trials: int | None = None,
+                 bootstrap: int = tb.BOOTSTRAP, seed: int = tb.BOOTSTRAP_SEED,
+                 experiments: Collection[str] = tb.EXPERIMENTS) -> list[Path]:
+    """Write the figures of :func:`build_figures` into ``out_dir``; the paths, in order.
+
+    An experiment without rows gets no figure, so its existing file is left as it was.
+    """
     out_dir = Path(out_dir)
     written = []
     with matplotlib.rc_context(RC):
-        figures = (("interaction_costs.png", _interaction), ("prediction_obstacles.png",
-                    _prediction), ("robotarium_costs.png", _robotarium))
-        for name, make in figures:
-            path = out_dir / name
-            _save(make(cells, st), path)
-            written.append(path)
+        for name, figure in build_figures(rows, trials=trials, bootstrap=bootstrap, seed=seed,
+                                          experiments=experiments).items():
+            _save(figure, out_dir / name)
+            written.append(out_dir / name)
     return written
 
 
-__all__ = ["draw_figures"]
+__all__ = ["build_figures", "draw_figures"]
