@@ -251,6 +251,11 @@ def _run(cfg: Any) -> None:
             if talk:
                 print(f"{out}: running in another process ({holder}), skipped")
             return
+        if _skip_reason(out / "result.json", digest) is not None:  # finished meanwhile
+            lock.release()
+            if talk:
+                print(f"{out}: row exists, skipped")
+            return
     try:
         for trial in range(episodes):
             seed = job.seed + trial
@@ -282,7 +287,7 @@ def _run(cfg: Any) -> None:
 def _skip_reason(path: Path, digest: str) -> str | None:
     """Why a sweep job need not run (its row exists, complete, same config), else None."""
     from gutlab.jobs import verbose
-    from gutlab.results import read_row
+    from gutlab.results import read_row, row_problem
 
     if not path.exists():
         return None
@@ -296,17 +301,12 @@ def _skip_reason(path: Path, digest: str) -> str | None:
         if verbose():
             print(f"{path.parent}: the stored row was made with another config; running again")
         return None
-    if _row_problem(row) is not None:
+    problem = row_problem(row)
+    if problem is not None:
+        if verbose():
+            print(f"{path.parent}: the stored row is not usable ({problem})")
         return None
     return "row exists"
-
-
-def _row_problem(row: dict) -> str | None:
-    try:
-        from gutlab.results import row_problem
-    except ImportError:  # older results module: only the outcome decides
-        return None if "outcome" in row else "no outcome"
-    return row_problem(row)
 
 
 class _JobLock:
@@ -496,17 +496,14 @@ def _output_args(args: list[str], command: str) -> tuple[Path, Path, int, tuple[
 
 def _write_outputs(runs: Path, out: Path, trials: int, *, experiments: Sequence[str],
                    tables: bool = True, figures: bool = True) -> None:
-    """The chosen experiments' rows, read once, into tables and/or figures in ``out``."""
-    from gutlab import tables as tables_module
+    """The chosen experiments' rows, read once, into tables and/or figures in ``out``; exit 2
+    when there was nothing to write (existing outputs are then left as they were)."""
+    from gutlab.tables import write_outputs
 
-    writer = getattr(tables_module, "write_outputs", None)
-    if writer is None:
-        raise GutlabError("this gutlab cannot write outputs safely yet")
-    report = writer(runs, out, trials=trials, experiments=tuple(experiments), tables=tables,
-                    figures=figures)
-    if not getattr(report, "written", True):
-        raise GutlabError(f"no rows of {', '.join(experiments)} under {runs}; nothing written",
-                          suggestion="run the sweeps first (gutlab paper)")
+    report = write_outputs(runs, out, trials=trials, experiments=tuple(experiments),
+                           tables=tables, figures=figures)
+    if report.nothing_written:
+        raise SystemExit(EXIT_USAGE)
 
 
 def _list(args: Sequence[str]) -> None:
