@@ -219,3 +219,31 @@ def test_a_sweep_shows_progress_not_a_job_listing(tmp_path):
     assert "interaction: 2/2 jobs" in result.stderr
     assert "Launching" not in result.stderr and "#0" not in result.stderr
     assert time.perf_counter() - start < 120
+
+
+def test_a_new_row_is_readable_by_group_and_others_under_umask_022(tmp_path):
+    result = subprocess.run(["bash", "-c", f"umask 022 && {sys.executable} -m gutlab run "
+                             + " ".join(SMALL) + f" hydra.run.dir={tmp_path / 'job'}"],
+                            capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert (tmp_path / "job" / "result.json").stat().st_mode & 0o777 == 0o644
+
+
+def test_a_run_never_writes_over_a_row(tmp_path):
+    first = gutlab("run", *SMALL, f"hydra.run.dir={tmp_path / 'job'}", cwd=tmp_path)
+    assert first.returncode == 0, first.stderr
+    before = (tmp_path / "job" / "result.json").read_text()
+    again = gutlab("run", *SMALL, "seed=1", f"hydra.run.dir={tmp_path / 'job'}", cwd=tmp_path)
+    assert again.returncode == 2 and "never writes over a row" in again.stderr
+    assert (tmp_path / "job" / "result.json").read_text() == before
+
+
+def test_nfg_writes_inside_its_folder_and_never_over_a_file(tmp_path):
+    out = tmp_path / "nfg"
+    first = gutlab("solve", "--nfg", str(out), cwd=tmp_path)
+    assert first.returncode == 0, first.stderr
+    written = sorted(p.name for p in out.iterdir())
+    assert written and all(p.endswith(".nfg") for p in written)
+    again = gutlab("solve", "--nfg", str(out), cwd=tmp_path)
+    assert again.returncode == 2 and "exists" in again.stderr
+    assert sorted(p.name for p in out.iterdir()) == written
