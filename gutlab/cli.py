@@ -251,7 +251,7 @@ def _run(cfg: Any) -> None:
             if talk:
                 print(f"{out}: running in another process ({holder}), skipped")
             return
-        if _skip_reason(out / "result.json", digest) is not None:  # finished meanwhile
+        if _skip_reason(out / "result.json", digest, report=False) is not None:  # meanwhile
             lock.release()
             if talk:
                 print(f"{out}: row exists, skipped")
@@ -284,7 +284,7 @@ def _run(cfg: Any) -> None:
             lock.release()
 
 
-def _skip_reason(path: Path, digest: str) -> str | None:
+def _skip_reason(path: Path, digest: str, *, report: bool = True) -> str | None:
     """Why a sweep job need not run (its row exists, complete, same config), else None."""
     from gutlab.jobs import verbose
     from gutlab.results import read_row, row_problem
@@ -298,12 +298,12 @@ def _skip_reason(path: Path, digest: str) -> str | None:
     if not isinstance(row, dict):
         return None
     if row.get("config_hash") != digest:
-        if verbose():
+        if report and verbose():
             print(f"{path.parent}: the stored row was made with another config; running again")
         return None
     problem = row_problem(row)
     if problem is not None:
-        if verbose():
+        if report and verbose():
             print(f"{path.parent}: the stored row is not usable ({problem})")
         return None
     return "row exists"
