@@ -32,6 +32,7 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from gutlab.errors import ConfigError, GutlabError, did_you_mean
+from gutlab.explore.schedule import Schedule
 from gutlab.explore.types import POSTURES, GroupOrder, WorldView
 from gutlab.registry import registry
 
@@ -445,11 +446,14 @@ def resolve_predictor(predictor: str | Predictor) -> Predictor:
 class Planner:
     """Per-episode decision maker: the world calls it once per step for the current orders.
 
-    Orders are kept per group (its members). A group decides when it is new, or when the
+    Orders are kept per group (its members) and remade by the explorers'
+    :class:`~gutlab.explore.schedule.Schedule`: a group decides when it is new; when the
     aliens it perceives differ from those its order was made for *and* the order is at least
-    ``replan_every`` steps old (0 or 1: at once). A group that perceives nothing patrols at
-    once, and a patrolling group decides at once on first contact. ``decisions`` counts the
-    method's decisions (tree solves or greedy rules; patrol orders are free), for metrics.
+    ``replan_every`` steps old (0 or 1: at once); and when an order on perceived aliens is
+    ``redecide_every`` steps old (the scenario's ``decisions.redecide_every``; 0: never; a
+    patrol order has nothing to refresh). A group that perceives nothing patrols at once, and
+    a patrolling group decides at once on first contact. ``decisions`` counts the method's
+    decisions (tree solves or greedy rules; patrol orders are free), for metrics.
     """
 
     def __init__(
@@ -459,9 +463,11 @@ class Planner:
         tree: Any = None,
         predictor: str | Predictor = "complete",
         source: str | None = None,
+        redecide_every: int = 0,
     ) -> None:
         self.config = (config if isinstance(config, MethodConfig)
                        else load_method_config(config, source=source))
+        self.schedule = Schedule(every=int(redecide_every), throttle=self.config.replan_every)
         try:
             self.method: MethodPlugin = registry("method").get(self.config.name)
         except GutlabError as error:
@@ -487,7 +493,7 @@ class Planner:
         for members in self.method.groups(view):
             aliens = tuple(int(j) for j in np.flatnonzero(sensed[list(members)].any(axis=0)))
             entry = self._orders.get(members)
-            if entry is None or (entry[1] != aliens and self._may_redecide(entry, aliens, view)):
+            if entry is None or self._due(entry, aliens, view):
                 if aliens:
                     order = self.method.order(members, aliens, view, rng=rng,
                                               context=self.context)
@@ -500,12 +506,14 @@ class Planner:
         self._orders = kept
         return orders
 
-    def _may_redecide(self, entry: tuple[int, tuple[int, ...], GroupOrder],
-                      aliens: tuple[int, ...], view: WorldView) -> bool:
-        """Whether a changed perceived set may be acted on now (the throttle)."""
-        if not aliens or not entry[1]:
-            return True  # to or from patrol: no solve to save
-        return view.step - entry[0] >= self.config.replan_every
+    def _due(self, entry: tuple[int, tuple[int, ...], GroupOrder], aliens: tuple[int, ...],
+             view: WorldView) -> bool:
+        """Whether a kept order is remade now (see :class:`Planner`)."""
+        changed = entry[1] != aliens
+        if not (changed or aliens):
+            return False  # an unchanged patrol order: nothing to refresh
+        urgent = changed and (not aliens or not entry[1])  # to or from patrol: no solve to save
+        return bool(self.schedule.due(view.step - entry[0], changed, urgent))
 
 
 def decide(

@@ -6,13 +6,15 @@ testable with scripted deciders and lets any method plugin drive it;
 :func:`method_decider` and :func:`alien_policy_decider` bind the real plugins
 (``gutlab.explore.decide.Planner`` and ``gutlab.explore.methods.alien_policy``) by name.
 
-When decisions happen (brief §5 [code]: "recomputed when the set of perceived aliens
-changes"): explorers decide at the first step, whenever any explorer's set of perceived
-active aliens changes, whenever an explorer is lost, whenever an ordered target goes out of
-action, and every ``decisions.redecide_every`` steps if that is non-zero. Aliens re-pick when
-their own perception of explorers changes, when an alien or explorer is lost, and every
-``decisions.alien_redecide_every`` steps if non-zero. Each explorer decision round is one
-communication round for every multi-member group (see the world's rules).
+When decisions happen is decided in one place, :mod:`gutlab.explore.schedule`: the episode
+consults both deciders on every step (aliens first) and each keeps its last decision until
+its schedule says otherwise. Explorer groups (the ``Planner``) re-decide when what they
+perceive changes (throttled by ``method.replan_every``) and every
+``decisions.redecide_every`` steps if that is non-zero; the aliens re-pick when any alien's
+perception of explorers changes or an agent is lost, and every
+``decisions.alien_redecide_every`` steps if non-zero (a random or GUT alien keeps its own
+pick while what it senses is unchanged, for as long). Each fresh explorer order is one
+communication round for its group if it has several members (see the world's rules).
 """
 
 from __future__ import annotations
@@ -24,18 +26,19 @@ import numpy as np
 
 from gutlab.explore.metrics import episode_row
 from gutlab.explore.scenario import Scenario, load_scenario
+from gutlab.explore.schedule import NEVER, Schedule
 from gutlab.explore.types import GroupOrder, WorldView
 from gutlab.explore.world import ExploreWorld
 
 Decider = Callable[[WorldView, np.random.Generator], Sequence[GroupOrder]]
 """Explorer decision: a view and the job's generator in, the team's group orders out.
 
-A decider with the attribute ``schedule = "every_step"`` is called on every step (it keeps
-and throttles its own orders, like the decision layer's ``Planner``); any other is called
-only when a decision is due (see the module docstring)."""
+Called on every step; a decider keeps an order by handing back the same object (a new
+object, even with the same content, is a new decision and communication round)."""
 
 AlienDecider = Callable[[WorldView, np.random.Generator], Any]
-"""Alien decision: per-alien actions in any shape :func:`normalise_alien_actions` accepts."""
+"""Alien decision, called on every step: per-alien actions in any shape
+:func:`normalise_alien_actions` accepts, or None to keep the current ones."""
 
 
 class Episode:
@@ -61,64 +64,17 @@ class Episode:
         self.alien_decider = alien_decider
         self.rng = rng
         self.world = ExploreWorld(scenario, rng)
-        self._seen_e: np.ndarray | None = None
-        self._seen_a: np.ndarray | None = None
-        self._lost_e = -1
-        self._lost_a = -1
-        self._last_e = 0
-        self._last_a = 0
-        self._every_step = getattr(decider, "schedule", "on_change") == "every_step"
 
     @property
     def done(self) -> bool:
         return self.world.done
 
-    def _perception(self) -> tuple[np.ndarray, np.ndarray]:
-        w = self.world
-        e, a = w.explorers, w.aliens
-        d = w.distances()
-        both = e.active[:, None] & a.active[None, :]
-        return (d <= e.side.perception) & both, (d.T <= a.side.perception) & both.T
-
     def decide(self) -> None:
-        """Run whichever deciders are due this step (see the module docstring)."""
-        w = self.world
-        seen_e, seen_a = self._perception()
-        lost_e = int(np.sum(~w.explorers.active))
-        lost_a = int(np.sum(~w.aliens.active))
-        step = w.step_count
-        sc = self.scenario
-        target_gone = any(
-            o.target >= 0 and not w.aliens.active[o.target]
-            for o in w.orders
-            if o.target < len(w.aliens.hp)
-        )
-        explorers_due = (
-            self._every_step
-            or self._seen_e is None
-            or not np.array_equal(seen_e, self._seen_e)
-            or lost_e != self._lost_e
-            or target_gone
-            or (sc.redecide_every and step - self._last_e >= sc.redecide_every)
-        )
-        aliens_due = self.alien_decider is not None and (
-            self._seen_a is None
-            or not np.array_equal(seen_a, self._seen_a)
-            or lost_a != self._lost_a
-            or lost_e != self._lost_e
-            or (sc.alien_redecide_every and step - self._last_a >= sc.alien_redecide_every)
-        )
-        view = w.view() if (explorers_due or aliens_due) else None
-        if aliens_due:
-            w.set_alien_actions(self.alien_decider(view, self.rng))
-            self._last_a = step
-            self._seen_a = seen_a
-            self._lost_a = lost_a
-        if explorers_due:
-            w.set_orders(list(self.decider(view, self.rng)))
-            self._last_e = step
-            self._seen_e = seen_e
-        self._lost_e = lost_e
+        """Consult the deciders (aliens first); each decides itself whether to decide anew."""
+        view = self.world.view()
+        if self.alien_decider is not None:
+            self.world.set_alien_actions(self.alien_decider(view, self.rng))
+        self.world.set_orders(list(self.decider(view, self.rng)))
 
     def step(self) -> None:
         """Decide if due, then advance the world one step."""
@@ -164,37 +120,60 @@ def method_decider(
     *,
     tree: Any = None,
     predictor: Any = "complete",
+    redecide_every: int = 0,
 ) -> Decider:
-    """The decision layer bound to one method for one episode.
-
-    A per-episode ``Planner`` (kept orders, its own re-decision throttle), called every step.
-    """
+    """The decision layer bound to one method for one episode: a per-episode ``Planner``
+    (kept orders and the explorers' schedule; ``redecide_every`` is the scenario's
+    ``decisions.redecide_every``)."""
     from gutlab.explore.decide import Planner
 
-    planner = Planner({"name": method, **dict(config or {})}, tree=tree, predictor=predictor)
+    planner = Planner({"name": method, **dict(config or {})}, tree=tree, predictor=predictor,
+                      redecide_every=redecide_every)
 
     def planned(view: WorldView, rng: np.random.Generator) -> Sequence[GroupOrder]:
         return planner(view, rng=rng)
 
-    planned.schedule = "every_step"  # type: ignore[attr-defined]
     planned.planner = planner  # type: ignore[attr-defined]
     return planned
 
 
 def alien_policy_decider(policy: str, config: Mapping[str, Any] | None = None) -> AlienDecider:
-    """An alien policy bound by name, resolved once per episode.
+    """An alien policy bound by name for one episode: one policy object, consulted on the
+    aliens' schedule (see the module docstring).
 
-    Each call decides with a fresh policy object (as ``alien_orders`` does), so the episode's
-    schedule alone decides how often aliens re-pick.
+    ``config`` is the scenario mapping: the aliens' perception and ``retreat_hp`` and the
+    ``decisions.alien_redecide_every`` knob come from it (see :func:`alien_policy`).
     """
     from gutlab.explore.methods import alien_policy
 
-    make = alien_policy(policy, config)
+    decide = alien_policy(policy, config)()
+    config = config or {}
+    perception = float((config.get("aliens") or {}).get("perception", 0.0))
+    schedule = Schedule(every=int((config.get("decisions") or {}).get("alien_redecide_every", 0)))
+    last: dict[str, Any] = {"step": None}
 
     def decider(view: WorldView, rng: np.random.Generator) -> Any:
-        return make()(view, rng=rng)
+        seen = _aliens_sense(view, perception)
+        lost = (int(np.sum(~view.explorer_alive)), int(np.sum(~view.alien_alive)))
+        changed = (last["step"] is None or lost != last["lost"]
+                   or not np.array_equal(seen, last["seen"]))
+        age = NEVER if last["step"] is None else view.step - last["step"]
+        last["lost"] = lost
+        if not schedule.due(age, changed):
+            return None
+        last.update(step=view.step, seen=seen)
+        return decide(view, rng=rng)
 
+    decider.policy = decide  # type: ignore[attr-defined]
     return decider
+
+
+def _aliens_sense(view: WorldView, perception: float) -> np.ndarray:
+    """(m, n) bool: alien j senses explorer i (both in action, centres within perception)."""
+    diff = view.explorer_pos[:, None, :] - view.alien_pos[None, :, :]
+    d = np.sqrt(np.einsum("ijk,ijk->ij", diff, diff))
+    both = view.explorer_alive[:, None] & view.alien_alive[None, :]
+    return ((d <= perception) & both).T
 
 
 def run(
@@ -218,7 +197,8 @@ def run(
     policy = alien_policy if alien_policy is not None else sc.alien_policy
     return run_episode(
         sc,
-        method_decider(method, method_config, predictor=sc.information),
+        method_decider(method, method_config, predictor=sc.information,
+                       redecide_every=sc.redecide_every),
         alien_policy_decider(policy, sc.raw),
         rng=rng,
         seed=seed,
@@ -233,8 +213,10 @@ def run(
 def scripted_decider(posture: str = "attack", groups: int = 1) -> Decider:
     """The whole team as one group against the nearest perceived alien (none: patrol).
 
-    A fully communicating team with a fixed posture; no game is solved. Deterministic.
+    A fully communicating team with a fixed posture; no game is solved. Deterministic. The
+    order is kept (the same object) while its members and target stay the same.
     """
+    kept: list[GroupOrder] = []
 
     def decider(view: WorldView, rng: np.random.Generator) -> Sequence[GroupOrder]:
         members = tuple(int(i) for i in np.flatnonzero(view.explorer_alive))
@@ -248,7 +230,10 @@ def scripted_decider(posture: str = "attack", groups: int = 1) -> Decider:
         target = -1
         if seen.any():
             target = int(np.argmin(np.where(seen, d, np.inf).min(axis=0)))
-        return [GroupOrder(members, posture, target, groups)]
+        order = GroupOrder(members, posture, target, groups)
+        if kept != [order]:
+            kept[:] = [order]
+        return list(kept)
 
     return decider
 

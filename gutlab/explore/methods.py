@@ -37,6 +37,7 @@ from gutlab.explore.decide import (
     load_named_game,
     read_decision,
 )
+from gutlab.explore.schedule import NEVER, Schedule
 from gutlab.explore.types import GroupOrder, WorldView
 
 WIN_THRESHOLD = 0.5
@@ -261,7 +262,8 @@ class RandomAlienPolicy:
 
     Self-interested: an alien acts only on what it senses and goes for the explorer closest
     to it. A draw is kept while the set it senses is unchanged and younger than
-    ``redecide_every`` steps (0: until the set changes), so aliens do not flicker each step.
+    ``redecide_every`` steps (0: until the set changes), so aliens do not flicker each step;
+    in an episode ``redecide_every`` is the scenario's ``decisions.alien_redecide_every``.
     """
 
     perception: float = 30.0
@@ -282,11 +284,10 @@ class RandomAlienPolicy:
         if self._last is None or self._last.shape != senses.shape:
             self._last = np.zeros_like(senses)
             self._mode = np.full(m, "attack", dtype="<U6")
-            self._drawn = np.full(m, -(10 ** 9), dtype=int)
-        changed = (senses != self._last).any(axis=1)
-        if self.redecide_every:
-            changed |= view.step - self._drawn >= self.redecide_every
-        redraw = changed & free & senses.any(axis=1)
+            self._drawn = np.full(m, -NEVER, dtype=int)
+        due = Schedule(every=self.redecide_every).due(
+            view.step - self._drawn, (senses != self._last).any(axis=1))
+        redraw = due & free & senses.any(axis=1)
         self._mode[redraw] = rng.choice(np.array(["attack", "defend"]), size=int(redraw.sum()))
         self._drawn[redraw] = view.step
         self._last = senses
@@ -339,7 +340,8 @@ class GutAlienPolicy:
     meaning for a single alien and is ignored. The default tree is ``conf/game/explore.yaml``
     through :func:`swap_sides`, so the abilities are the aliens'; any explore tree can be
     passed (an unswapped one runs too, with the explorers' abilities).
-    A decision is kept until the sensed set changes or it is ``redecide_every`` steps old.
+    A decision is kept until the sensed set changes or it is ``redecide_every`` steps old
+    (in an episode: the scenario's ``decisions.alien_redecide_every``).
     """
 
     tree: Any = None
@@ -366,8 +368,8 @@ class GutAlienPolicy:
             seen = np.flatnonzero(senses[j])
             key = (int(j), tuple(int(i) for i in seen))
             entry = self._kept.get(key)
-            if entry is None or (self.redecide_every and
-                                 view.step - entry[0] >= self.redecide_every):
+            if entry is None or Schedule(every=self.redecide_every).due(
+                    view.step - entry[0], changed=False):
                 values, targets, _ = encounter_state(
                     view.alien_pos[[j]], view.alien_energy[[j]], view.explorer_pos[seen],
                     view.explorer_energy[seen],
@@ -388,8 +390,9 @@ def alien_policy(policy: str, config: Mapping[str, Any] | None = None,
     """A maker of fresh ``policy`` objects bound to the scenario's numbers (resolved once).
 
     ``config`` is the scenario mapping: the aliens' ``perception``, ``speed`` and
-    ``retreat_hp`` (as ``flee_hp``) are read from its ``aliens`` section; ``params`` override
-    them or add others the policy takes (``tree=``, ``rule=``).
+    ``retreat_hp`` (as ``flee_hp``) are read from its ``aliens`` section and
+    ``decisions.alien_redecide_every`` (as ``redecide_every``); ``params`` override them or
+    add others the policy takes (``tree=``, ``rule=``).
     """
     from gutlab.registry import registry
 
@@ -399,19 +402,11 @@ def alien_policy(policy: str, config: Mapping[str, Any] | None = None,
         raise ConfigError(error.message, key="alien_policy",
                           suggestion=error.suggestion) from None
     side = dict((config or {}).get("aliens") or {})
+    decisions = dict((config or {}).get("decisions") or {})
     given = {"perception": side.get("perception"), "speed": side.get("speed"),
-             "flee_hp": side.get("retreat_hp")}
+             "flee_hp": side.get("retreat_hp"),
+             "redecide_every": decisions.get("alien_redecide_every")}
     accepted = inspect.signature(factory).parameters
     kwargs = {k: v for k, v in given.items() if v is not None and k in accepted}
     kwargs.update(params)
     return lambda: factory(**kwargs)
-
-
-def alien_orders(policy: str, view: WorldView, *, rng: np.random.Generator,
-                 config: Mapping[str, Any] | None = None, **params: Any) -> AlienOrders:
-    """One-shot alien decision by policy name, for a caller that schedules decisions itself.
-
-    A fresh policy per call, so a random policy redraws every call: the caller's schedule
-    decides how often that is. See :func:`alien_policy` for ``config`` and ``params``.
-    """
-    return alien_policy(policy, config, **params)()(view, rng=rng)

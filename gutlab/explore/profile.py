@@ -39,7 +39,8 @@ def run(
     sc = scenario_from_mapping(scenario, file=source)
     name = str(method["name"])
     settings = {k: v for k, v in method.items() if k not in _NOT_METHOD_KEYS}
-    decider = method_decider(name, settings, tree=game, predictor=sc.information)
+    decider = method_decider(name, settings, tree=game, predictor=sc.information,
+                             redecide_every=sc.redecide_every)
     aliens = alien_policy_decider(sc.alien_policy, sc.raw)
 
     def after_step(world: ExploreWorld) -> None:
