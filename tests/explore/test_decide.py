@@ -389,3 +389,53 @@ def test_gut_aliens_run_the_swapped_tree(tree):
     assert list(orders)[:2] == [(str(orders.mode[0]), int(orders.target[0])), ("patrol", -1)]
     with pytest.raises(ValueError, match="modes"):
         methods.AlienOrders(np.array(["charge"]), np.array([0]))
+
+
+def test_planner_redecides_an_unchanged_order_every_redecide_every_steps(tree):
+    config = {"name": "gut_fc", "communication": "full", "decision": "gut", "replan_every": 0}
+    rng = np.random.default_rng(0)
+    periodic, on_change = Planner(config, tree=tree, redecide_every=4), Planner(config, tree=tree)
+    for step in range(9):  # the same aliens in view throughout
+        periodic(hand_view(step=step), rng=rng)
+        on_change(hand_view(step=step), rng=rng)
+    assert on_change.decisions == 1  # brief §5: only when the perceived set changes
+    assert periodic.decisions == 3  # steps 0, 4 and 8
+    blind = Planner(config, tree=tree, redecide_every=4)
+    orders = [blind(hand_view(step=s, alien_alive=[False] * 4), rng=rng)[0] for s in range(9)]
+    assert all(o is orders[0] for o in orders)  # a patrol order has nothing to refresh
+
+
+def test_an_episode_builds_one_random_alien_policy_that_keeps_its_draws():
+    from gutlab.explore.episode import alien_policy_decider
+
+    config = {"aliens": {"perception": 30, "retreat_hp": 10},
+              "decisions": {"alien_redecide_every": 0}}
+    base = alien_view()
+    # explorer 2 comes near alien 1: alien 1's senses change, so the aliens are consulted;
+    # alien 0 senses what it sensed before and must keep its draw
+    moved = replace(base, step=1, explorer_pos=base.explorer_pos + [[0, 0], [0, 0], [-790, -500]])
+    kept, third = [], []
+    for seed in range(20):
+        decider, rng = alien_policy_decider("random", config), np.random.default_rng(seed)
+        first, second = decider(base, rng), decider(moved, rng)
+        assert second.mode[1] in ("attack", "defend")
+        kept.append(first.mode[0] == second.mode[0])
+        third.append(decider(replace(moved, step=2), rng))
+    assert all(kept)
+    assert third == [None] * 20  # nothing changed: the aliens are not consulted
+
+
+def test_alien_redecide_every_reaches_the_random_aliens():
+    from gutlab.explore.episode import alien_policy_decider
+
+    def draws(every: int, seed: int) -> list[str]:
+        config = {"aliens": {"perception": 30, "retreat_hp": 10},
+                  "decisions": {"alien_redecide_every": every}}
+        decider, rng = alien_policy_decider("random", config), np.random.default_rng(seed)
+        picks = [decider(alien_view(step=s), rng) for s in range(0, 40, 10)]
+        return [str(p.mode[0]) for p in picks if p is not None]
+
+    assert all(len(draws(0, seed)) == 1 for seed in range(10))  # only the first consult
+    redrawn = [draws(10, seed) for seed in range(10)]
+    assert all(len(d) == 4 for d in redrawn)  # consulted every 10 steps
+    assert any(len(set(d)) > 1 for d in redrawn)  # and each consult redraws alien 0
