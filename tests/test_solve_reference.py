@@ -12,6 +12,8 @@ from itertools import product
 import numpy as np
 import pytest
 
+import gutlab.solve
+
 try:
     from reference_solvers import brute_force_saddles, closed_form_2x2, lp_reference
 except ImportError:  # tests/ collected as a package
@@ -229,10 +231,6 @@ def test_reference_lp_is_certified(matrix):
 # --------------------------------------------------------------------------- gutlab under test
 
 
-def _solve():
-    return pytest.importorskip("gutlab.solve")
-
-
 def _assert_probability_vector(p, n, who):
     p = np.asarray(p)
     assert p.shape == (n,), f"{who} strategy has shape {p.shape}, expected ({n},)"
@@ -243,7 +241,7 @@ def _assert_probability_vector(p, n, who):
 
 @pytest.mark.parametrize("matrix", CASES)
 def test_solve_zero_sum_against_references(matrix):
-    solve = _solve()
+    solve = gutlab.solve
     n_rows, n_cols = matrix.shape
     original = matrix.copy()
     sol = solve.solve_zero_sum(matrix)
@@ -280,7 +278,7 @@ def test_solve_zero_sum_against_references(matrix):
 
 @pytest.mark.parametrize("matrix", CASES)
 def test_saddle_point_against_brute_force(matrix):
-    solve = _solve()
+    solve = gutlab.solve
     saddles = brute_force_saddles(matrix)
     got = solve.saddle_point(matrix)
     if not saddles:
@@ -293,7 +291,7 @@ def test_saddle_point_against_brute_force(matrix):
 
 @pytest.mark.parametrize("matrix", TWO_BY_TWO_MIXED)
 def test_two_by_two_mixed_matches_closed_form(matrix):
-    solve = _solve()
+    solve = gutlab.solve
     x, y, v = closed_form_2x2(matrix)
     sol = solve.solve_zero_sum(matrix)
     assert not sol.pure
@@ -303,7 +301,7 @@ def test_two_by_two_mixed_matches_closed_form(matrix):
 
 
 def test_accepts_nested_lists():
-    solve = _solve()
+    solve = gutlab.solve
     sol = solve.solve_zero_sum([[3, -1], [-2, 1]])
     assert not sol.pure
     assert sol.value == pytest.approx(1 / 7, abs=ATOL)

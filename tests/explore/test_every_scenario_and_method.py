@@ -29,12 +29,14 @@ def test_the_brief_scenarios_exist():
     assert set(SCENARIOS) <= found
 
 
-@pytest.mark.parametrize("information", ["complete", "linear", "polynomial"])
-@pytest.mark.parametrize("method", METHODS)
+# E1 runs every method with complete information; E2 pairs the information models with GUT (FC)
+CASES = [(method, "complete") for method in METHODS] + [
+    ("gut_fc", information) for information in ("linear", "polynomial")]
+
+
+@pytest.mark.parametrize(("method", "information"), CASES)
 @pytest.mark.parametrize("scenario", SCENARIOS)
 def test_runs(tree, scenario, method, information):
-    if information != "complete" and method != "gut_fc":
-        pytest.skip("E2 pairs the information models with GUT (FC)")
     mapping = dict(load_scenario(scenario).raw)
     mapping["max_steps"] = 40
     mapping["information"] = information

@@ -59,13 +59,11 @@ def test_obstacle_scenario():
 
 
 def test_hydra_compose_matches_loader():
-    hydra = pytest.importorskip("hydra")
     from hydra import compose, initialize_config_dir
 
     conf = str(Path(SCENARIO_DIR).parent)
     with initialize_config_dir(config_dir=conf, version_base=None):
         cfg = compose(overrides=["+scenario=explore_20v30"])
-    assert hydra is not None
     composed = scenario_from_mapping(cfg.scenario, file="hydra")
     assert composed.raw == load_scenario("explore_20v30").raw
 
