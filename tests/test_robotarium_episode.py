@@ -134,8 +134,15 @@ def test_four_composite_strategies_give_four_trajectories(name, steps, games) ->
         ({"aliens.hp": -1}, "aliens.hp"),
         ({"end": "sometimes"}, "end"),
         ({"treasure": [2.0, 0.0]}, "treasure"),
-        ({"obstacles": [{"circle": {"center": [-1.3, 0.0], "radius": 0.2}}]}, "obstacles"),
+        ({"obstacles": [{"circle": {"center": [-1.3, 0.0], "radius": 0.2}}],
+          "obstacle_clearance": 0.12}, "obstacles"),
         ({"obstacles": [{"blob": {}}]}, "obstacles[0]"),
+        ({"obstacles": [{"circle": {"center": [0.0, 0.6], "radius": 0.1}}]},
+         "obstacle_clearance"),
+        # keys nothing would read are refused, not silently ignored
+        ({"obstacle_clearance": 0.12}, "obstacle_clearance"),
+        ({"explorers.diamond_pace": 0.75}, "explorers.diamond_pace"),
+        ({"explorers.formation_spacing": 0.3}, "explorers.formation_spacing"),
     ],
 )
 def test_bad_scenarios_name_the_key(overrides, key, games) -> None:

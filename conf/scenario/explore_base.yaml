@@ -38,20 +38,18 @@ explorers:
     attack: 0.01              # [§5] energy per attack made
     attacked: 0.15            # [§5] HP per attack received (aliens 3x as capable: 0.15 vs 0.05)
 
-aliens:
+aliens:                       # [§5] aliens do not communicate: no communication keys
   count: 25                   # [§7] overridden by each ratio file
   radius: 5                   # [code]
   speed: 5                    # [code]
   flee_factor: 3              # [code] x3 when fleeing (retreat, or policy action "flee")
   perception: 30              # [code] about 30
   attack_range: 10            # [code]
-  communication: 0            # [§5] aliens do not communicate
   energy: 100                 # [gutlab] same full levels as explorers
   hp: 100
   retreat_hp: 10              # [code] HP <= 10 retreats (to its spawn point)
   costs:
     move: 0.015               # [§5] not given for aliens; the explorer value
-    communicate: 0            # [§5] aliens do not communicate
     attack: 0.03              # [§5] energy per attack made
     attacked: 0.05            # [§5] HP per attack received
   spawn:
@@ -72,7 +70,6 @@ formations:
   attack_standoff: 9          # [gutlab] triangle apex this far from the target (r_e + r_a + 1)
   group_offset: 30            # [gutlab] sideways offset between sub-groups ([code]: "offset sideways")
   group_angle: 60             # [gutlab] degrees between sub-groups' approach directions in attack
-  circle_radius: 20           # [gutlab] the team circles the treasure at this radius
   lead: 10                    # [gutlab] a formation's anchor runs this far ahead of its centroid
   defend_advance: 0.5         # [gutlab] defending groups advance at this fraction of speed
 

@@ -21,7 +21,6 @@ replan_every: 100             # [gutlab] re-decide at least every 100 steps whil
                               #          sensed (and whenever the sensed set changes [§5 code])
 waypoint_period: 20           # [code] change_direction redraws its random point every 20 steps
 treasure: [1.3, 0.0]          # [gutlab] the far end of the arena, 2.6 m from the start
-obstacle_clearance: 0.12      # [gutlab] projected point to region (only 4v3 has regions)
 obstacles: []                 # [§8] no obstacles in 1v1
 
 explorers:
@@ -30,8 +29,6 @@ explorers:
   heading: 0.0                # [gutlab] facing the treasure
   speed: 0.2                  # [code] explorer leader speed 1v1 (then clipped at 0.15)
   speed_boost: 1.5            # [code] change_speed heads for the goal 1.5x faster (1v1)
-  diamond_pace: 0.75          # [gutlab] unused with one explorer (see robotarium_4v3)
-  formation_spacing: 0.3      # [code] formation spacing
   avoid_gain: 1.0             # [gutlab] defend posture: weight of the push away from aliens
   energy: 100                 # [§8] explorer energy 100
   hp: 100                     # [§8] explorer HP 100

@@ -20,7 +20,6 @@ end: all_lost                 # [code] 4v3 ends when all four explorers are lost
 goal_radius: 0.65             # [gutlab] the 1v1/1v2 [code] radius (the 4v3 script has none)
 replan_every: 100             # [gutlab] re-decide at least every 100 steps while aliens are
                               #          sensed (and whenever the sensed set changes [§5 code])
-waypoint_period: 20           # [code] random-point period (unused: no change_direction here)
 treasure: [1.3, 0.0]          # [gutlab] the far end of the arena
 # [§8] "simulated obstacle regions": the arena is empty, the regions exist only in the script.
 # Every robot keeps its projected point obstacle_clearance away from them (barrier rows in
@@ -37,7 +36,6 @@ explorers:
   start: [-1.0, 0.0]          # [gutlab] leader; the others start in the triangle behind it
   heading: 0.0                # [gutlab] facing the treasure
   speed: 0.1                  # [code] explorer leader speed 4v3
-  speed_boost: 1.05           # [code] the 1v2 value (unused: level 2 is a formation here)
   diamond_pace: 0.75          # [gutlab] the diamond's leader holds back to 0.75 x its speed so
                               #          the trailing triangle keeps up (robotarium_multi)
   formation_spacing: 0.3      # [code] formation spacing 0.3

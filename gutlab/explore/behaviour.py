@@ -16,8 +16,9 @@ Explorer groups (one :class:`~gutlab.explore.types.GroupOrder` each):
   advancing at ``defend_advance`` of the speed;
 - **attack** (a live target, posture attack): each sub-group forms a triangle whose apex sits
   ``attack_standoff`` from the target, sub-groups approaching from directions ``group_angle``
-  degrees apart;
-- after a win, every active explorer takes a slot on a circle around the treasure.
+  degrees apart.
+
+The episode ends at the win, so nothing is planned after it.
 
 Slots are given to members by the greedy nearest-free-slot rule when a sub-group's mode or
 membership changes, and kept until then, so formations do not reshuffle every step.
@@ -32,7 +33,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from gutlab.explore.formations import assign_greedy, circle_slots, layout, place
+from gutlab.explore.formations import assign_greedy, layout, place
 from gutlab.explore.navigation import Navigator
 from gutlab.explore.partition import split_by_energy
 from gutlab.explore.types import GroupOrder
@@ -70,8 +71,6 @@ class TeamPlan:
     """Execution state of all current orders (rebuilt at each decision round)."""
 
     orders: list[OrderState]
-    circle_assignment: np.ndarray | None = None
-    circle_members: tuple[int, ...] = ()
 
     @classmethod
     def empty(cls) -> TeamPlan:
@@ -192,8 +191,6 @@ def explorer_goals(world: ExploreWorld) -> tuple[np.ndarray, np.ndarray]:
     fast = e.retreated.copy()
     goals[e.retreated] = sc.start
     active = e.active
-    if world.outcome == "win":
-        return _circle_goals(world, goals, active), fast
     aliens_active = world.aliens.active
     step_len = sc.explorers.speed * sc.dt
     for state in world.plan.orders:
@@ -252,24 +249,6 @@ def explorer_goals(world: ExploreWorld) -> tuple[np.ndarray, np.ndarray]:
                 sub.assigned_mode, sub.assigned_members = name, key
             goals[ids] = slots[sub.assignment]
     return goals, fast
-
-
-def _circle_goals(world: ExploreWorld, goals: np.ndarray, active: np.ndarray) -> np.ndarray:
-    sc = world.scenario
-    ids = np.flatnonzero(active)
-    if len(ids) == 0:
-        return goals
-    slots = circle_slots(len(ids), sc.formations.circle_radius) + sc.treasure
-    if world.navigator.active:
-        slots = world.navigator.push_out(slots)
-    slots = np.clip(slots, sc.explorers.radius, sc.arena - sc.explorers.radius)
-    plan = world.plan
-    key = tuple(int(i) for i in ids)
-    if plan.circle_assignment is None or plan.circle_members != key:
-        plan.circle_assignment = assign_greedy(world.explorers.pos[ids], slots)
-        plan.circle_members = key
-    goals[ids] = slots[plan.circle_assignment]
-    return goals
 
 
 def alien_goals(world: ExploreWorld) -> tuple[np.ndarray, np.ndarray]:

@@ -35,7 +35,7 @@ class Costs:
     """Per-event costs in percent of the full level (brief §5)."""
 
     move: float  # energy per step moved
-    communicate: float  # energy per communication round
+    communicate: float  # energy per communication round (explorers only; aliens: 0)
     attack: float  # energy per attack made
     attacked: float  # HP per attack received
 
@@ -49,7 +49,7 @@ class Side:
     speed: float
     perception: float
     attack_range: float
-    communication: float
+    communication: float  # explorers only: aliens do not communicate (0)
     energy: float
     hp: float
     retreat_hp: float
@@ -82,7 +82,6 @@ class Formations:
     attack_standoff: float
     group_offset: float
     group_angle: float
-    circle_radius: float
     lead: float
     defend_advance: float
 
@@ -138,20 +137,21 @@ _NONNEG_INT = "non-negative integer"
 _VEC2 = "pair of numbers"
 _STR = "string"
 
-_COSTS = {"move": _NONNEG, "communicate": _NONNEG, "attack": _NONNEG, "attacked": _NONNEG}
+_ALIEN_COSTS = {"move": _NONNEG, "attack": _NONNEG, "attacked": _NONNEG}
 _SIDE = {
     "count": _NONNEG_INT,
     "radius": _POS,
     "speed": _POS,
     "perception": _POS,
     "attack_range": _POS,
-    "communication": _NONNEG,
     "energy": _POS,
     "hp": _POS,
     "retreat_hp": _NONNEG,
     "flee_factor": _POS,
-    "costs": _COSTS,
+    "costs": _ALIEN_COSTS,
 }
+"""What both sides have; aliens do not communicate (brief §5), so only explorers have a
+communication radius and cost."""
 SCHEMA: dict[str, Any] = {
     "profile": _STR,
     "name": _STR,
@@ -163,7 +163,8 @@ SCHEMA: dict[str, Any] = {
     "events_per_step": _INT,
     "arena": {"width": _POS, "height": _POS},
     "treasure": {"position": _VEC2, "radius": _POS},
-    "explorers": {**_SIDE, "start": _VEC2},
+    "explorers": {**_SIDE, "communication": _NONNEG,
+                  "costs": {**_ALIEN_COSTS, "communicate": _NONNEG}, "start": _VEC2},
     "aliens": {
         **_SIDE,
         "spawn": {"center": _VEC2, "half_size": _VEC2},
@@ -180,7 +181,6 @@ SCHEMA: dict[str, Any] = {
         "attack_standoff": _POS,
         "group_offset": _NONNEG,
         "group_angle": _NONNEG,
-        "circle_radius": _POS,
         "lead": _POS,
         "defend_advance": _NONNEG,
     },
@@ -331,12 +331,12 @@ def _side(d: dict[str, Any]) -> Side:
         speed=d["speed"],
         perception=d["perception"],
         attack_range=d["attack_range"],
-        communication=d["communication"],
+        communication=d.get("communication", 0.0),
         energy=d["energy"],
         hp=d["hp"],
         retreat_hp=d["retreat_hp"],
         flee_factor=d["flee_factor"],
-        costs=Costs(**d["costs"]),
+        costs=Costs(**{"communicate": 0.0, **d["costs"]}),
     )
 
 

@@ -75,7 +75,8 @@ MANOEUVRES = ("change_speed", "change_direction")
 FORMATIONS = ("triangle", "diamond")
 OBSERVABLES = ("n", "m", "e_e", "e_a", "hp_e", "hp_a", "v", "v_fast", "v_diamond", "v_a", "s",
                "u_e", "u_a", "d_goal")
-"""What the episode observes at a decision: the state variables a game may declare."""
+"""What the episode observes at a decision: the state variables a game may declare (see
+:func:`observables` for the ones a scenario defines)."""
 PROGRESS_EVERY = 100
 DIRECTION_REACH = 0.4  # * change_direction's random point: this far from the leader
 ROUTE_EVERY = 10  # steps between route refreshes of a robot whose straight path is blocked
@@ -110,6 +111,13 @@ class _Record:
     strategies: list[Strategy | None] = field(default_factory=list)
 
 
+def observables(sc: Scenario) -> tuple[str, ...]:
+    """The :data:`OBSERVABLES` this scenario defines: v_fast needs one explorer's speed_boost,
+    v_diamond a team's diamond_pace."""
+    absent = ("v_diamond",) if sc.diamond_pace is None else ("v_fast",)
+    return tuple(name for name in OBSERVABLES if name not in absent)
+
+
 def _load_default_game(name: str) -> GameTree:
     """``conf/game/<name>.yaml``, for callers that give no tree (random and greedy only)."""
     from gutlab.paths import config_file, load_game_file
@@ -120,11 +128,6 @@ def _load_default_game(name: str) -> GameTree:
 def _check_game(game: GameTree, sc: Scenario) -> tuple[Strategy, ...]:
     """The game's composite strategies, refused unless the episode can execute them all."""
     strategies = composite_strategies(game)
-    unknown_state = sorted(set(game.state) - set(OBSERVABLES))
-    if unknown_state:
-        raise ConfigError(f"state variable {unknown_state[0]!r} is not observed by the "
-                          "Robotarium episode", file=game.source, key="state",
-                          suggestion=f"observed: {', '.join(OBSERVABLES)}")
     second = FORMATIONS if sc.multi else MANOEUVRES
     for index, (names, allowed) in enumerate(((game.levels[0].ally.strategies, POSTURES),
                                               (game.levels[1].ally.strategies, second))):
@@ -136,6 +139,13 @@ def _check_game(game: GameTree, sc: Scenario) -> tuple[Strategy, ...]:
                               key=f"levels.{level}.ally",
                               suggestion=f"level {index + 1} strategies: {', '.join(allowed)}"
                               + ("" if index == 0 else f" (scenario game: {sc.game})"))
+    observed = observables(sc)
+    unknown_state = sorted(set(game.state) - set(observed))
+    if unknown_state:
+        raise ConfigError(f"state variable {unknown_state[0]!r} is not observed by the "
+                          f"Robotarium episode with {sc.n_explorers} explorer(s)",
+                          file=game.source, key="state",
+                          suggestion=f"observed: {', '.join(observed)}")
     return strategies
 
 
@@ -200,6 +210,8 @@ class _Episode:
         team = np.flatnonzero(st.alive[: self.n_e])
         aliens = sorted(st.sensed)
         leader = self.leader()
+        speeds = ({"v_fast": min(sc.explorers.speed * sc.speed_boost, sc.velocity_limit)}
+                  if sc.diamond_pace is None else {"v_diamond": self.v * sc.diamond_pace})
         return {
             "n": float(team.size),
             "m": float(len(aliens)),
@@ -208,8 +220,7 @@ class _Episode:
             "hp_e": float(np.mean(st.hp[team])),
             "hp_a": float(np.mean(st.hp[aliens])),
             "v": self.v,
-            "v_fast": min(sc.explorers.speed * sc.speed_boost, sc.velocity_limit),
-            "v_diamond": self.v * sc.diamond_pace,
+            **speeds,
             "v_a": self.v_alien,
             "s": sc.sensing,
             "u_e": sc.explorers.unit_damage,

@@ -7,7 +7,7 @@ change_direction} for one explorer, x {triangle, diamond} for a team), so the th
 choose from the same set and differ only in how:
 
 - ``random``: the brief's baseline, argmax_i [100 − c1·s_i1·d − c2·s_i2·n_a·u_hp] with
-  s_i1, s_i2 Gaussian (different means) drawn from the job's generator;
+  s_i1, s_i2 Gaussian, drawn from the job's generator;
 - ``greedy``: argmax_i W_i·HP_i, the level-1 row sum times the level-2 row sum (the [code]
   greedy reward), a one-level GUT over the four composite strategies;
 - ``gut``: the engine: solve the two-level tree and execute the path the rule picks (MAP).
@@ -70,20 +70,22 @@ class RandomMethod:
 
     d (leader to goal), n_a (active aliens) and u_hp (their mean unit attack damage) are the
     same for every strategy, so the pick is random; what the observations change is the odds,
-    through how strongly each Gaussian term weighs.
+    through how strongly each Gaussian term weighs. The brief's Gaussians have means and one
+    standard deviation, but a mean adds the same amount to every strategy's score and a
+    common deviation scales every score's random part alike: neither can change the argmax,
+    so the draws are standard normals and only c1 and c2 (through their ratio) are knobs.
     """
 
     profile = "robotarium"
     needs_game = False
-    # [gutlab] the brief gives the form only: unit weights, means 1 and 2 (the "energy" and
-    # "health" terms differ), one standard deviation
-    defaults: Mapping[str, Any] = {"c1": 1.0, "c2": 1.0, "mean1": 1.0, "mean2": 2.0, "sd": 0.5}
+    # [gutlab] the brief gives the form only: unit weights
+    defaults: Mapping[str, Any] = {"c1": 1.0, "c2": 1.0}
 
     def scores(self, observed: Mapping[str, float], k: int, params: Mapping[str, Any],
                rng: np.random.Generator) -> np.ndarray:
         """The k strategies' random rewards for one decision."""
-        s1 = rng.normal(float(params["mean1"]), float(params["sd"]), k)
-        s2 = rng.normal(float(params["mean2"]), float(params["sd"]), k)
+        s1 = rng.standard_normal(k)
+        s2 = rng.standard_normal(k)
         d, n_a, u_hp = observed["d_goal"], observed["m"], observed["u_e"]
         return 100.0 - float(params["c1"]) * s1 * d - float(params["c2"]) * s2 * n_a * u_hp
 
@@ -211,8 +213,6 @@ def method_spec(mapping: Mapping[str, Any], *, source: str | None = None) -> Met
                                                or not isinstance(value, int | float)):
                 raise ConfigError(f"expected a number, got {value!r}", file=source, key=key)
             params[key] = value
-    if "sd" in params and float(params["sd"]) < 0:
-        raise ConfigError("a standard deviation cannot be negative", file=source, key="sd")
     if "rule" in params:
         from gutlab.registry import PluginError, registry
 

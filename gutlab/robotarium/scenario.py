@@ -38,6 +38,10 @@ ALIEN_KEYS = (
     "patrol_period", "mode_period", "follow_factor",
 )
 ENDS = ("first_lost", "all_lost")
+SINGLE_ONLY = ("waypoint_period", "explorers.speed_boost")
+"""Keys only one explorer uses (its level 2 is change_speed / change_direction)."""
+TEAM_ONLY = ("explorers.diamond_pace", "explorers.formation_spacing")
+"""Keys only a team uses (its level 2 is a formation)."""
 
 
 @dataclass(frozen=True)
@@ -68,14 +72,14 @@ class Scenario:
     end: str  # "first_lost": any explorer lost ends it; "all_lost": only the whole team
     goal_radius: float
     replan_every: int
-    waypoint_period: int
+    waypoint_period: int | None  # one explorer only (None for a team)
     treasure: np.ndarray  # (2,)
     n_explorers: int
     start: np.ndarray  # (2,) leader's start
     heading: float
-    speed_boost: float
-    diamond_pace: float
-    formation_spacing: float
+    speed_boost: float | None  # one explorer only
+    diamond_pace: float | None  # a team only
+    formation_spacing: float  # a team only (0 for one explorer: no slots to space)
     avoid_gain: float
     explorers: Team
     aliens: Team
@@ -85,7 +89,7 @@ class Scenario:
     mode_period: int
     follow_factor: float
     obstacles: tuple[Region, ...]
-    obstacle_clearance: float
+    obstacle_clearance: float | None  # only with obstacle regions
     file: str | None = None
 
     @property
@@ -254,6 +258,17 @@ def scenario_config(mapping: Mapping[str, Any], *, source: str | None = None) ->
     if n_e + len(posts) > MAX_ROBOTS:
         raise ConfigError(f"{n_e} explorers and {len(posts)} aliens: the Robotarium has "
                           f"{MAX_ROBOTS} robots", file=source, key="explorers.count")
+    regions = _regions(mapping.get("obstacles"), top)
+    unused = [*(TEAM_ONLY if n_e == 1 else SINGLE_ONLY),
+              *(() if regions else ("obstacle_clearance",))]
+    for key in unused:
+        *parent, last = key.split(".")
+        if last in (mapping[parent[0]] if parent else mapping):
+            why = ("with no obstacle regions" if key == "obstacle_clearance"
+                   else f"with {n_e} explorer(s)")
+            raise ConfigError(f"nothing uses this key {why}", file=source, key=key,
+                              suggestion="remove it")
+    single = n_e == 1
     scenario = Scenario(
         name=str(mapping.get("name") or source or "robotarium"),
         game=top.text("game"),
@@ -263,14 +278,15 @@ def scenario_config(mapping: Mapping[str, Any], *, source: str | None = None) ->
         end=top.text("end", ENDS),
         goal_radius=top.number("goal_radius", low=0.0, strict_low=True),
         replan_every=top.integer("replan_every", low=1),
-        waypoint_period=top.integer("waypoint_period", low=1),
+        waypoint_period=top.integer("waypoint_period", low=1) if single else None,
         treasure=top.point("treasure"),
         n_explorers=n_e,
         start=ex.point("start"),
         heading=ex.number("heading", low=-math.pi, high=math.pi),
-        speed_boost=ex.number("speed_boost", low=0.0, strict_low=True),
-        diamond_pace=ex.number("diamond_pace", low=0.0, high=1.0, strict_low=True),
-        formation_spacing=ex.number("formation_spacing", low=0.2, high=1.0),
+        speed_boost=ex.number("speed_boost", low=0.0, strict_low=True) if single else None,
+        diamond_pace=(None if single
+                      else ex.number("diamond_pace", low=0.0, high=1.0, strict_low=True)),
+        formation_spacing=0.0 if single else ex.number("formation_spacing", low=0.2, high=1.0),
         avoid_gain=ex.number("avoid_gain", low=0.0),
         explorers=_team(ex),
         aliens=_team(al),
@@ -279,8 +295,9 @@ def scenario_config(mapping: Mapping[str, Any], *, source: str | None = None) ->
         patrol_period=al.integer("patrol_period", low=1),
         mode_period=al.integer("mode_period", low=1),
         follow_factor=al.number("follow_factor", low=0.0),
-        obstacles=_regions(mapping.get("obstacles"), top),
-        obstacle_clearance=top.number("obstacle_clearance", low=0.06, high=0.5),
+        obstacles=regions,
+        obstacle_clearance=(top.number("obstacle_clearance", low=0.06, high=0.5)
+                            if regions else None),
         file=source,
     )
     _check_placement(scenario)

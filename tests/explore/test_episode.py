@@ -55,17 +55,6 @@ def test_timeout_is_its_own_outcome():
     assert row["outcome"] == "timeout" and not row["won"] and row["steps"] == 20
 
 
-def test_team_circles_treasure_after_win():
-    sc = scenario(explorers={"count": 6}, aliens={"count": 0})
-    ep = Episode(sc, scripted_decider(), None, rng=np.random.default_rng(0))
-    while not ep.done:
-        ep.step()
-    for _ in range(150):
-        ep.world.step()
-    d = np.linalg.norm(ep.world.explorers.pos - sc.treasure, axis=1)
-    assert np.allclose(d, sc.formations.circle_radius, atol=0.5)
-
-
 def test_row_is_json_and_aggregates():
     rows = [_row(s, max_steps=150) for s in range(3)]
     for r in rows:
