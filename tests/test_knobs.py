@@ -41,7 +41,7 @@ VALUES: dict[tuple[str, str], Any] = {
     ("robotarium_4v3", "max_steps"): 200,
     # x2 moves a wall out of everyone's way, x0.5 puts the treasure outside: a wall that the
     # aliens' spawn box (up to x 650, y 700) is clipped to
-    ("explore_base", "arena.width"): 640,
+    ("explore_base", "arena.width"): 600,
     ("explore_base", "arena.height"): 650,
     # below the perception radius (15): partial communication then links fewer explorers
     ("explore_base", "explorers.communication"): 10,
@@ -78,7 +78,7 @@ VALUES: dict[tuple[str, str], Any] = {
     ("robotarium_1v2", "goal_radius"): 2.5,
     ("robotarium_1v2", "aliens.follow_factor"): 0.5,
     ("gut_nc", "replan_every"): 100,
-    ("gut_pc", "replan_every"): 100,
+    ("gut_pc", "replan_every"): 5,
     ("random", "c1"): 0.0,
     ("random", "c2"): 10.0,
 }
@@ -97,7 +97,7 @@ EPISODES: dict[tuple[str, str], dict[str, Any]] = {
     ("robotarium_1v1", "waypoint_period"): {"method": "random"},
     ("robotarium_1v2", "waypoint_period"): {"method": "random"},
     ("robotarium_1v1", "explorers.avoid_gain"): {"method": "random"},
-    ("robotarium_1v2", "explorers.avoid_gain"): {"method": "random"},
+    ("robotarium_1v2", "explorers.avoid_gain"): {"method": "greedy"},
     ("robotarium_4v3", "explorers.avoid_gain"): {"method": "random"},
     ("qmix_pc", "replan_every"): {"set": SHORT},
 }
@@ -108,6 +108,17 @@ EXEMPT: dict[tuple[str, str], str] = {
     "other count is refused at load (robotarium_4v3 audits the count)",
     ("explore_base", "aliens.follow_distance"): "only aliens an alien policy plugin marks "
     "'follow' (dependent) keep it; no shipped policy does",
+    **{("explore_base", key): "only orders with two or three sub-groups use it, and the "
+       "shipped explore tree picks one group in every state these scenarios reach"
+       for key in ("formations.group_offset", "formations.group_angle")},
+    **{(name, key): "alien energy enters both Robotarium games only as t_a = gamma_a e_a and "
+       "r_a = delta_a e_a, which scale every payoff of level 1 alike (no decision changes), "
+       "and no row reports it"
+       for name in ("robotarium_1v1", "robotarium_1v2", "robotarium_4v3")
+       for key in ("aliens.energy", "aliens.move_cost")},
+    **{(name, "aliens.hp"): "damage is a percent of the full HP, so an alien dies after the "
+       "same number of hits whatever its full HP, the games read only hp_a / u_a, and no row "
+       "reports alien HP" for name in ("robotarium_1v1", "robotarium_1v2")},
 }
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 from pathlib import Path
 
 import numpy as np
@@ -105,3 +106,17 @@ def test_concave_obstacle_rejected():
 def test_unknown_scenario_name():
     with pytest.raises(ConfigError, match="explore_25v25"):
         load_scenario("explore_25v52")
+
+
+@pytest.mark.parametrize("key", ["communication", "costs.communicate"])
+def test_aliens_have_no_communication_keys(key):
+    data = _base()
+    data["aliens"] = copy.deepcopy(data["aliens"])
+    *parents, last = key.split(".")
+    target = data["aliens"]
+    for part in parents:
+        target = target[part]
+    target[last] = 0  # aliens do not communicate (brief §5): a knob here would do nothing
+    with pytest.raises(ConfigError, match="unknown key") as err:
+        scenario_from_mapping(data, file="s.yaml")
+    assert err.value.key == f"aliens.{key}"
