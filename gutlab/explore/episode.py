@@ -77,7 +77,7 @@ class Episode:
         self.world.set_orders(list(self.decider(view, self.rng)))
 
     def step(self) -> None:
-        """Decide if due, then advance the world one step."""
+        """Consult the deciders, then advance the world one step."""
         if self.world.outcome is None:
             self.decide()
         self.world.step()
