@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 from pathlib import Path
 
 import numpy as np
@@ -59,13 +60,11 @@ def test_obstacle_scenario():
 
 
 def test_hydra_compose_matches_loader():
-    hydra = pytest.importorskip("hydra")
     from hydra import compose, initialize_config_dir
 
     conf = str(Path(SCENARIO_DIR).parent)
     with initialize_config_dir(config_dir=conf, version_base=None):
         cfg = compose(overrides=["+scenario=explore_20v30"])
-    assert hydra is not None
     composed = scenario_from_mapping(cfg.scenario, file="hydra")
     assert composed.raw == load_scenario("explore_20v30").raw
 
@@ -107,3 +106,17 @@ def test_concave_obstacle_rejected():
 def test_unknown_scenario_name():
     with pytest.raises(ConfigError, match="explore_25v25"):
         load_scenario("explore_25v52")
+
+
+@pytest.mark.parametrize("key", ["communication", "costs.communicate"])
+def test_aliens_have_no_communication_keys(key):
+    data = _base()
+    data["aliens"] = copy.deepcopy(data["aliens"])
+    *parents, last = key.split(".")
+    target = data["aliens"]
+    for part in parents:
+        target = target[part]
+    target[last] = 0  # aliens do not communicate (brief §5): a knob here would do nothing
+    with pytest.raises(ConfigError, match="unknown key") as err:
+        scenario_from_mapping(data, file="s.yaml")
+    assert err.value.key == f"aliens.{key}"
