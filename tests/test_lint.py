@@ -7,17 +7,15 @@ import subprocess
 import sys
 from pathlib import Path
 
-import pytest
-
 ROOT = Path(__file__).resolve().parent.parent
 
 
 def test_ruff_clean():
+    # ruff is in the test extra: a missing ruff fails here rather than passing unseen
     ruff = Path(sys.executable).parent / "ruff"
     if not ruff.exists():
         found = shutil.which("ruff")
-        if found is None:
-            pytest.skip("ruff is not installed (pip install -e '.[test]' installs it)")
+        assert found is not None, "ruff is not installed (pip install -e '.[test]')"
         ruff = Path(found)
     folders = ["gutlab", "hydra_plugins", "tests", "benchmarks"]
     result = subprocess.run([str(ruff), "check", *folders], cwd=ROOT, capture_output=True,

@@ -383,6 +383,10 @@ def scenario_from_mapping(mapping: Mapping[str, Any], *, file: str | None = None
             raise ConfigError(
                 "obstacle reaches outside the arena", file=file, key=f"obstacles[{i}]"
             )
+    if v["explorers"]["count"] < 1:
+        raise ConfigError(f"expected a positive integer, got {v['explorers']['count']}",
+                          file=file, key="explorers.count",
+                          suggestion="an episode needs at least one explorer")
     return Scenario(
         name=v["name"],
         profile=v["profile"],
@@ -424,9 +428,11 @@ def scenario_from_mapping(mapping: Mapping[str, Any], *, file: str | None = None
 def _read_yaml(path: Path) -> dict[str, Any]:
     import yaml
 
+    from gutlab.config_guard import check_config_file
+
+    text = check_config_file(path, group="scenario")  # data, never instructions
     try:
-        with path.open(encoding="utf-8") as handle:
-            data = yaml.safe_load(handle)
+        data = yaml.safe_load(text)
     except yaml.YAMLError as exc:
         raise ConfigError(f"not valid YAML: {exc}", file=str(path)) from None
     if data is None:

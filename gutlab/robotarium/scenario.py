@@ -358,7 +358,10 @@ def _read(path: Path) -> dict[str, Any]:
     scenario's game when Hydra composes the file; read directly, it is not scenario data)."""
     from omegaconf import OmegaConf
 
-    mapping = OmegaConf.to_container(OmegaConf.load(path), resolve=True)
+    from gutlab.config_guard import check_config_file
+
+    text = check_config_file(Path(path), group="scenario")  # data, never instructions
+    mapping = OmegaConf.to_container(OmegaConf.create(text), resolve=True)
     mapping.pop("defaults", None)
     return mapping
 
