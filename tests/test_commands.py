@@ -102,6 +102,9 @@ BAD = [
     (["scenario.explorers.count=abc"],
      "<conf>/scenario/explore_25v25.yaml: explorers.count: expected a non-negative integer, "
      "got 'abc'"),
+    (["scenario.explorers.count=0"],
+     "<conf>/scenario/explore_25v25.yaml: explorers.count: expected a positive integer, got 0 "
+     "(an episode needs at least one explorer)"),
     (["game.levels=[]"],
      "game.levels: a list cannot replace a mapping (override the mapping's keys one by one "
      "(key.name=value))"),
