@@ -149,10 +149,15 @@ example:
 """,
 }
 COMMANDS = tuple(HELP)
+HYDRA_COMMANDS = ("solve", "run", "render", "validate")
+
+
+def _tracebacks() -> bool:
+    return os.environ.get("GUTLAB_TRACEBACK", "") not in ("", "0")
 
 
 def _fail(error: BaseException) -> None:
-    if os.environ.get("GUTLAB_TRACEBACK"):
+    if _tracebacks():
         raise error
     print(f"gutlab: error: {_one_line(str(error))}", file=sys.stderr)
     raise SystemExit(EXIT_USAGE)
@@ -168,21 +173,32 @@ def _one_line(text: str) -> str:
 def _solve(cfg: Any, nfg: str | None) -> None:
     import numpy as np
 
-    from gutlab.jobs import check_seed, load_tree
-    from gutlab.registry import registry
+    from gutlab.jobs import check_root, load_tree
     from gutlab.report import format_decision
 
+    seed, _ = check_root(cfg)
     tree = load_tree(cfg)
-    registry("rule").resolve(str(cfg.rule))
-    seed = check_seed(cfg.seed)
     decision = tree.solve(rule=str(cfg.rule), rng=np.random.default_rng(seed))
     files = _nfg_files(nfg, decision) if nfg is not None else None
     print(format_decision(tree, decision))
     if files is not None:
-        for path, sub in files:
-            with open(path, "x", encoding="utf-8") as stream:  # never over an existing file
-                stream.write(sub.to_nfg())
+        _write_new_files(files)
         print(f"\nwrote {len(files)} .nfg files to {nfg}")
+
+
+def _write_new_files(files: Sequence[tuple[Path, Any]]) -> None:
+    """Create every file (never over an existing one); on a failure remove those made."""
+    made: list[Path] = []
+    try:
+        for path, sub in files:
+            with open(path, "x", encoding="utf-8") as stream:
+                made.append(path)
+                stream.write(sub.to_nfg())
+    except OSError as error:
+        for path in made:
+            path.unlink(missing_ok=True)
+        raise GutlabError(f"cannot write {error.filename or path}: {error.strerror}",
+                          key="--nfg", suggestion="choose an empty folder you can write") from None
 
 
 def _nfg_files(folder_name: str, decision: Any) -> list[tuple[Path, Any]]:
@@ -197,11 +213,15 @@ def _nfg_files(folder_name: str, decision: Any) -> list[tuple[Path, Any]]:
         stem = "_".join((f"{index:02d}", sub.level, *sub.path))
         stem = re.sub(r"[^A-Za-z0-9_.-]", "-", stem).lstrip(".")[:120]
         files.append((folder / f"{stem}.nfg", sub))
-    existing = [str(path) for path, _ in files if path.exists()]
+    existing = [str(path) for path, _ in files if os.path.lexists(path)]
     if existing:
         raise GutlabError(f"{existing[0]} exists ({len(existing)} of {len(files)} files)",
                           key="--nfg", suggestion="choose an empty folder or remove the files")
-    folder.mkdir(parents=True, exist_ok=True)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise GutlabError(f"cannot make {folder}: {error.strerror}", key="--nfg",
+                          suggestion="choose a folder you can write") from None
     return files
 
 
@@ -229,13 +249,20 @@ def _run(cfg: Any) -> None:
     from hydra.core.hydra_config import HydraConfig
     from hydra.types import RunMode
 
-    from gutlab.jobs import prepare_job, verbose
+    from gutlab.jobs import verbose
     from gutlab.results import config_hash, write_row
 
     sweep = HydraConfig.get().mode == RunMode.MULTIRUN
-    job = prepare_job(cfg)
-    episodes = 1 if sweep else job.trials
     out = Path(HydraConfig.get().runtime.output_dir)
+    job = _prepared(cfg, out, sweep)
+    episodes = 1 if sweep else job.trials
+    if not sweep:
+        names = ["result.json"] if episodes == 1 else [f"result_seed{job.seed + i}.json"
+                                                       for i in range(min(episodes, 3))]
+        taken = [name for name in names if (out / name).exists()]
+        if taken:
+            raise GutlabError(f"{out / taken[0]} exists; a run never writes over a row",
+                              suggestion="choose another hydra.run.dir")
     digest = config_hash(cfg)
     talk = verbose() or not sweep
     lock = None
@@ -284,6 +311,22 @@ def _run(cfg: Any) -> None:
             lock.release()
 
 
+def _prepared(cfg: Any, out: Path, sweep: bool):
+    """The checked job; a refused single run leaves no folder behind (Hydra made it first)."""
+    import shutil
+
+    from gutlab.jobs import prepare_job
+
+    try:
+        return prepare_job(cfg)
+    except GutlabError:
+        if not sweep and out.is_dir() and all(
+                p.name == ".hydra" or p.suffix == ".log" and p.stat().st_size == 0
+                for p in out.iterdir()):
+            shutil.rmtree(out, ignore_errors=True)
+        raise
+
+
 def _skip_reason(path: Path, digest: str, *, report: bool = True) -> str | None:
     """Why a sweep job need not run (its row exists, complete, same config), else None."""
     from gutlab.jobs import verbose
@@ -310,70 +353,43 @@ def _skip_reason(path: Path, digest: str, *, report: bool = True) -> str | None:
 
 
 class _JobLock:
-    """A lock file per job folder, so two sweeps on one results folder never run a job twice.
+    """A lock per job folder, so two sweeps on one results folder never run a job twice.
 
-    The file holds ``host pid``; a lock left by a dead process on this host is taken over.
+    An advisory ``flock`` on ``.lock`` in the job's folder: the system releases it when its
+    process ends however it ends, so a dead process's lock is never stale. The file holds
+    ``host pid`` of the last holder, for the message; it is left in place (removing it would
+    let a waiting process lock a file nobody else sees).
     """
 
-    NAME = ".running"
+    NAME = ".lock"
 
     def __init__(self, folder: Path) -> None:
         self.path = folder / self.NAME
-        self.mine = False
+        self.handle: int | None = None
 
     def acquire(self) -> str | None:
-        """Take the lock; return a description of its holder if another live process has it."""
+        """Take the lock; return a description of its holder if another process has it."""
+        import fcntl
         import socket
 
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        me = f"{socket.gethostname()} {os.getpid()}"
-        for _ in range(3):
-            try:
-                handle = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
-            except FileExistsError:
-                holder = self._holder()
-                if holder is None:
-                    continue  # it was just released
-                if self._alive(holder):
-                    return f"pid {holder[1]} on {holder[0]}"
-                self.path.unlink(missing_ok=True)  # stale: its process is gone
-                continue
-            with os.fdopen(handle, "w") as stream:
-                stream.write(me)
-            self.mine = True
-            return None
-        return "another process"
-
-    def _holder(self) -> tuple[str, int] | None:
+        handle = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o666)
         try:
-            host, pid = self.path.read_text().split()
-            return host, int(pid)
-        except FileNotFoundError:
-            return None
-        except (OSError, ValueError):
-            return ("?", -1)  # unreadable: treat as stale
-
-    @staticmethod
-    def _alive(holder: tuple[str, int]) -> bool:
-        import socket
-
-        host, pid = holder
-        if host != socket.gethostname():
-            return True  # another machine's: cannot tell, leave it
-        if pid <= 0:
-            return False
-        try:
-            os.kill(pid, 0)
-        except ProcessLookupError:
-            return False
-        except PermissionError:
-            return True
-        return True
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            holder = os.read(handle, 200).decode("utf-8", "replace").split()
+            os.close(handle)
+            return (f"pid {holder[1]} on {holder[0]}" if len(holder) == 2
+                    else "another process")
+        os.ftruncate(handle, 0)
+        os.write(handle, f"{socket.gethostname()} {os.getpid()}".encode())
+        self.handle = handle
+        return None
 
     def release(self) -> None:
-        if self.mine:
-            self.path.unlink(missing_ok=True)
-            self.mine = False
+        if self.handle is not None:
+            os.close(self.handle)  # closing the descriptor releases the flock
+            self.handle = None
 
 
 def _render(cfg: Any) -> None:
@@ -382,14 +398,12 @@ def _render(cfg: Any) -> None:
     import numpy as np
     from hydra.core.hydra_config import HydraConfig
 
-    from gutlab.jobs import prepare_job
-
-    job = prepare_job(cfg)
+    out = Path(HydraConfig.get().runtime.output_dir)
+    job = _prepared(cfg, out, sweep=False)
     module = importlib.import_module(job.profile.__module__)
     draw = getattr(module, "render", None)
     if draw is None:
         raise GutlabError(f"the {job.scenario['profile']!r} profile cannot render yet")
-    out = Path(HydraConfig.get().runtime.output_dir)
     png, gif = out / "episode.png", out / "episode.gif"
     draw(job.scenario, job.method, game=job.tree, rng=np.random.default_rng(job.seed),
          png=str(png), gif=str(gif), frames=int(cfg.frames))
@@ -406,6 +420,9 @@ def _validate(cfg: Any) -> None:
     print(f"ok: game {tree.name!r} from {tree.source}: {levels}; scenario "
           f"{job.choices.get('scenario')!r} with method {job.choices.get('method')!r}, seeds "
           f"{job.seed}..{job.seed + job.trials - 1}")
+    if job.choices.get("experiment") not in (None, "None"):
+        print(f"note: preset {job.choices['experiment']!r} sweeps its axes only with -m; "
+              "`gutlab validate -m ...` checks every configuration", file=sys.stderr)
 
 
 EXPERIMENTS = ("interaction", "prediction", "robotarium")
@@ -571,6 +588,20 @@ def _register_resolvers() -> None:
         OmegaConf.register_new_resolver("gutlab_run_id", lambda: token, use_cache=True)
 
 
+def _quiet_hydra_job_errors() -> None:
+    """Hydra logs "Error executing job with overrides" before re-raising; gutlab reports the
+    error itself, in one line."""
+    import logging
+
+    class _Drop(logging.Filter):
+        def filter(self, record: logging.LogRecord) -> bool:
+            return not str(record.msg).startswith("Error executing job")
+
+    logger = logging.getLogger("hydra.core.utils")
+    if not any(isinstance(f, _Drop) for f in logger.filters):
+        logger.addFilter(_Drop())
+
+
 def run_hydra(command: str, args: Sequence[str], task: Callable[[Any], None],
               extra: Sequence[str] = ()) -> None:
     """Compose the config with Hydra from ``args`` and run ``task`` on it; errors in one line."""
@@ -580,6 +611,7 @@ def run_hydra(command: str, args: Sequence[str], task: Callable[[Any], None],
 
     install()
     _register_resolvers()
+    _quiet_hydra_job_errors()
 
     @hydra.main(version_base="1.3", config_path=str(config_dir()), config_name="config")
     def app(cfg: Any) -> None:
@@ -589,6 +621,7 @@ def run_hydra(command: str, args: Sequence[str], task: Callable[[Any], None],
             _fail(error)
 
     flags, overrides = _split_flags(args)
+    _check_flags(flags, command)
     saved_argv, saved_env = sys.argv, os.environ.get("HYDRA_FULL_ERROR")
     sys.argv = [f"gutlab {command}", *flags, *extra, *overrides]
     os.environ["HYDRA_FULL_ERROR"] = "1"  # Hydra raises; gutlab reports in one line
@@ -600,7 +633,7 @@ def run_hydra(command: str, args: Sequence[str], task: Callable[[Any], None],
         if stop.code not in (0, None):
             raise SystemExit(EXIT_USAGE) from None
     except Exception as error:  # noqa: BLE001 - Hydra's and OmegaConf's errors, one line each
-        if os.environ.get("GUTLAB_TRACEBACK"):
+        if _tracebacks():
             raise
         _fail(_hydra_error(error, overrides, flags))
     finally:
@@ -658,10 +691,17 @@ def _first(error: BaseException) -> str:
 
 
 def _unknown_key(key: str, overrides: Sequence[str], flags: Sequence[str]) -> ConfigError:
-    """An override of a key the config does not have, with the nearest keys at that level."""
-    parent, _, leaf = key.rpartition(".")
-    keys = _keys_at(parent, [o for o in overrides if not o.lstrip("+~").startswith(key + "=")],
-                    flags)
+    """An override of a key the config does not have, with the nearest keys at the level
+    where the path first leaves the composed config."""
+    others = [o for o in overrides if not o.lstrip("+~").startswith(key + "=")]
+    parts = key.split(".")
+    parent, leaf, keys = ".".join(parts[:-1]), parts[-1], []
+    for depth in range(len(parts)):
+        here = ".".join(parts[:depth])
+        keys = _keys_at(here, others, flags)
+        if parts[depth] not in keys:
+            parent, leaf = here, parts[depth]
+            break
     what = "key"
     if parent in ("game.state", "game.params"):
         what = "state variable" if parent == "game.state" else "parameter"
@@ -669,7 +709,9 @@ def _unknown_key(key: str, overrides: Sequence[str], flags: Sequence[str]) -> Co
     if keys and not hint:
         more = ", ..." if len(keys) > 12 else ""
         hint = f"{parent or 'the config'} has {', '.join(sorted(keys)[:12])}{more}"
-    return ConfigError(f"unknown {what} {leaf!r}", key=key,
+    where = f"{parent}.{leaf}" if parent else leaf
+    return ConfigError(f"unknown {what} {leaf!r}" + (f" in {key}" if where != key else ""),
+                       key=where,
                        suggestion=hint or "gutlab run --cfg job prints the composed config")
 
 
@@ -693,9 +735,43 @@ def _keys_at(parent: str, overrides: Sequence[str], flags: Sequence[str]) -> lis
         return []
 
 
-VALUE_FLAGS = frozenset({"--config-dir", "-cd", "--config-path", "-cp", "--config-name", "-cn",
-                         "--cfg", "-c", "--package", "-p", "--experimental-rerun"})
+VALUE_FLAGS = frozenset({"--config-dir", "-cd", "--cfg", "-c", "--package", "-p"})
 """Hydra flags that take the next argument as their value."""
+PLAIN_FLAGS = frozenset({"-m", "--multirun", "--resolve", "--info", "-i", "--help"})
+"""Hydra flags without a value that gutlab passes on (--help only as --hydra-help)."""
+REFUSED_FLAGS = {
+    "--config-path": "gutlab's root config is fixed; add your files with --config-dir DIR",
+    "-cp": "gutlab's root config is fixed; add your files with --config-dir DIR",
+    "--config-name": "gutlab's root config is fixed; add your files with --config-dir DIR",
+    "-cn": "gutlab's root config is fixed; add your files with --config-dir DIR",
+    "--experimental-rerun": "it unpickles a file, which can run code",
+    "--run": "gutlab decides the run mode (-m for a sweep)", "-r": "-m for a sweep",
+    "--shell-completion": "not supported", "-sc": "not supported",
+}
+"""Hydra flags gutlab refuses, with the reason (each would let a file be more than data)."""
+CFG_VALUES = ("job", "hydra", "all")
+
+
+def _check_flags(flags: Sequence[str], command: str) -> None:
+    """Only the Hydra flags gutlab supports, each with a value where it needs one."""
+    tokens = iter(flags)
+    for flag in tokens:
+        name = flag.split("=", 1)[0]
+        if name in REFUSED_FLAGS:
+            raise GutlabError(f"option {name} is not available", suggestion=REFUSED_FLAGS[name])
+        if name in VALUE_FLAGS:
+            value = flag.split("=", 1)[1] if "=" in flag else next(tokens, None)
+            if value is None or value.startswith("-") or "=" in value and name != "--cfg":
+                raise GutlabError(f"option {name} needs a value",
+                                  suggestion=f"see gutlab {command} --help")
+            if name in ("--cfg", "-c") and value not in CFG_VALUES:
+                raise GutlabError(f"--cfg takes one of {', '.join(CFG_VALUES)}, got {value!r}",
+                                  suggestion="--cfg job")
+            continue
+        if name not in PLAIN_FLAGS:
+            raise GutlabError(f"unknown option {flag[:40]}",
+                              suggestion=did_you_mean(name, [*VALUE_FLAGS, *PLAIN_FLAGS])
+                              or f"see gutlab {command} --help")
 
 
 def _split_flags(args: Sequence[str]) -> tuple[list[str], list[str]]:
@@ -782,6 +858,9 @@ def main(argv: Sequence[str] | None = None) -> None:
 
 
 def _main(args: list[str]) -> None:
+    if args[:1] == ["help"] and len(args) > 1 and args[1] in HELP:
+        print(HELP[args[1]])
+        return
     if not args or args[0] in ("-h", "--help", "help"):
         print(USAGE)
         return
@@ -792,12 +871,12 @@ def _main(args: list[str]) -> None:
     if command in HELP and ("-h" in rest or "--help" in rest):
         print(HELP[command])
         return
-    if "--hydra-help" in rest:
+    if "--hydra-help" in rest and command in HYDRA_COMMANDS:
         rest = ["--help" if a == "--hydra-help" else a for a in rest]
     try:
         if command == "list":
             _list(rest)
-        elif command in ("solve", "run", "render", "validate"):
+        elif command in HYDRA_COMMANDS:
             _hydra_command(command, rest)
         elif command == "paper":
             _paper(rest)

@@ -31,12 +31,13 @@ from pathlib import Path
 
 from gutlab.errors import ConfigError
 
-MAX_CONFIG_BYTES = 1 << 20
-"""Largest config file read (1 MiB); the paper's largest file is about 6 KB."""
+MAX_CONFIG_BYTES = 64 << 10
+"""Largest config file read (64 KiB); the paper's largest file is about 6 KB. Kept this low
+because Hydra's composition of a file takes time in proportion to its values."""
 MAX_CONFIG_DEPTH = 40
 """Deepest nesting of mappings and lists in a file; the paper's files nest 4 deep."""
-MAX_CONFIG_NODES = 100_000
-"""Most YAML nodes in a file with every alias expanded; the paper's largest has about 400."""
+MAX_CONFIG_NODES = 10_000
+"""Most YAML values in a file with every alias expanded; the paper's largest has about 400."""
 
 USER_GROUPS = ("game", "scenario", "method", "experiment")
 """The config groups a file may belong to; anything else in a config directory is refused."""
@@ -59,9 +60,10 @@ def check_config_text(text: str, *, file: str, group: str | None) -> None:
         raise ConfigError(f"the file is larger than {MAX_CONFIG_BYTES} bytes", file=file,
                           suggestion="config files are small data files; split it up")
     _check_header(text, file)
+    loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml when present: faster
     try:
-        _check_events(yaml.parse(text, Loader=yaml.SafeLoader), file)
-        root = yaml.compose(text, Loader=yaml.SafeLoader)
+        _check_events(yaml.parse(text, Loader=loader), file)
+        root = yaml.compose(text, Loader=loader)
     except yaml.YAMLError as error:
         raise ConfigError(f"not valid YAML: {_yaml_problem(error)}", file=file) from None
     if root is None:
@@ -145,7 +147,7 @@ def _check_events(events, file: str) -> None:
             stack[-1][1] += size
         else:
             total += size
-        if (stack[0][1] if stack else total) > MAX_CONFIG_NODES:
+        if sum(frame[1] for frame in stack[:1]) + total > MAX_CONFIG_NODES:
             raise ConfigError(f"more than {MAX_CONFIG_NODES} values once its aliases are "
                               "expanded", file=file,
                               suggestion="YAML aliases (*name) copy what they refer to; "
@@ -185,7 +187,10 @@ def _check_tree(root, file: str, group: str | None) -> None:
                                       file=file, key=where,
                                       suggestion="each key may appear once in a mapping")
                 keys.add(key)
-                if _INSTRUCTION_KEY.match(key) and key != "<<":
+                if key == "<<":
+                    raise ConfigError("YAML merge keys (<<) are not allowed", file=file,
+                                      key=where, suggestion="write the keys out")
+                if _INSTRUCTION_KEY.match(key):
                     raise ConfigError(f"keys spelt like {key!r} are Hydra/OmegaConf "
                                       "instructions, not data", file=file, key=where,
                                       suggestion="rename the key")
@@ -252,12 +257,13 @@ def _group_of(config_path: str) -> str | None:
     return parts[0] if len(parts) > 1 else None
 
 
-def _check_source_file(provider: str, config_path: str, text: str, shown: str) -> None:
+def _check_source_file(provider: str, config_path: str, text: str, shown: str,
+                       trusted: bool = False) -> None:
     group = _group_of(config_path)
     if provider == "hydra":
         return  # Hydra's own package configs
     if group is None:
-        if provider == "main" and Path(config_path).stem == "config":
+        if trusted and Path(config_path).stem == "config":
             return  # gutlab's root config.yaml: it configures Hydra itself
         raise ConfigError("a config directory may hold only files of the groups "
                           f"{', '.join(USER_GROUPS)}", file=shown,
@@ -267,6 +273,15 @@ def _check_source_file(provider: str, config_path: str, text: str, shown: str) -
                           file=shown, suggestion="choose Hydra's settings on the command line "
                                                  "(e.g. hydra/launcher=joblib)")
     check_config_text(text, file=shown, group=group)
+
+
+def _is_builtin_root(folder: str) -> bool:
+    """Whether ``folder`` is gutlab's own conf/ (the one place a root config.yaml is trusted)."""
+    import os
+
+    from gutlab.paths import config_dir
+
+    return os.path.realpath(folder) == os.path.realpath(config_dir())
 
 
 def install() -> None:
@@ -304,7 +319,8 @@ class CheckedFileSource(_file_source()):
         full = Path(os.path.realpath(os.path.join(self.path, normalized)))
         if full.is_file():
             text = check_config_file_raw(full)
-            _check_source_file(self.provider, normalized, text, str(full))
+            _check_source_file(self.provider, normalized, text, str(full),
+                               trusted=_is_builtin_root(self.path))
         return super().load_config(config_path)
 
 

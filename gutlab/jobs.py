@@ -11,6 +11,7 @@ mappings, all without running an episode.
 from __future__ import annotations
 
 import os
+import re
 import sys
 import threading
 import time
@@ -38,7 +39,7 @@ def check_count(value: Any, key: str, *, limit: int = MAX_TRIALS, minimum: int =
         raise ConfigError(f"expected an integer, got {_shown(value)}", key=key,
                           suggestion=f"for example {key}={minimum}")
     if not minimum <= value <= limit:
-        allowed = (f"at least {minimum}" if limit >= MAX_SEED
+        allowed = (f"between {minimum} and 2**63 - 1" if limit >= MAX_SEED
                    else f"between {minimum} and {limit}")
         raise ConfigError(f"must be {allowed}, got {value}", key=key,
                           suggestion=f"for example {key}={minimum}")
@@ -71,10 +72,12 @@ class Job:
 def choices_of(cfg: Any) -> Mapping[str, str]:
     """The group choices of a job (``scenario`` -> ``explore_25v25``), wherever it is composed."""
     if "hydra" in cfg:
-        return {str(k): str(v) for k, v in cfg.hydra.runtime.choices.items()}
-    from hydra.core.hydra_config import HydraConfig
+        choices = cfg.hydra.runtime.choices
+    else:
+        from hydra.core.hydra_config import HydraConfig
 
-    return {str(k): str(v) for k, v in HydraConfig.get().runtime.choices.items()}
+        choices = HydraConfig.get().runtime.choices
+    return {str(k): None if v is None else str(v) for k, v in choices.items()}
 
 
 def config_sources_of(cfg: Any) -> list[str]:
@@ -99,21 +102,45 @@ def source_file(cfg: Any, group: str, choice: str) -> str:
     return f"{group}/{choice}.yaml"
 
 
-def prepare_job(cfg: Any) -> Job:
-    """Check a composed job config (see the module docstring) and return its inputs."""
-    from gutlab.registry import registry
-
+def check_root(cfg: Any) -> tuple[int, int]:
+    """The root keys every command reads: known keys, one choice per group, integer seed,
+    trials and frames, registered rule and solver. Returns ``(seed, trials)``."""
     choices = choices_of(cfg)
     for key in cfg:
         if key not in ROOT_KEYS and key != "hydra":
             raise ConfigError("unknown key", key=str(key),
                               suggestion=did_you_mean(str(key), ROOT_KEYS)
                               or f"the root keys are {', '.join(ROOT_KEYS)}")
+    for group in ("game", "scenario", "method", "experiment"):
+        choice = choices.get(group)
+        if (choice is None and group != "experiment") or (choice is not None
+                                                          and not NAME.match(choice)):
+            raise ConfigError(f"pick one {group} by name", key=group,
+                              suggestion=f"{group}=NAME; sweep several with -m {group}=a,b")
+    name = _resolved(cfg, "experiment_name")
+    if name is not None and not isinstance(name, str):
+        raise ConfigError(f"expected a name, got {_shown(name)}", key="experiment_name",
+                          suggestion="it is set by the experiment preset")
     seed = check_seed(_resolved(cfg, "seed"))
     trials = check_count(_resolved(cfg, "trials"), "trials")
     check_count(_resolved(cfg, "frames"), "frames", limit=MAX_FRAMES)
     if seed + trials - 1 > MAX_SEED:
         raise ConfigError("seed + trials goes past the largest seed", key="trials")
+    _plugin("rule", _resolved(cfg, "rule"))
+    _plugin("solver", _resolved(cfg, "solver"))
+    return seed, trials
+
+
+NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.\-]*\Z")
+"""A group choice: one file name (``explore_25v25``), not a list or a path."""
+
+
+def prepare_job(cfg: Any) -> Job:
+    """Check a composed job config (see the module docstring) and return its inputs."""
+    from gutlab.registry import registry
+
+    choices = choices_of(cfg)
+    seed, trials = check_root(cfg)
     scenario = _container(cfg, "scenario")
     method = _container(cfg, "method")
     scenario_file = source_file(cfg, "scenario", choices.get("scenario", "scenario"))
@@ -130,8 +157,6 @@ def prepare_job(cfg: Any) -> Job:
                           suggestion="pick a method of that profile (gutlab list method)")
     profiles = registry("profile")
     run = profiles.get(str(profile_name))
-    _plugin("rule", _resolved(cfg, "rule"))
-    _plugin("solver", _resolved(cfg, "solver"))
     tree = load_tree(cfg)
     check = getattr(sys.modules[run.__module__], "check", None)
     if check is not None:

@@ -90,7 +90,13 @@ BAD = [
     (["+sede=1"], "sede: unknown key (did you mean 'seed'?)"),
     (["seed=abc"], "seed: expected an integer, got 'abc' (for example seed=0)"),
     (["seed=1.5"], "seed: expected an integer, got 1.5 (for example seed=0)"),
-    (["seed=-1"], "seed: must be at least 0, got -1 (for example seed=0)"),
+    (["seed=-1"], "seed: must be between 0 and 2**63 - 1, got -1 (for example seed=0)"),
+    (["scenario.explorer.count=4"],
+     "scenario.explorer: unknown key 'explorer' in scenario.explorer.count (did you mean "
+     "'explorers'?)"),
+    (["scenario=[explore_25v25,explore_20v30]"],
+     "scenario: pick one scenario by name (scenario=NAME; sweep several with -m "
+     "scenario=a,b)"),
     (["trials=-3"], "trials: must be between 1 and 100000, got -3 (for example trials=1)"),
     (["trials=1e9"], "trials: expected an integer, got 1000000000.0 (for example trials=1)"),
     (["rule=mapp"],
@@ -171,21 +177,24 @@ def test_two_runs_in_the_same_second_get_their_own_folders(tmp_path):
 
 
 def test_a_job_another_live_process_holds_is_skipped_and_a_stale_lock_taken_over(tmp_path):
+    import fcntl
     import socket
 
     folder = tmp_path / "sweep"
     held = folder / "explore_25v25/gut_fc/seed0"
     stale = folder / "explore_25v25/gut_fc/seed1"
-    for job, pid in ((held, os.getpid()), (stale, 2**22 + 12345)):
+    for job in (held, stale):
         job.mkdir(parents=True)
-        (job / _JobLock.NAME).write_text(f"{socket.gethostname()} {pid}")
-    result = gutlab("run", "-m", "experiment=interaction", "trials=2", *SMALL,
-                    f"hydra.sweep.dir={folder}", "-v", cwd=tmp_path)
+    (stale / _JobLock.NAME).write_text(f"{socket.gethostname()} {2**22 + 12345}")  # dead
+    (held / _JobLock.NAME).write_text(f"{socket.gethostname()} {os.getpid()}")
+    with open(held / _JobLock.NAME) as holding:
+        fcntl.flock(holding, fcntl.LOCK_EX)  # this test process is the live holder
+        result = gutlab("run", "-m", "experiment=interaction", "trials=2", *SMALL,
+                        f"hydra.sweep.dir={folder}", "-v", cwd=tmp_path)
     assert result.returncode == 0, result.stderr
     assert f"running in another process (pid {os.getpid()}" in result.stdout
     assert not (held / "result.json").exists()
     assert (stale / "result.json").exists()
-    assert not (stale / _JobLock.NAME).exists()
 
 
 def test_two_sweeps_on_one_folder_run_each_job_once(tmp_path):
@@ -202,7 +211,6 @@ def test_two_sweeps_on_one_folder_run_each_job_once(tmp_path):
     ran = sum(out.count("outcome=") for out in outputs)
     assert ran == 4
     assert len(list(folder.rglob("result.json"))) == 4
-    assert not list(folder.rglob(_JobLock.NAME))
 
 
 def test_list_groups_methods_by_domain(tmp_path):

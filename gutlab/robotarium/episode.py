@@ -536,5 +536,9 @@ def check(
 ) -> None:
     """Everything :func:`run` checks before its first step, without running (``gutlab
     validate`` and a sweep's check of each configuration call it)."""
-    scenario_config(scenario, source=scenario_file or _source(scenario, "scenario"))
-    method_spec(method, source=method_file or _source(method, "method"))
+    sc = scenario_config(scenario, source=scenario_file or _source(scenario, "scenario"))
+    spec = method_spec(method, source=method_file or _source(method, "method"))
+    if game is None and spec.plugin.needs_game:
+        raise ConfigError("the gut method needs the scenario's game tree, got none",
+                          key="game", suggestion=f"game={sc.game}")
+    _check_game(game if game is not None else _load_default_game(sc.game), sc)

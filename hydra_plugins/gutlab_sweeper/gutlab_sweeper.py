@@ -37,6 +37,10 @@ ConfigStore.instance().store(group="hydra/sweeper", name="gutlab", node=GutlabSw
 
 SAFE_SEGMENT = re.compile(r"[A-Za-z0-9_.\-]+\Z")
 """A row folder's path segment: a name, never '..' or a separator."""
+AXIS_KEY = re.compile(r"(game|scenario|method|solver)(\.[A-Za-z_][A-Za-z0-9_]*)*\Z")
+"""What a preset may sweep: a group choice or a key inside one; never Hydra's settings."""
+AXIS_VALUE = re.compile(r"[A-Za-z0-9_.\-]+\Z")
+"""An axis value: a name or a number, never Hydra sweep syntax (commas, ranges, quotes)."""
 
 
 class GutlabSweeper(BasicSweeper):
@@ -45,15 +49,14 @@ class GutlabSweeper(BasicSweeper):
     def setup(self, *, hydra_context: Any, task_function: Any, config: DictConfig) -> None:
         super().setup(hydra_context=hydra_context, task_function=task_function, config=config)
         from gutlab.errors import ConfigError
+        from gutlab.jobs import check_count
 
         experiment = config.get("experiment")
         self.path: list[str] | None = None
+        preset = _preset(experiment) if experiment is not None else None  # checks its name
         self.sweep_dir = str(config.hydra.sweep.dir)
-        if experiment is None:
+        if preset is None:
             return
-        from gutlab.jobs import check_count
-
-        preset = _preset(experiment)
         trials = check_count(config.trials, "trials")
         params: dict[str, str] = {"seed": f"range(0,{trials})"}
         for key, values in preset["axes"].items():
@@ -74,16 +77,16 @@ class GutlabSweeper(BasicSweeper):
         parser = OverridesParser.create(config_loader=self.hydra_context.config_loader)
         overrides = parser.parse_overrides([*self._parse_config(), *arguments])
         self.overrides = self.split_arguments(overrides, self.max_batch_size)
-        sweep_dir = Path(self.sweep_dir)
-        sweep_dir.mkdir(parents=True, exist_ok=True)
-        OmegaConf.save(self.config, sweep_dir / "multirun.yaml")
-        name = str(OmegaConf.select(self.config, "experiment.name") or "sweep")
-        returns = []
-        first = 0
+        returns: list = []
         if os.environ.get("GUTLAB_VALIDATE_ONLY") == "1":  # gutlab validate -m: check, run none
             while not self.is_done():
                 self.validate_batch_is_legal(self.get_job_batch())
             return returns
+        sweep_dir = Path(self.sweep_dir)
+        sweep_dir.mkdir(parents=True, exist_ok=True)
+        OmegaConf.save(self.config, sweep_dir / "multirun.yaml")
+        name = str(OmegaConf.select(self.config, "experiment.name") or "sweep")
+        first = 0
         while not self.is_done():
             batch = self.get_job_batch()
             self.validate_batch_is_legal(batch)
@@ -144,15 +147,26 @@ def _preset(experiment: DictConfig) -> dict:
     unknown = sorted(set(plain) - {"name", "trials", "axes", "path", "tables"})
     if unknown:
         raise ConfigError(f"unknown preset key {unknown[0]!r}", key=f"experiment.{unknown[0]}",
-                          suggestion="a preset has name, trials, axes, path")
+                          suggestion="a preset has name, trials, axes, path, tables")
+    name = plain.get("name")
+    if not isinstance(name, str) or not SAFE_SEGMENT.match(name) or name in (".", ".."):
+        raise ConfigError(f"the preset's name must be a plain name, got {name!r}",
+                          key="experiment.name",
+                          suggestion="letters, digits, '_', '-', '.'; it names results/runs/<name>")
     check_count(plain.get("trials"), "experiment.trials")
     axes = plain.get("axes") or {}
     if not isinstance(axes, dict):
         raise ConfigError("axes must map config keys to lists of values", key="experiment.axes")
     for key, values in axes.items():
+        if not AXIS_KEY.match(str(key)):
+            raise ConfigError(f"axis {str(key)[:60]!r} is not a key of the game, scenario or "
+                              "method", key="experiment.axes",
+                              suggestion="scenario, method, game, or a dotted key inside them "
+                                         "(scenario.information)")
         if not isinstance(values, list) or not values or not all(
-                isinstance(v, (str, int, float)) and not isinstance(v, bool) for v in values):
-            raise ConfigError("an axis is a non-empty list of plain values",
+                isinstance(v, (int, float)) and not isinstance(v, bool)
+                or isinstance(v, str) and AXIS_VALUE.match(v) for v in values):
+            raise ConfigError("an axis is a non-empty list of plain names or numbers",
                               key=f"experiment.axes.{key}", suggestion="method: [gut_fc, gut_pc]")
     path = plain.get("path") or []
     if not isinstance(path, list) or not all(isinstance(p, str) for p in path):
