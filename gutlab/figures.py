@@ -164,30 +164,55 @@ def _legend(fig: Figure, ax: Any, count: int) -> None:
         fig.legend(handles, labels, loc="outside lower center", ncols=count, frameon=False)
 
 
-def _interaction(cells: Mapping[tb.Cell, Sequence[Mapping[str, Any]]], st: Stats) -> Figure:
-    groups = [label for _, label in tb.INTERACTION_RATIOS]
-    series = [label for _, label in tb.INTERACTION_METHODS]
+def _layout(preset: tb.Preset) -> tuple[tb.TableSpec, list[tuple[str, str]],
+                                         list[tuple[str, str]]] | None:
+    """The preset's first table with its (value, label) rows and columns, or None without
+    columns: a figure's groups and series are its table's rows and columns."""
+    if not preset.tables or preset.tables[0].columns is None:
+        return None
+    spec = preset.tables[0]
+    return (spec, [(v, label) for v, label, _ in spec.rows.values],
+            [(v, label) for v, label in spec.column_values()])
+
+
+def _bars_figure(preset: tb.Preset, cells: Mapping[tb.Cell, Sequence[Mapping[str, Any]]],
+                 st: Stats, specs: Sequence[tuple[str, Callable, str]], title: str) -> Figure:
+    """One panel per spec: groups = the table's rows, series = its columns."""
+    spec, groups, series = _layout(preset)
+    fig, axes = _figure(len(specs))
+    for ax, (panel, value, why) in zip(axes, specs, strict=True):
+        bars = [[st.mean(cells[preset.cell(spec.fixed(s, m))], value, s, m, panel)
+                 for m, _ in series] for s, _ in groups]
+        _panel(ax, panel, [label for _, label in groups], [label for _, label in series],
+               bars, why)
+    _legend(fig, axes[0], len(series))
+    fig.suptitle(title)
+    return fig
+
+
+def _interaction(preset: tb.Preset, cells: Mapping[tb.Cell, Sequence[Mapping[str, Any]]],
+                 st: Stats) -> Figure:
     specs = (
         ("explorer average HP cost", _average("explorer_avg_hp_cost", tb.HP), "no explorers"),
         ("explorers lost per alien killed", _key("explorers_lost_per_alien_killed"),
          "no alien killed"),
         ("HP cost per alien killed", _key("hp_cost_per_alien_killed"), "no alien killed"),
     )
-    fig, axes = _figure(len(specs))
-    for ax, (title, value, why) in zip(axes, specs, strict=True):
-        bars = [[st.mean(cells[tb.Cell("interaction", s, m, "complete")], value, s, m, title)
-                 for m, _ in tb.INTERACTION_METHODS] for s, _ in tb.INTERACTION_RATIOS]
-        _panel(ax, title, groups, series, bars, why)
-    _legend(fig, axes[0], len(series))
-    fig.suptitle("E1 interaction (mean over trials, 95 % bootstrap CI)")
-    return fig
+    return _bars_figure(preset, cells, st, specs,
+                        "E1 interaction (mean over trials, 95 % bootstrap CI)")
 
 
-def _prediction(cells: Mapping[tb.Cell, Sequence[Mapping[str, Any]]], st: Stats) -> Figure:
-    (scenario, ratio), = tb.PREDICTION_OBSTACLES
-    group = {info: cells[tb.Cell("prediction", scenario, tb.PREDICTION_METHOD, info)]
-             for info in tb.INFORMATION}
-    models = list(tb.INFORMATION)
+OBSTACLE_SCENARIO = "explore_obstacles"
+"""The scenario E2's figure shows (the paper's obstacle panel), one bar per information model."""
+
+
+def _prediction(preset: tb.Preset, cells: Mapping[tb.Cell, Sequence[Mapping[str, Any]]],
+                st: Stats) -> Figure:
+    spec, groups, series = _layout(preset)
+    ratio = dict(groups).get(OBSTACLE_SCENARIO, OBSTACLE_SCENARIO)
+    group = {info: cells[preset.cell(spec.fixed(OBSTACLE_SCENARIO, info))]
+             for info, _ in series}
+    models = [info for info, _ in series]
     panels = (
         ("explorer average energy cost", "no explorers",
          [[st.mean(group[i], _average("explorer_avg_energy_cost", tb.ENERGY), i, "energy")]
@@ -200,15 +225,14 @@ def _prediction(cells: Mapping[tb.Cell, Sequence[Mapping[str, Any]]], st: Stats)
     )
     fig, axes = _figure(len(panels))
     for ax, (title, why, bars) in zip(axes, panels, strict=True):
-        _panel(ax, title, models, [""], bars, why)
+        _panel(ax, title, [label for _, label in series], [""], bars, why)
     fig.suptitle(f"E2 with obstacles ({ratio}, GUT (FC)) per information model "
                  "(mean over trials, 95 % bootstrap CI)")
     return fig
 
 
-def _robotarium(cells: Mapping[tb.Cell, Sequence[Mapping[str, Any]]], st: Stats) -> Figure:
-    groups = [label for _, label in tb.ROBOTARIUM_SCENARIOS]
-    series = [label for _, label in tb.ROBOTARIUM_METHODS]
+def _robotarium(preset: tb.Preset, cells: Mapping[tb.Cell, Sequence[Mapping[str, Any]]],
+                st: Stats) -> Figure:
     specs = (
         ("explorer average energy cost", _average("explorer_avg_energy_cost", tb.ENERGY),
          "explorer count unknown"),
@@ -216,14 +240,8 @@ def _robotarium(cells: Mapping[tb.Cell, Sequence[Mapping[str, Any]]], st: Stats)
          "explorer count unknown"),
         ("time to finish (s)", _key("time", "seconds"), "no time"),
     )
-    fig, axes = _figure(len(specs))
-    for ax, (title, value, why) in zip(axes, specs, strict=True):
-        bars = [[st.mean(cells[tb.Cell("robotarium", s, m, None)], value, s, m, title)
-                 for m, _ in tb.ROBOTARIUM_METHODS] for s, _ in tb.ROBOTARIUM_SCENARIOS]
-        _panel(ax, title, groups, series, bars, why)
-    _legend(fig, axes[0], len(series))
-    fig.suptitle("Robotarium (mean over trials, 95 % bootstrap CI)")
-    return fig
+    return _bars_figure(preset, cells, st, specs,
+                        "Robotarium (mean over trials, 95 % bootstrap CI)")
 
 
 def _save(fig: Figure, path: Path) -> None:
@@ -233,43 +251,52 @@ def _save(fig: Figure, path: Path) -> None:
 
 
 def _obstacle_cell(cell: tb.Cell) -> bool:
-    return cell.scenario in dict(tb.PREDICTION_OBSTACLES)
+    return cell.scenario == OBSTACLE_SCENARIO
 
 
 FIGURES = {"interaction": ("interaction_costs.png", _interaction, lambda cell: True),
            "prediction": ("prediction_obstacles.png", _prediction, _obstacle_cell),
            "robotarium": ("robotarium_costs.png", _robotarium, lambda cell: True)}
-"""Each experiment's figure: its file name, how it is drawn from the tables' cells and which
-of the experiment's cells it shows (E2's figure only the obstacle scenario)."""
+"""Each paper experiment's figure: its file name, how it is drawn from the cells of its
+preset's first table (whose rows and columns give the bars' groups and series, with their
+labels) and which of the experiment's cells it shows (E2's figure only the obstacle
+scenario). Figures are not declared in presets: their panels' quantities (per-explorer
+averages derived from system totals) are the paper's own."""
 
 
 def build_figures(rows: Iterable[Mapping[str, Any]], *, trials: int | None = None,
                   bootstrap: int = tb.BOOTSTRAP, seed: int = tb.BOOTSTRAP_SEED,
-                  experiments: Collection[str] = tb.EXPERIMENTS) -> dict[str, Figure]:
+                  experiments: Collection[str] = tb.EXPERIMENTS,
+                  presets: Mapping[str, tb.Preset] | None = None) -> dict[str, Figure]:
     """The figures of ``experiments`` with rows to show, by file name, drawn from the cells
     :func:`gutlab.tables.group_cells` makes of ``rows``: figures and tables agree.
 
     ``trials`` bounds the seeds used as in :func:`gutlab.tables.build_tables`; None takes
-    every seed present (figures do not need to know the sweep size).
+    every seed present (figures do not need to know the sweep size). ``presets`` default to
+    gutlab's own; an experiment without a figure in :data:`FIGURES`, or whose preset's first
+    table has no columns, gets none.
     """
     rows = list(rows)
+    presets = tb.load_presets() if presets is None else presets
     if trials is None:
-        seeds = [int(r["seed"]) for r in rows if tb.table_problem(r) is None]
+        seeds = [int(r["seed"]) for r in rows if tb.table_problem(r, presets) is None]
         trials = max(seeds, default=0) + 1
-    cells = tb.group_cells(rows, trials)
+    cells = tb.group_cells(rows, trials, presets)
     st = Stats(bootstrap, seed)
     figures = {}
     with matplotlib.rc_context(RC):
         for experiment, (name, draw, shows) in FIGURES.items():
-            if experiment in experiments and any(
+            preset = presets.get(experiment)
+            if experiment in experiments and preset is not None and _layout(preset) and any(
                     cells[c] for c in cells if c.experiment == experiment and shows(c)):
-                figures[name] = draw(cells, st)
+                figures[name] = draw(preset, cells, st)
     return figures
 
 
 def draw_figures(rows: Iterable[Mapping[str, Any]], out_dir: Path, *, trials: int | None = None,
                  bootstrap: int = tb.BOOTSTRAP, seed: int = tb.BOOTSTRAP_SEED,
-                 experiments: Collection[str] = tb.EXPERIMENTS) -> list[Path]:
+                 experiments: Collection[str] = tb.EXPERIMENTS,
+                 presets: Mapping[str, tb.Preset] | None = None) -> list[Path]:
     """Write the figures of :func:`build_figures` into ``out_dir``; the paths, in order.
 
     An experiment without rows gets no figure, so its existing file is left as it was.
@@ -278,7 +305,7 @@ def draw_figures(rows: Iterable[Mapping[str, Any]], out_dir: Path, *, trials: in
     written = []
     with matplotlib.rc_context(RC):
         for name, figure in build_figures(rows, trials=trials, bootstrap=bootstrap, seed=seed,
-                                          experiments=experiments).items():
+                                          experiments=experiments, presets=presets).items():
             _save(figure, out_dir / name)
             written.append(out_dir / name)
     return written

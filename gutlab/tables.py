@@ -1,41 +1,69 @@
-"""The paper's tables (brief §7–8) from the episode rows a sweep leaves on disk.
+'''Tables declared in the experiment presets, built from the episode rows a sweep leaves.
 
-A sweep writes one JSON object per episode (``result*.json``, see :mod:`gutlab.results`);
-:func:`write_outputs` (what ``gutlab tables``, ``figures`` and ``paper`` run) reads the rows
-there are, says which are missing, duplicated, unreadable or untrustworthy, and turns the
-rest, grouped per cell with pandas, into three tables, each written as CSV (numbers for
-scripts), Markdown (for a quick look) and LaTeX (booktabs, for the paper):
+A sweep writes one JSON object per episode (``result*.json``, see :mod:`gutlab.results`)
+under ``runs/<experiment>/``. :func:`write_outputs` (what ``gutlab tables``, ``figures`` and
+``paper`` run) reads the rows there are, says which are missing, duplicated, unreadable or
+untrustworthy, and turns the rest, grouped per cell with pandas, into the tables the
+experiment's preset declares, each written as CSV (numbers for scripts), Markdown (for a quick
+look) and LaTeX (booktabs, for the paper). The paper's three tables (``interaction_win_rate``,
+``system_utility``, ``robotarium``) are declarations in ``conf/experiment/`` like any other.
 
-- ``interaction_win_rate`` (E1): win rate per ratio and method, with a Wilson 95 % interval
-  and the number of trials behind it;
-- ``system_utility`` (E2): per ratio and information model the win rate WR and the system
-  energy and HP costs per won round, C_se/w and C_shp/w;
-- ``robotarium``: win rate and explorers lost per round per scenario and method.
+A preset (``experiment/<name>.yaml``, read by :func:`load_presets`) may hold a ``tables:``
+list; each table is a mapping:
+
+- ``file``: the file stem (``interaction_win_rate`` -> ``.csv``, ``.md``, ``.tex``);
+  ``title``: the caption;
+- ``rows``: ``key`` (a key of the result rows, e.g. ``scenario``), ``values`` (a mapping of
+  each value to its label, in display order) or ``blocks`` (a list of ``label`` + ``values``,
+  shown as row groups), ``header`` (the label column's header, default the key) and
+  ``field`` (the CSV column of the label, default the header);
+- ``columns`` (optional): ``key`` and ``values`` as for rows, and ``field`` (a CSV column
+  for the column label, default none);
+- ``where`` (optional): keys every cell of the table holds fixed (``{method: gut_fc}``);
+- ``assume`` (optional): the value a row without one of the table's keys is taken to hold
+  (E1: ``{information: complete}``, as rows of every information model but E2's are);
+- ``metrics``: a list, each with ``name`` (its CSV columns are ``<name>``, ``<name>_lo``,
+  ``<name>_hi``; ``field`` renames the first), ``label`` (the header), ``latex`` (the header
+  in LaTeX, default the escaped label), ``aggregate`` (``rate``: the share of trials whose
+  ``keys`` value equals ``equals``, default ``outcome`` = ``win``; ``mean``: the mean of the
+  first of ``keys`` a row has), ``per_win`` (a mean divided by the win rate, i.e. total /
+  wins), ``interval`` (``wilson`` for a rate, ``bootstrap`` for a mean, or ``none``),
+  ``digits``, ``show_n`` (``always``, ``when_short``: when the cell holds fewer trials than
+  asked for, or ``never``, the default) and ``hidden`` (in the CSV only);
+- ``outer``: which header row is on top, ``metrics`` (default) or ``columns``; a top row
+  with a single entry is left out;
+- ``notes``: lines under the table (``{resamples}`` and ``{seed}`` are filled in);
+- ``csv``: the CSV's columns, default: ``block`` (with blocks), the row label, the column
+  label (with ``columns.field``), the table's keys, ``trials``, ``n``, ``wins``,
+  ``timeouts`` and each metric's columns.
+
+A cell is the rows of one experiment sharing ``scenario``, ``method`` and every other key
+its tables group by (rows, columns, where); every table of a preset must fix each of these
+keys, so no table silently pools rows another table tells apart. Rows belong to a table by
+their ``experiment`` key, never by scenario: E1 and E2 share scenarios. A cell should hold
+the seeds ``0 .. trials-1``; :func:`missing_report` lists the gaps, duplicates (the first row
+in a canonical order is kept) and seeds outside that range (ignored), and the tables show n
+wherever a metric asks for it.
 
 Statistics, chosen so that a re-run on the same rows gives byte-identical files:
 
-- win rates carry the Wilson score interval (scipy's ``binomtest(k, n).proportion_ci``),
-  which stays inside [0, 1] and is sensible at 0/n and n/n, where the normal approximation
+- rates carry the Wilson score interval (scipy's ``binomtest(k, n).proportion_ci``), which
+  stays inside [0, 1] and is sensible at 0/n and n/n, where the normal approximation
   collapses;
 - a per-won-round cost is the mean cost over *all* trials divided by the win rate (the
   authors' result sheets), i.e. total cost / wins; it is undefined without a win and printed
   as "—". Its interval is a percentile bootstrap over trials (``bootstrap`` resamples, a
-  generator seeded from ``seed`` and the cell's name, so every cell is reproducible on its
-  own); a resample without a win has an unbounded cost per win and counts as +inf, so a
-  fragile win rate shows as an upper bound of ∞ rather than being hidden;
-- means per round (explorers lost) carry the same seeded percentile bootstrap, which keeps
-  the bounds of a non-negative count inside its observed range (a t interval dips below 0).
-
-Rows belong to a table by their ``experiment`` key, never by scenario: E1 and E2 share
-scenarios. A cell is (experiment, scenario, method, information) and should hold the seeds
-``0 .. trials-1``; :func:`missing_report` lists the gaps, duplicates (the first row in a
-canonical order is kept) and seeds outside that range (ignored), and the tables show n
-wherever a cell holds fewer trials than asked for.
-"""
+  generator seeded from ``seed``, the cell and the metric's name, so every cell is
+  reproducible on its own); a resample without a win has an unbounded cost per win and
+  counts as +inf, so a fragile win rate shows as an upper bound of ∞ rather than being hidden;
+- means per round carry the same seeded percentile bootstrap, which keeps the bounds of a
+  non-negative count inside its observed range (a t interval dips below 0).
+'''
 
 from __future__ import annotations
 
 import csv
+import functools
 import io
 import json
 import math
@@ -48,7 +76,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from gutlab.errors import GutlabError, did_you_mean
+from gutlab.errors import ConfigError, GutlabError, did_you_mean
 from gutlab.results import (
     PATH_COLUMN,
     experiment_of,
@@ -64,52 +92,509 @@ BOOTSTRAP = 2000
 BOOTSTRAP_SEED = 0
 DASH = "—"
 NOT_RERUN = "rerunning will not replace it: move it out of the runs directory"
-"""The remedy of a row no sweep of the paper writes (see :func:`table_problem`)."""
+"""The remedy of a row no declared table takes (see :func:`table_problem`)."""
+EXPERIMENTS = ("interaction", "prediction", "robotarium")
+"""The paper's experiments, in the order `gutlab paper` runs them and reports list them."""
+CELL_KEYS = ("scenario", "method")
+"""Keys every cell fixes: every finished row has them, and rows of two methods never pool."""
+OWN_FOLDERS = ("run", "multirun")
+"""Folders of ``runs/`` holding rows of no preset (single runs, ad-hoc sweeps): not reported."""
+
+MAX_TABLES = 20
+"""Most tables one preset declares; the paper's presets declare one each."""
+MAX_TABLE_VALUES = 200
+"""Most row (or column) values of a table; the paper's largest table has 6 rows."""
+MAX_METRICS = 20
+"""Most metrics of a table; the paper's largest has 3."""
+MAX_DIGITS = 12
+"""Most decimals a metric prints; the paper prints 1 or 2 (a float holds about 16)."""
+MAX_TEXT = 1000
+"""Longest title, label or note in characters; the paper's longest note has about 240."""
+METRIC_DEFAULTS = {"rate": (("outcome",), "win")}
+"""What a rate counts unless told: trials whose ``outcome`` is ``win``."""
 
 
 class Cell(NamedTuple):
-    """One table cell's worth of episodes: every seed of it should be present."""
+    """One table cell's worth of episodes: every seed of it should be present.
+
+    ``extra`` holds the (key, value) pairs of any key beyond scenario, method and
+    information that the experiment's tables group by.
+    """
 
     experiment: str
     scenario: str
     method: str
     information: str | None
+    extra: tuple[tuple[str, str], ...] = ()
 
     def label(self) -> str:
         """How reports name the cell."""
         parts = [self.experiment, self.scenario, self.method]
         if self.information is not None:
             parts.append(self.information)
-        return " ".join(parts)
+        return " ".join(parts + [f"{k}={v}" for k, v in self.extra])
+
+    def names(self) -> tuple[object, ...]:
+        """What seeds the cell's bootstrap (with the metric's name)."""
+        return (self.experiment, self.scenario, self.method, self.information,
+                *(f"{k}={v}" for k, v in self.extra))
 
 
-# --- the paper's layouts (brief §7–8) -----------------------------------------------------
+# --- declarations -------------------------------------------------------------------------
 
-INTERACTION_RATIOS = (("explore_20v30", "20e vs 30a"), ("explore_25v25", "25e vs 25a"),
-                      ("explore_30v20", "30e vs 20a"))
-INTERACTION_METHODS = (("gut_nc", "GUT (NC)"), ("qmix_pc", "QMIX (PC)"), ("gut_pc", "GUT (PC)"),
-                       ("gut_fc", "GUT (FC)"))
-PREDICTION_RATIOS = (("explore_20v30", "20:30"), ("explore_20v25", "20:25"),
-                     ("explore_25v25", "25:25"), ("explore_25v20", "25:20"),
-                     ("explore_30v20", "30:20"))
-PREDICTION_OBSTACLES = (("explore_obstacles", "25:25"),)
-PREDICTION_METHOD = "gut_fc"
-INFORMATION = ("complete", "linear", "polynomial")
-ROBOTARIUM_SCENARIOS = (("robotarium_1v1", "1e vs 1a"), ("robotarium_1v2", "1e vs 2a"),
-                        ("robotarium_4v3", "4e vs 3a"))
-ROBOTARIUM_METHODS = (("random", "Random"), ("greedy", "Greedy"), ("gut", "GUT"))
-EXPERIMENTS = ("interaction", "prediction", "robotarium")
+@dataclass(frozen=True)
+class Axis:
+    """The rows or the columns of a table: a row key and its (value, label, block)s."""
+
+    key: str
+    header: str
+    field: str | None
+    values: tuple[tuple[str, str, str], ...]
+
+    @property
+    def has_blocks(self) -> bool:
+        """Whether the values sit in labelled groups."""
+        return any(block for _, _, block in self.values)
 
 
-def expected_cells() -> list[Cell]:
-    """Every cell the three tables need, in table order (also what a full sweep must run)."""
-    cells = [Cell("interaction", s, m, "complete")
-             for s, _ in INTERACTION_RATIOS for m, _ in INTERACTION_METHODS]
-    cells += [Cell("prediction", s, PREDICTION_METHOD, info)
-              for s, _ in PREDICTION_RATIOS + PREDICTION_OBSTACLES for info in INFORMATION]
-    cells += [Cell("robotarium", s, m, None)
-              for s, _ in ROBOTARIUM_SCENARIOS for m, _ in ROBOTARIUM_METHODS]
-    return cells
+@dataclass(frozen=True)
+class Metric:
+    """One quantity per cell: how it is aggregated, its interval and how it prints."""
+
+    name: str
+    label: str
+    latex: str | None
+    aggregate: str
+    keys: tuple[str, ...]
+    equals: str | None
+    per_win: bool
+    interval: str
+    digits: int
+    show_n: str
+    field: str
+    hidden: bool
+
+    def fields(self) -> tuple[str, ...]:
+        """Its CSV columns."""
+        if self.interval == "none":
+            return (self.field,)
+        return (self.field, f"{self.name}_lo", f"{self.name}_hi")
+
+
+@dataclass(frozen=True)
+class TableSpec:
+    """A table as a preset declares it (see the module docstring)."""
+
+    file: str
+    title: str
+    rows: Axis
+    columns: Axis | None
+    where: tuple[tuple[str, str], ...]
+    metrics: tuple[Metric, ...]
+    outer: str
+    notes: tuple[str, ...]
+    csv: tuple[str, ...]
+    assume: tuple[tuple[str, str], ...] = ()
+
+    def keys(self) -> tuple[str, ...]:
+        """The row keys the table fixes per cell."""
+        keys = [self.rows.key] + ([self.columns.key] if self.columns else [])
+        return tuple(keys + [k for k, _ in self.where])
+
+    def column_values(self) -> tuple[tuple[str | None, str], ...]:
+        """(value, label) per column value; one unnamed entry without columns."""
+        if self.columns is None:
+            return ((None, ""),)
+        return tuple((value, label) for value, label, _ in self.columns.values)
+
+    def fixed(self, row_value: str, column_value: str | None) -> dict[str, str]:
+        """The key values of the cell at a row and column value."""
+        values = {self.rows.key: row_value, **dict(self.where)}
+        if self.columns is not None and column_value is not None:
+            values[self.columns.key] = column_value
+        return values
+
+
+@dataclass(frozen=True)
+class Preset:
+    """An experiment preset as tables read it: its name, file and declared tables."""
+
+    name: str
+    source: str
+    tables: tuple[TableSpec, ...]
+    cell_keys: tuple[str, ...]
+    assume: tuple[tuple[str, str], ...] = ()
+
+    def cell(self, values: Mapping[str, str | None]) -> Cell:
+        """The cell holding the given value of each of :attr:`cell_keys`."""
+        information = values.get("information") if "information" in self.cell_keys else None
+        extra = tuple((k, str(values[k])) for k in self.cell_keys
+                      if k not in (*CELL_KEYS, "information"))
+        return Cell(self.name, str(values["scenario"]), str(values["method"]), information,
+                    extra)
+
+    def cells(self) -> list[Cell]:
+        """Every cell its tables show, in table order (also what a full sweep must run)."""
+        cells: dict[Cell, None] = {}
+        for spec in self.tables:
+            for value, _, _ in spec.rows.values:
+                for column, _ in spec.column_values():
+                    cells[self.cell(spec.fixed(value, column))] = None
+        return list(cells)
+
+
+class _At:
+    """A place in a preset file, for one-line errors naming the file and key."""
+
+    def __init__(self, file: str, key: str = "") -> None:
+        self.file, self.key = file, key
+
+    def __getitem__(self, sub: str | int) -> _At:
+        if isinstance(sub, int):
+            return _At(self.file, f"{self.key}[{sub}]")
+        return _At(self.file, f"{self.key}.{sub}" if self.key else sub)
+
+    def error(self, message: str, suggestion: str | None = None) -> ConfigError:
+        return ConfigError(message, file=self.file, key=self.key or None, suggestion=suggestion)
+
+
+def _mapping(value: Any, at: _At, allowed: Sequence[str], required: Sequence[str] = (),
+             example: str = "") -> dict[str, Any]:
+    if not isinstance(value, dict):
+        raise at.error(f"expected a mapping, got {_shown(value)}", example or None)
+    for key in value:
+        if not isinstance(key, str) or key not in allowed:
+            raise at[str(key)].error(f"unknown key {str(key)!r}",
+                                     did_you_mean(str(key), allowed)
+                                     or f"expected {', '.join(allowed)}")
+    for key in required:
+        if key not in value:
+            raise at.error(f"missing key {key!r}", example or None)
+    return value
+
+
+def _text(value: Any, at: _At) -> str:
+    if not isinstance(value, str):
+        hint = ("quote it: YAML reads 20:30 as a number" if isinstance(value, int | float)
+                and not isinstance(value, bool) else None)
+        raise at.error(f"expected a text, got {_shown(value)}", hint)
+    if len(value) > MAX_TEXT:
+        raise at.error(f"longer than {MAX_TEXT} characters", "shorten it")
+    return value
+
+
+def _name(value: Any, at: _At) -> str:
+    from gutlab.config_guard import NAME
+
+    if not isinstance(value, str) or not NAME.match(value):
+        raise at.error(f"{_shown(value)} is not a plain name",
+                       "letters, digits, _ . - (e.g. interaction_win_rate)")
+    return value
+
+
+def _key_value(value: Any, at: _At) -> str:
+    """A value a row key can hold in a cell: a name or a whole number, as text."""
+    if isinstance(value, str) and value:
+        return value
+    if isinstance(value, int) and not isinstance(value, bool):
+        return str(value)
+    raise at.error(f"{_shown(value)} is not a value a cell can hold",
+                   "a name or a whole number")
+
+
+def _choice(value: Any, at: _At, choices: Sequence[str], what: str) -> str:
+    if value not in choices:
+        raise at.error(f"unknown {what} {_shown(value)}", did_you_mean(str(value), choices)
+                       or f"one of {', '.join(choices)}")
+    return value
+
+
+def _count(value: Any, at: _At, low: int, high: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+        raise at.error(f"{_shown(value)} is not a whole number from {low} to {high}")
+    return value
+
+
+def _list(value: Any, at: _At, limit: int, example: str) -> list[Any]:
+    if not isinstance(value, list) or not value:
+        raise at.error(f"expected a non-empty list, got {_shown(value)}", example)
+    if len(value) > limit:
+        raise at.error(f"{len(value)} entries, more than the limit of {limit}")
+    return value
+
+
+def _shown(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _values(value: Any, at: _At, block: str, seen: dict[str, str]) -> list[tuple[str, str, str]]:
+    if not isinstance(value, dict) or not value:
+        raise at.error(f"expected a mapping of values to labels, got {_shown(value)}",
+                       "values: {explore_25v25: 25e vs 25a}")
+    out = []
+    for raw, label in value.items():
+        name = _key_value(raw, at)
+        if name in seen:
+            raise at[name].error(f"value {name!r} appears twice", "list each value once")
+        seen[name] = name
+        out.append((name, _text(label, at[name]), block))
+    return out
+
+
+def _axis(value: Any, at: _At, *, blocks: bool) -> Axis:
+    allowed = ["key", "header", "field", "values"] + (["blocks"] if blocks else [])
+    example = "{key: scenario, values: {explore_25v25: 25e vs 25a}}"
+    spec = _mapping(value, at, allowed, ("key",), example)
+    key = _text(spec["key"], at["key"])
+    if not key:
+        raise at["key"].error("the key is empty", example)
+    seen: dict[str, str] = {}
+    if ("values" in spec) == ("blocks" in spec):
+        raise at.error("give either values or blocks" if blocks else "missing key 'values'",
+                       example)
+    if "values" in spec:
+        values = _values(spec["values"], at["values"], "", seen)
+    else:
+        values = []
+        for i, item in enumerate(_list(spec["blocks"], at["blocks"], MAX_TABLE_VALUES,
+                                       "blocks: [{label: with obstacles, values: {...}}]")):
+            block = _mapping(item, at["blocks"][i], ("label", "values"), ("label", "values"))
+            label = _text(block["label"], at["blocks"][i]["label"])
+            if not label:
+                raise at["blocks"][i]["label"].error("a block needs a label")
+            values += _values(block["values"], at["blocks"][i]["values"], label, seen)
+    if len(values) > MAX_TABLE_VALUES:
+        raise at.error(f"{len(values)} values, more than the limit of {MAX_TABLE_VALUES}")
+    header = _text(spec.get("header", key), at["header"])
+    row_field = spec.get("field", header if blocks else None)
+    return Axis(key, header, None if row_field is None else _name(row_field, at["field"]),
+                tuple(values))
+
+
+INTERVAL_OF = {"rate": ("wilson", "none"), "mean": ("bootstrap", "none")}
+"""Intervals each aggregate may carry: Wilson for rates, bootstrap for means."""
+SHOW_N = ("never", "when_short", "always")
+METRIC_KEYS = ("name", "label", "latex", "aggregate", "keys", "equals", "per_win", "interval",
+               "digits", "show_n", "field", "hidden")
+
+
+def _metric(value: Any, at: _At) -> Metric:
+    spec = _mapping(value, at, METRIC_KEYS, ("name", "aggregate"),
+                    "{name: wr, label: win rate, aggregate: rate, interval: wilson}")
+    name = _name(spec["name"], at["name"])
+    aggregate = _choice(spec["aggregate"], at["aggregate"], tuple(INTERVAL_OF), "aggregate")
+    default_keys, default_equals = METRIC_DEFAULTS.get(aggregate, ((), None))
+    if "keys" not in spec and not default_keys:
+        raise at.error("missing key 'keys' (the row keys to average, first present wins)",
+                       "keys: [system_energy_cost, energy_cost]")
+    raw_keys = spec.get("keys", list(default_keys))
+    raw_keys = [raw_keys] if isinstance(raw_keys, str) else raw_keys
+    keys = tuple(_text(k, at["keys"][i]) for i, k in
+                 enumerate(_list(raw_keys, at["keys"], MAX_METRICS, "keys: [hp_cost]")))
+    if "equals" in spec and aggregate != "rate":
+        raise at["equals"].error("only a rate counts rows equal to a value",
+                                 "remove equals, or use aggregate: rate")
+    equals = _key_value(spec.get("equals", default_equals), at["equals"]) if aggregate == "rate" \
+        else None
+    per_win = spec.get("per_win", False)
+    if not isinstance(per_win, bool):
+        raise at["per_win"].error(f"{_shown(per_win)} is not true or false")
+    if per_win and aggregate != "mean":
+        raise at["per_win"].error("only a mean can be divided by the win rate",
+                                  "use aggregate: mean")
+    interval = _choice(spec.get("interval", "none"), at["interval"],
+                       ("wilson", "bootstrap", "none"), "interval")
+    if interval not in INTERVAL_OF[aggregate]:
+        raise at["interval"].error(f"a {aggregate} has no {interval} interval",
+                                   f"use interval: {INTERVAL_OF[aggregate][0]}")
+    hidden = spec.get("hidden", False)
+    if not isinstance(hidden, bool):
+        raise at["hidden"].error(f"{_shown(hidden)} is not true or false")
+    label = _text(spec.get("label", name), at["label"])
+    latex = None if "latex" not in spec else _text(spec["latex"], at["latex"])
+    return Metric(name=name, label=label, latex=latex, aggregate=aggregate, keys=keys,
+                  equals=equals, per_win=per_win, interval=interval,
+                  digits=_count(spec.get("digits", 2), at["digits"], 0, MAX_DIGITS),
+                  show_n=_choice(spec.get("show_n", "never"), at["show_n"], SHOW_N, "show_n"),
+                  field=_name(spec.get("field", name), at["field"]), hidden=hidden)
+
+
+ORDER = (*CELL_KEYS, "information")
+"""How a table's keys are ordered in its CSV: scenario, method, information, then the rest."""
+TABLE_KEYS = ("file", "title", "rows", "columns", "where", "assume", "metrics", "outer", "notes",
+              "csv")
+CELL_FIELDS = ("trials", "n", "wins", "timeouts")
+"""CSV columns every record has: the trials asked for, those found, wins and timeouts."""
+
+
+def _table(value: Any, at: _At) -> TableSpec:
+    spec = _mapping(value, at, TABLE_KEYS, ("file", "rows", "metrics"),
+                    "{file: my_table, rows: {...}, metrics: [...]}")
+    rows = _axis(spec["rows"], at["rows"], blocks=True)
+    columns = None if spec.get("columns") is None else _axis(spec["columns"], at["columns"],
+                                                              blocks=False)
+    where = []
+    if spec.get("where") is not None:
+        if not isinstance(spec["where"], dict):
+            raise at["where"].error(f"expected a mapping of keys to values, got "
+                                    f"{_shown(spec['where'])}", "where: {method: gut_fc}")
+        where = [(_text(k, at["where"]), _key_value(v, at["where"][str(k)]))
+                 for k, v in spec["where"].items()]
+    keys = [rows.key] + ([columns.key] if columns else []) + [k for k, _ in where]
+    assume = []
+    if spec.get("assume") is not None:
+        if not isinstance(spec["assume"], dict):
+            raise at["assume"].error(f"expected a mapping of keys to values, got "
+                                     f"{_shown(spec['assume'])}", "assume: {information: complete}")
+        for k, v in spec["assume"].items():
+            if k not in keys:
+                raise at["assume"][str(k)].error(f"{str(k)!r} is not a key of the table",
+                                                 did_you_mean(str(k), keys)
+                                                 or f"one of {', '.join(keys)}")
+            assume.append((k, _key_value(v, at["assume"][k])))
+    canonical = sorted(keys, key=lambda k: (ORDER.index(k) if k in ORDER else len(ORDER),
+                                            keys.index(k)))
+    for i, key in enumerate(keys):
+        if key in keys[:i]:
+            raise at.error(f"key {key!r} is used twice (rows, columns, where)",
+                           "each key has one role in a table")
+    metrics = tuple(_metric(m, at["metrics"][i]) for i, m in
+                    enumerate(_list(spec["metrics"], at["metrics"], MAX_METRICS,
+                                    "metrics: [{name: wr, aggregate: rate}]")))
+    shown = [m for m in metrics if not m.hidden]
+    if not shown:
+        raise at["metrics"].error("every metric is hidden", "show at least one")
+    names = [f for m in metrics for f in m.fields()]
+    for i, name in enumerate(names):
+        if name in names[:i] or name in CELL_FIELDS:
+            raise at["metrics"].error(f"CSV column {name!r} appears twice",
+                                      "give each metric its own name")
+    notes = () if spec.get("notes") is None else tuple(
+        _text(n, at["notes"][i]) for i, n in enumerate(_list(spec["notes"], at["notes"],
+                                                             MAX_METRICS, "notes: [...]")))
+    available = ((["block"] if rows.has_blocks else []) + [rows.field or rows.header]
+                 + ([columns.field] if columns and columns.field else []) + canonical
+                 + list(CELL_FIELDS) + names)
+    if spec.get("csv") is None:
+        chosen: tuple[str, ...] = tuple(available)
+    else:
+        chosen = tuple(_choice(c, at["csv"][i], available, "CSV column")
+                       for i, c in enumerate(_list(spec["csv"], at["csv"], 10 * MAX_METRICS,
+                                                   "csv: [ratio, n, wr]")))
+    return TableSpec(file=_name(spec["file"], at["file"]),
+                     title=_text(spec.get("title", spec["file"]), at["title"]), rows=rows,
+                     columns=columns, where=tuple(where), metrics=metrics,
+                     outer=_choice(spec.get("outer", "metrics"), at["outer"],
+                                   ("metrics", "columns"), "outer"),
+                     notes=notes, csv=chosen, assume=tuple(assume))
+
+
+PRESET_KEYS = ("name", "trials", "axes", "path", "tables")
+"""A preset's keys (the sweeper reads name, trials, axes, path; the tables, tables)."""
+
+
+def parse_preset(data: Any, source: str) -> Preset:
+    """A preset's mapping, checked; every problem is one ConfigError naming ``source``."""
+    at = _At(source)
+    if isinstance(data, dict) and "defaults" in data:
+        raise at["defaults"].error("a preset read for its tables cannot use defaults",
+                                   "write its keys out in the file")
+    spec = _mapping(data, at, PRESET_KEYS, ("name",), "name: mine")
+    name = _name(spec["name"], at["name"])
+    raw = spec.get("tables")
+    tables = () if raw is None else tuple(
+        _table(t, at["tables"][i]) for i, t in enumerate(_list(raw, at["tables"], MAX_TABLES,
+                                                               "tables: [{file: ...}]")))
+    files = [t.file for t in tables]
+    for i, file in enumerate(files):
+        if file in files[:i]:
+            raise at["tables"][i]["file"].error(f"file {file!r} is used twice",
+                                                "give each table its own file")
+    used = [k for t in tables for k in t.keys()]
+    cell_keys = tuple(dict.fromkeys([*CELL_KEYS, *(["information"] if "information" in used
+                                                    else []), *used]))
+    for i, table in enumerate(tables):
+        for key in cell_keys:
+            if key not in table.keys():
+                other = next((j for j, t in enumerate(tables) if key in t.keys()), None)
+                why = (f"tables[{other}] groups by it" if other is not None
+                       else "every cell is one scenario and one method")
+                raise at["tables"][i].error(f"the table does not fix {key!r} ({why})",
+                                            f"add it to rows, columns or where: {{{key}: ...}}")
+    assumed: dict[str, str] = {}
+    for i, table in enumerate(tables):
+        for key, value in table.assume:
+            if assumed.setdefault(key, value) != value:
+                raise at["tables"][i]["assume"][key].error(
+                    f"another table assumes {assumed[key]!r}", "assume one value per key")
+    return Preset(name, source, tables, cell_keys if tables else CELL_KEYS,
+                  tuple(assumed.items()))
+
+
+def load_presets(config_dirs: Sequence[Path] = ()) -> dict[str, Preset]:
+    """Every preset of gutlab's ``conf/experiment/`` and of ``config_dirs``, by name.
+
+    Each file is checked as data (:func:`gutlab.config_guard.check_config_file`), then read
+    with ``yaml.safe_load`` and :func:`parse_preset`. Two presets of one name, or two tables
+    of one file stem, are a ConfigError: which one wins would be a guess. The paper's
+    experiments come first, in :data:`EXPERIMENTS` order, then the others by name.
+    """
+    import yaml
+
+    from gutlab.config_guard import check_config_file
+    from gutlab.paths import config_dir
+
+    builtin = config_dir()
+    files: dict[Path, str] = {}
+    for root in (builtin, *(Path(d) for d in config_dirs)):
+        for path in sorted((root / "experiment").glob("*.yaml")):
+            shown = (f"experiment/{path.name}" if root == builtin else str(path))
+            files.setdefault(path.resolve(), shown)
+    presets: dict[str, Preset] = {}
+    owner: dict[str, str] = {}
+    for path, shown in files.items():
+        text = check_config_file(path, group="experiment")
+        try:
+            data = yaml.safe_load(text)
+        except yaml.YAMLError as error:  # the guard parsed it already; kept for safety
+            raise ConfigError(f"not valid YAML: {error}", file=shown) from None
+        preset = parse_preset(data, shown)
+        if preset.name in presets:
+            raise ConfigError(f"experiment {preset.name!r} is declared in "
+                              f"{presets[preset.name].source} too", file=shown, key="name",
+                              suggestion="give each preset its own name")
+        for i, table in enumerate(preset.tables):
+            if table.file in owner:
+                raise ConfigError(f"table file {table.file!r} is declared in "
+                                  f"{owner[table.file]} too", file=shown,
+                                  key=f"tables[{i}].file",
+                                  suggestion="give each table its own file")
+            owner[table.file] = shown
+        presets[preset.name] = preset
+    order = [n for n in EXPERIMENTS if n in presets] + sorted(set(presets) - set(EXPERIMENTS))
+    return {name: presets[name] for name in order}
+
+
+def known_experiments(config_dirs: Sequence[Path] = ()) -> tuple[str, ...]:
+    """Names of the presets that declare tables: the paper's first, then the others by name."""
+    return tuple(n for n, p in load_presets(config_dirs).items() if p.tables)
+
+
+@functools.lru_cache(maxsize=1)
+def _builtin() -> Mapping[str, Preset]:
+    from types import MappingProxyType
+
+    return MappingProxyType(load_presets(()))
+
+
+def _presets(presets: Mapping[str, Preset] | None) -> Mapping[str, Preset]:
+    return _builtin() if presets is None else presets
+
+
+def expected_cells(presets: Mapping[str, Preset] | None = None) -> list[Cell]:
+    """Every cell the presets' tables need, in table order (also what a full sweep must run)."""
+    return [cell for preset in _presets(presets).values() for cell in preset.cells()]
 
 
 # --- reading rows -------------------------------------------------------------------------
@@ -126,7 +611,7 @@ class RowSet:
     problems: list[str] = field(default_factory=list)
 
 
-def load_rows(root: Path) -> RowSet:
+def load_rows(root: Path, presets: Mapping[str, Preset] | None = None) -> RowSet:
     """Every trusted ``result*.json`` under ``root`` that a table can use, and the rest.
 
     Kept for the CLI until it calls :func:`write_outputs`; for one's own analysis use
@@ -138,7 +623,7 @@ def load_rows(root: Path) -> RowSet:
     scan = scan_rows(root)
     rows, problems = [], list(scan.problems)
     for row in scan.rows:
-        why = table_problem(row)
+        why = table_problem(row, presets)
         if why:
             problems.append(f"{row[PATH_COLUMN]}: {why}")
         else:
@@ -146,36 +631,69 @@ def load_rows(root: Path) -> RowSet:
     return RowSet(rows, sorted(problems))
 
 
-def table_problem(row: Mapping[str, Any]) -> str | None:
-    """Why a row cannot enter the paper's tables, or None when it can.
+def _lookup(row: Mapping[str, Any], key: str) -> Any:
+    """``row[key]``, or for a dotted key the value nested under it (``timing.wall_seconds``)."""
+    if key in row or "." not in key:
+        return row.get(key)
+    value: Any = row
+    for part in key.split("."):
+        if not isinstance(value, Mapping) or part not in value:
+            return None
+        value = value[part]
+    return value
+
+
+def _row_value(row: Mapping[str, Any], key: str, preset: Preset) -> str | None:
+    """A row's value of a cell key as text (absent: what the preset assumes, else None);
+    ValueError when it is no name."""
+    value = _lookup(row, key)
+    if value is None:
+        return dict(preset.assume).get(key)
+    if isinstance(value, str) and value:
+        return value
+    if isinstance(value, int) and not isinstance(value, bool):
+        return str(value)
+    raise ValueError(f"{key} is {_shown(value)}, not a name or whole number")
+
+
+def table_problem(row: Mapping[str, Any],
+                  presets: Mapping[str, Preset] | None = None) -> str | None:
+    """Why a row cannot enter a declared table, or None when it can.
 
     :func:`gutlab.results.row_problem` first (a rerun fixes those); then what no rerun of
-    the paper's sweeps changes: a row of no experiment or of an experiment with no table.
+    the sweeps changes: a row of no experiment, of an experiment no preset declares tables
+    for, or without a key its experiment's tables group rows by.
     """
     why = row_problem(row)
     if why:
         return why
+    presets = _presets(presets)
     experiment = experiment_of(row)
     if experiment is None:
         return ("missing key 'experiment' (a single `gutlab run`, in no table; "
                 f"{NOT_RERUN})")
-    if experiment not in EXPERIMENTS:
-        return f"unknown experiment {experiment!r} (expected one of {EXPERIMENTS}; {NOT_RERUN})"
-    if experiment == "prediction" and not isinstance(row.get("information"), str):
-        return ("a prediction row needs 'information' (complete, linear or polynomial; "
-                f"{NOT_RERUN})")
+    preset = presets.get(experiment)
+    if preset is None:
+        known = tuple(n for n, p in presets.items() if p.tables)
+        return f"unknown experiment {experiment!r} (expected one of {known}; {NOT_RERUN})"
+    if not preset.tables:
+        return (f"experiment {experiment!r} declares no tables (add tables: to "
+                f"{preset.source}; {NOT_RERUN})")
+    for key in preset.cell_keys:
+        try:
+            value = _row_value(row, key, preset)
+        except ValueError as error:
+            return f"{error} ({NOT_RERUN})"
+        if value is None:
+            return (f"a {experiment} row needs {key!r} (its tables group rows by it; "
+                    f"{NOT_RERUN})")
     return None
 
 
-def cell_of(row: Mapping[str, Any]) -> Cell:
-    """The cell of a valid row; E1 rows default to complete information, Robotarium has none."""
-    experiment = experiment_of(row) or ""
-    information = row.get("information")
-    if experiment == "interaction" and information is None:
-        information = "complete"
-    if experiment == "robotarium":
-        information = None
-    return Cell(experiment, str(row["scenario"]), str(row["method"]), information)
+def cell_of(row: Mapping[str, Any], presets: Mapping[str, Preset] | None = None) -> Cell:
+    """The cell of a valid row (see :func:`table_problem`)."""
+    preset = _presets(presets)[experiment_of(row) or ""]
+    return preset.cell({key: _row_value(row, key, preset) for key in preset.cell_keys})
 
 
 @dataclass
@@ -184,15 +702,12 @@ class _Grouped:
     lines: list[str]
 
 
-CELL_COLUMNS = ("_experiment", "_scenario", "_method", "_information")
-"""Columns :func:`_group` adds to the rows' frame to group them by cell."""
-
-
 def _group(rows: Iterable[Mapping[str, Any]], trials: int,
-           experiments: Collection[str] = EXPERIMENTS) -> _Grouped:
+           experiments: Collection[str] | None = None,
+           presets: Mapping[str, Preset] | None = None) -> _Grouped:
     """Rows per expected cell (seed-sorted, deduplicated, in range) and a report of the rest.
 
-    Only the cells of ``experiments`` are expected. The rows' frame
+    Only the cells of ``experiments`` (None: every preset's) are expected. The rows' frame
     (:func:`gutlab.results.rows_frame`, as :func:`gutlab.results.load_rows` gives it) is
     sorted in a canonical order (seed, path, content), so duplicates resolve the same way
     whatever order the rows came in, and grouped by cell with pandas; each cell then holds
@@ -200,31 +715,31 @@ def _group(rows: Iterable[Mapping[str, Any]], trials: int,
     """
     if trials < 1:
         raise ValueError(f"trials must be at least 1, got {trials}")
+    presets = _presets(presets)
+    if experiments is None:
+        experiments = tuple(presets)
     lines: list[str] = []
     valid = []
     for row in rows:
-        why = table_problem(row)
+        why = table_problem(row, presets)
         if why:
             lines.append(f"invalid row {_where(row)}: {why}")
         else:
             valid.append(dict(row))
     frame = rows_frame(valid)
-    cells_of = [cell_of(row) for row in valid]
-    for index, column in enumerate(CELL_COLUMNS):
-        frame[column] = [cell[index] or "" for cell in cells_of]  # groupby drops None
+    cells_of = [cell_of(row, presets) for row in valid]
+    ids = {cell: i for i, cell in enumerate(dict.fromkeys(cells_of))}
+    frame["_cell"] = [ids[cell] for cell in cells_of]
     frame["_row"] = range(len(valid))
     frame["_where"] = [_where(row) for row in valid]
     frame["_order"] = [json.dumps(row, sort_keys=True, default=str) for row in valid]
     if not valid:
         frame["seed"] = []
     frame = frame.sort_values(["seed", "_where", "_order"], kind="stable")
-    groups = {Cell(experiment, scenario, method, information or None): group
-              for (experiment, scenario, method, information), group
-              in frame.groupby(list(CELL_COLUMNS), sort=False)}
+    by_id = {i: cell for cell, i in ids.items()}
+    groups = {by_id[i]: group for i, group in frame.groupby("_cell", sort=False)}
     cells: dict[Cell, list[dict[str, Any]]] = {}
-    for cell in expected_cells():
-        if cell.experiment not in experiments:
-            continue
+    for cell in expected_cells({n: presets[n] for n in presets if n in experiments}):
         group = groups.pop(cell, frame.iloc[:0])
         in_range = group["seed"].between(0, trials - 1)
         outside = sorted({int(s) for s in group.loc[~in_range, "seed"]})
@@ -278,15 +793,19 @@ def _ranges(values: Sequence[int]) -> str:
     return ", ".join(parts)
 
 
+
 def missing_report(rows: Iterable[Mapping[str, Any]], trials: int,
-                   experiments: Collection[str] = EXPERIMENTS) -> list[str]:
+                   experiments: Collection[str] | None = None,
+                   presets: Mapping[str, Preset] | None = None) -> list[str]:
     """One line per gap: missing seeds, duplicates, out-of-range seeds, invalid or stray rows.
 
-    Empty when every expected cell of ``experiments`` holds exactly the seeds
-    ``0 .. trials-1``. Unreadable files never become rows; they are in
+    Empty when every expected cell of ``experiments`` (None: every preset's) holds exactly
+    the seeds ``0 .. trials-1``. Unreadable files never become rows; they are in
     :attr:`RowSet.problems`.
     """
-    return _group(rows, trials, experiments).lines
+    return _group(rows, trials, experiments, presets).lines
+
+
 
 
 # --- statistics ---------------------------------------------------------------------------
@@ -362,9 +881,11 @@ def cell_seed(seed: int, *names: object) -> int:
 
 
 def metric(row: Mapping[str, Any], *keys: str) -> float | None:
-    """The first of ``keys`` present and not null, as a float (naming schemes differ by profile)."""
+    """The first of ``keys`` present and not null, as a float (naming schemes differ by profile).
+
+    A dotted key reads a nested value (``timing.wall_seconds``)."""
     for key in keys:
-        value = row.get(key)
+        value = _lookup(row, key)
         if value is not None and not isinstance(value, bool):
             try:
                 number = float(value)
@@ -411,6 +932,8 @@ class Table:
     fields: tuple[str, ...]
     records: tuple[dict[str, Any], ...]
     notes: tuple[str, ...] = ()
+    tex_heads: tuple[tuple[str, str], ...] = ()
+    """LaTeX for column headers that need more than escaping (label, LaTeX)."""
 
     def to_csv(self) -> str:
         """One record per line; floats fixed at 6 decimals, a blank field is undefined."""
@@ -457,7 +980,8 @@ class Table:
                 start += span
             lines.append(" & ".join(heads) + " \\\\")
             lines.append(" ".join(rules))
-        lines.append(" & ".join([_tex(self.stub)] + [_tex_head(c) for c in self.columns])
+        heads = dict(self.tex_heads)
+        lines.append(" & ".join([_tex(self.stub)] + [heads.get(c, _tex(c)) for c in self.columns])
                      + " \\\\")
         lines.append("\\midrule")
         block = None
@@ -493,15 +1017,10 @@ def _md_row(cells: Sequence[str]) -> str:
 _TEX = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#",
         "_": r"\_", "{": r"\{", "}": r"\}", "~": r"\textasciitilde{}", "^": r"\^{}",
         "—": "---", "–": "--", "∞": r"$\infty$", "±": r"$\pm$"}
-_TEX_HEADS = {"C_se/w": r"$C_{se}/w$", "C_shp/w": r"$C_{shp}/w$"}
 
 
 def _tex(text: str) -> str:
     return "".join(_TEX.get(ch, ch) for ch in text)
-
-
-def _tex_head(text: str) -> str:
-    return _TEX_HEADS.get(text, _tex(text))
 
 
 def _tex_comment(text: str) -> str:
@@ -528,30 +1047,56 @@ def _short(n: int, trials: int) -> str:
     return f" (n={n})" if n != trials else ""
 
 
-# --- building the three tables ------------------------------------------------------------
 
-def _win_stats(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
-    n = len(rows)
-    wins = sum(is_win(r) for r in rows)
-    lo, hi = wilson(wins, n)
-    return {"n": n, "wins": wins, "timeouts": sum(r.get("outcome") == "timeout" for r in rows),
-            "wr": wins / n if n else None, "wr_lo": lo, "wr_hi": hi}
+# --- building the declared tables ---------------------------------------------------------
+
+def _cell_stats(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    """The trials found in a cell, its wins and timeouts (a timeout is not a win)."""
+    return {"n": len(rows), "wins": sum(is_win(r) for r in rows),
+            "timeouts": sum(r.get("outcome") == "timeout" for r in rows)}
 
 
-def _per_win_stats(rows: Sequence[Mapping[str, Any]], keys: tuple[str, ...], prefix: str,
-                   cell: Cell, resamples: int, seed: int) -> tuple[dict[str, Any], list[str]]:
-    """Cost per won round and its bootstrap interval; trials without the metric are skipped."""
-    used = [(metric(r, *keys), is_win(r)) for r in rows]
-    kept = [(c, w) for c, w in used if c is not None]
-    notes = []
-    if len(kept) < len(used):
-        notes.append(f"{cell.label()}: {len(used) - len(kept)} trials lack {keys[0]}")
-    costs = [c for c, _ in kept]
-    wins = [w for _, w in kept]
-    value = per_win(costs, wins)
-    lo, hi = bootstrap_per_win(costs, wins, resamples=resamples,
-                               seed=cell_seed(seed, *cell, prefix))
-    return {prefix: value, f"{prefix}_lo": lo, f"{prefix}_hi": hi}, notes
+def _measure(m: Metric, cell: Cell, rows: Sequence[Mapping[str, Any]], resamples: int,
+             seed: int) -> tuple[dict[str, Any], str, list[str]]:
+    """A metric of one cell: its CSV fields, its text, and a note on trials lacking it."""
+    if m.aggregate == "rate":
+        values = [next((v for v in (_lookup(r, k) for k in m.keys) if v is not None), None)
+                  for r in rows]
+        kept = [v for v in values if v is not None]
+        hits = sum(str(v) == m.equals for v in kept)
+        value = hits / len(kept) if kept else None
+        lo, hi = wilson(hits, len(kept)) if m.interval == "wilson" else (math.nan, math.nan)
+    elif m.per_win:
+        pairs = [(metric(r, *m.keys), is_win(r)) for r in rows]
+        kept = [(c, w) for c, w in pairs if c is not None]
+        costs, wins = [c for c, _ in kept], [w for _, w in kept]
+        value = per_win(costs, wins)
+        lo, hi = (bootstrap_per_win(costs, wins, resamples=resamples,
+                                    seed=cell_seed(seed, *cell.names(), m.name))
+                  if m.interval == "bootstrap" else (math.nan, math.nan))
+    else:
+        kept = [v for v in (metric(r, *m.keys) for r in rows) if v is not None]
+        if m.interval == "bootstrap":
+            mean, lo, hi = bootstrap_mean(kept, resamples=resamples,
+                                          seed=cell_seed(seed, *cell.names(), m.name))
+        else:
+            mean = float(np.mean(kept)) if kept else math.nan
+            lo = hi = math.nan
+        value = None if math.isnan(mean) else mean
+        fields = {m.field: mean}
+    if m.aggregate == "rate" or m.per_win:
+        fields = {m.field: value}
+    if m.interval != "none":
+        fields.update({f"{m.name}_lo": lo, f"{m.name}_hi": hi})
+    notes = ([f"{cell.label()}: {len(rows) - len(kept)} trials lack {m.keys[0]}"]
+             if len(kept) < len(rows) else [])
+    return fields, _with_ci(value, lo, hi, m.digits), notes
+
+
+def _n_suffix(m: Metric, n: int, trials: int) -> str:
+    if m.show_n == "always":
+        return f" (n={n})"
+    return _short(n, trials) if m.show_n == "when_short" else ""
 
 
 def _incomplete(cells: Mapping[Cell, Sequence[Any]], wanted: Iterable[Cell],
@@ -563,121 +1108,81 @@ def _incomplete(cells: Mapping[Cell, Sequence[Any]], wanted: Iterable[Cell],
     return [f"fewer trials than the {trials} asked for: " + "; ".join(short)]
 
 
-def _interaction(cells: Mapping[Cell, Sequence[Mapping[str, Any]]], trials: int) -> Table:
-    rows, records, used = [], [], []
-    for scenario, ratio in INTERACTION_RATIOS:
-        texts = []
-        for method, label in INTERACTION_METHODS:
-            cell = Cell("interaction", scenario, method, "complete")
-            used.append(cell)
-            s = _win_stats(cells[cell])
-            texts.append(f"{_with_ci(s['wr'], s['wr_lo'], s['wr_hi'], 2)} (n={s['n']})")
-            records.append({"ratio": ratio, "scenario": scenario, "method": method,
-                            "column": label, "trials": trials, **s})
-        rows.append(TableRow(ratio, tuple(texts)))
-    notes = ["win rate over trials (a timeout is not a win) [Wilson 95 % interval] (n trials)",
-             *_incomplete(cells, used, trials)]
-    return Table(
-        name="interaction_win_rate", title="E1 interaction: winning rate", stub="ratio",
-        groups=(("", len(INTERACTION_METHODS)),),
-        columns=tuple(label for _, label in INTERACTION_METHODS), rows=tuple(rows),
-        fields=("ratio", "scenario", "method", "column", "trials", "n", "wins", "timeouts",
-                "wr", "wr_lo", "wr_hi"),
-        records=tuple(records), notes=tuple(notes))
-
-
-def _prediction(cells: Mapping[Cell, Sequence[Mapping[str, Any]]], trials: int, resamples: int,
-                seed: int) -> Table:
-    rows, records, used, notes = [], [], [], []
-    blocks = (("without obstacles", PREDICTION_RATIOS), ("with obstacles", PREDICTION_OBSTACLES))
-    for block, ratios in blocks:
-        for scenario, ratio in ratios:
-            texts = []
-            for info in INFORMATION:
-                cell = Cell("prediction", scenario, PREDICTION_METHOD, info)
-                used.append(cell)
-                group = cells[cell]
-                s = _win_stats(group)
-                energy, lack_e = _per_win_stats(group, ENERGY, "c_se_w", cell, resamples, seed)
-                hp, lack_h = _per_win_stats(group, HP, "c_shp_w", cell, resamples, seed)
-                notes += lack_e + lack_h
-                texts += [_with_ci(s["wr"], s["wr_lo"], s["wr_hi"], 2) + _short(s["n"], trials),
-                          _with_ci(energy["c_se_w"], energy["c_se_w_lo"], energy["c_se_w_hi"], 1),
-                          _with_ci(hp["c_shp_w"], hp["c_shp_w_lo"], hp["c_shp_w_hi"], 1)]
-                records.append({"block": block, "ratio": ratio, "scenario": scenario,
-                                "method": PREDICTION_METHOD, "information": info,
-                                "trials": trials, **s, **energy, **hp})
-            rows.append(TableRow(ratio, tuple(texts), block))
-    notes = [("WR: win rate [Wilson 95 %]; C_se/w, C_shp/w: system energy / HP cost (summed over "
-              "explorers) averaged over all trials, divided by WR "
-              f"[percentile bootstrap 95 % over trials, {resamples} resamples, seed {seed}; "
-              "∞ = some resamples have no win]; — = no win"),
-             "(n=k) marks a cell with fewer trials than asked for",
-             *_incomplete(cells, used, trials), *notes]
-    return Table(
-        name="system_utility", title="E2 information prediction: system utility",
-        stub="ratio", groups=tuple((info, 3) for info in INFORMATION),
-        columns=("WR", "C_se/w", "C_shp/w") * len(INFORMATION), rows=tuple(rows),
-        fields=("block", "ratio", "scenario", "method", "information", "trials", "n", "wins",
-                "timeouts", "wr", "wr_lo", "wr_hi", "c_se_w", "c_se_w_lo", "c_se_w_hi",
-                "c_shp_w", "c_shp_w_lo", "c_shp_w_hi"),
-        records=tuple(records), notes=tuple(notes))
-
-
-def _robotarium(cells: Mapping[Cell, Sequence[Mapping[str, Any]]], trials: int, resamples: int,
-                seed: int) -> Table:
-    rows, records, used, notes = [], [], [], []
-    for scenario, label in ROBOTARIUM_SCENARIOS:
-        wr_texts, lost_texts = [], []
-        for method, _ in ROBOTARIUM_METHODS:
-            cell = Cell("robotarium", scenario, method, None)
+def build_table(spec: TableSpec, preset: Preset,
+                cells: Mapping[Cell, Sequence[Mapping[str, Any]]], trials: int,
+                resamples: int, seed: int) -> Table:
+    """One declared table from the cells :func:`group_cells` makes (see the module docstring)."""
+    shown = [m for m in spec.metrics if not m.hidden]
+    columns = spec.column_values()
+    rows, records, used, lacking = [], [], [], []
+    for value, label, block in spec.rows.values:
+        texts: list[list[str]] = []
+        for column, column_label in columns:
+            fixed = spec.fixed(value, column)
+            cell = preset.cell(fixed)
             used.append(cell)
             group = cells[cell]
-            s = _win_stats(group)
-            lost = [v for v in (metric(r, *LOST) for r in group) if v is not None]
-            if len(lost) < len(group):
-                notes.append(f"{cell.label()}: {len(group) - len(lost)} trials lack "
-                             "explorers_lost")
-            m, lo, hi = bootstrap_mean(lost, resamples=resamples,
-                                       seed=cell_seed(seed, *cell, "lost"))
-            wr_texts.append(_with_ci(s["wr"], s["wr_lo"], s["wr_hi"], 2) + _short(s["n"], trials))
-            lost_texts.append(_with_ci(None if math.isnan(m) else m, lo, hi, 2))
-            records.append({"ratio": label, "scenario": scenario, "method": method,
-                            "trials": trials, **s, "lost_mean": m, "lost_lo": lo, "lost_hi": hi,
-                            "lost_per_win": per_win(lost, [is_win(r) for r in group
-                                                           if metric(r, *LOST) is not None])})
-        rows.append(TableRow(label, tuple(wr_texts + lost_texts)))
-    methods = tuple(label for _, label in ROBOTARIUM_METHODS)
-    notes = ["win rate [Wilson 95 %]; lost explorers: mean per round (trial) [percentile "
-             f"bootstrap 95 % over trials, {resamples} resamples, seed {seed}]",
-             "(n=k) marks a cell with fewer trials than asked for",
-             *_incomplete(cells, used, trials), *notes]
-    return Table(
-        name="robotarium", title="Robotarium", stub="scenario",
-        groups=(("win rate", len(methods)), ("lost explorers per round", len(methods))),
-        columns=methods + methods, rows=tuple(rows),
-        fields=("ratio", "scenario", "method", "trials", "n", "wins", "timeouts", "wr", "wr_lo",
-                "wr_hi", "lost_mean", "lost_lo", "lost_hi", "lost_per_win"),
-        records=tuple(records), notes=tuple(notes))
+            stats = _cell_stats(group)
+            record: dict[str, Any] = {"block": block, spec.rows.field or spec.rows.header: label}
+            if spec.columns is not None and spec.columns.field:
+                record[spec.columns.field] = column_label
+            record.update({**fixed, "trials": trials, **stats})
+            per_metric = []
+            for m in spec.metrics:
+                fields, text, notes = _measure(m, cell, group, resamples, seed)
+                record.update(fields)
+                lacking += notes
+                if not m.hidden:
+                    per_metric.append(text + _n_suffix(m, stats["n"], trials))
+            texts.append(per_metric)
+            records.append(record)
+        if spec.outer == "columns":
+            ordered = [t for per_metric in texts for t in per_metric]
+        else:
+            ordered = [texts[c][k] for k in range(len(shown)) for c in range(len(columns))]
+        rows.append(TableRow(label, tuple(ordered), block))
+    metric_labels = tuple(m.label for m in shown)
+    if spec.columns is None:
+        groups, heads = (("", len(shown)),), metric_labels
+    elif spec.outer == "columns":
+        groups = (tuple((c, len(shown)) for _, c in columns) if len(columns) > 1
+                  else (("", len(shown)),))
+        heads = metric_labels * len(columns)
+    else:
+        groups = (tuple((m, len(columns)) for m in metric_labels) if len(shown) > 1
+                  else (("", len(columns)),))
+        heads = tuple(c for _, c in columns) * len(shown)
+    notes = [note.replace("{resamples}", str(resamples)).replace("{seed}", str(seed))
+             for note in spec.notes]
+    notes += _incomplete(cells, used, trials) + list(dict.fromkeys(lacking))
+    return Table(name=spec.file, title=spec.title, stub=spec.rows.header, groups=groups,
+                 columns=heads, rows=tuple(rows), fields=spec.csv, records=tuple(records),
+                 notes=tuple(notes),
+                 tex_heads=tuple((m.label, m.latex) for m in shown if m.latex is not None))
 
 
-def group_cells(rows: Iterable[Mapping[str, Any]], trials: int) -> dict[Cell, list[dict]]:
+def group_cells(rows: Iterable[Mapping[str, Any]], trials: int,
+                presets: Mapping[str, Preset] | None = None) -> dict[Cell, list[dict]]:
     """Rows per expected cell, as the tables use them (seed-sorted, deduplicated, in range)."""
-    return _group(rows, trials).cells
+    return _group(rows, trials, presets=presets).cells
 
 
 def build_tables(rows: Iterable[Mapping[str, Any]], *, trials: int,
-                 bootstrap: int = BOOTSTRAP, seed: int = BOOTSTRAP_SEED) -> dict[str, Table]:
-    """The three tables of brief §7–8 from episode rows; empty cells print as "—".
+                 bootstrap: int = BOOTSTRAP, seed: int = BOOTSTRAP_SEED,
+                 presets: Mapping[str, Preset] | None = None,
+                 experiments: Collection[str] | None = None) -> dict[str, Table]:
+    """Every table the presets of ``experiments`` (None: all) declare, by file stem.
 
-    ``trials`` is what the sweep asked for: cells holding fewer show their n, and seeds at or
-    beyond it are ignored (see :func:`missing_report`). ``bootstrap`` and ``seed`` fix the
-    cost intervals, so equal rows always give equal tables.
+    ``presets`` defaults to gutlab's own (:func:`load_presets`). ``trials`` is what the
+    sweep asked for: cells holding fewer show their n, and seeds at or beyond it are ignored
+    (see :func:`missing_report`). ``bootstrap`` and ``seed`` fix the intervals, so equal rows
+    always give equal tables; empty cells print as "—".
     """
-    cells = group_cells(rows, trials)
-    tables = [_interaction(cells, trials), _prediction(cells, trials, bootstrap, seed),
-              _robotarium(cells, trials, bootstrap, seed)]
-    return {t.name: t for t in tables}
+    presets = _presets(presets)
+    cells = group_cells(rows, trials, presets)
+    return {spec.file: build_table(spec, preset, cells, trials, bootstrap, seed)
+            for name, preset in presets.items()
+            if experiments is None or name in experiments for spec in preset.tables}
 
 
 def write_tables(tables: Mapping[str, Table], out_dir: Path) -> list[Path]:
@@ -692,11 +1197,6 @@ def write_tables(tables: Mapping[str, Table], out_dir: Path) -> list[Path]:
             write_atomic(path, text.encode("utf-8"))
             written.append(path)
     return written
-
-
-TABLE_OF = {"interaction": "interaction_win_rate", "prediction": "system_utility",
-            "robotarium": "robotarium"}
-"""The table each experiment's rows fill."""
 
 
 @dataclass(frozen=True)
@@ -719,18 +1219,41 @@ def _stderr(line: str) -> None:
     print(line, file=sys.stderr)
 
 
+def _undeclared(runs: Path, presets: Mapping[str, Preset]) -> list[str]:
+    """One line per folder of ``runs`` holding rows that no preset declares tables for."""
+    if not runs.is_dir():
+        return []
+    lines = []
+    for folder in sorted(p for p in runs.iterdir() if p.is_dir()):
+        preset = presets.get(folder.name)
+        if folder.name in OWN_FOLDERS or (preset is not None and preset.tables):
+            continue
+        count = sum(1 for p in folder.rglob("result*.json") if p.is_file())
+        if not count:
+            continue
+        where = (f"add tables: to {preset.source}" if preset is not None else
+                 f"no preset is named {folder.name!r}; pass the config dir holding it")
+        lines.append(f"warning: {folder.name}: {count} row file(s) under {folder} are in no "
+                     f"table ({where})")
+    return lines
+
+
 def write_outputs(runs: Path, out: Path, *, trials: int,
                   experiments: Sequence[str] | None = None, tables: bool = True,
                   figures: bool = True, expected_hashes: Mapping[str, str] | None = None,
+                  presets: Mapping[str, Preset] | None = None,
                   echo: Callable[[str], None] = print,
                   warn: Callable[[str], None] = _stderr) -> OutputReport:
-    """Read the paper's rows once and write the tables and/or figures of their experiments.
+    """Read the rows once and write the declared tables and/or figures of their experiments.
 
-    Rows of experiment ``e`` are read from ``runs/e/`` for each of ``experiments`` (None: the
-    paper's three; one without rows is reported missing). For each experiment with at least one
-    trusted row it writes, into ``out``, its table as ``.csv``, ``.md`` and ``.tex`` (when
-    ``tables``) and its figure as ``.png`` (when ``figures``), atomically, with the
-    permissions the umask gives. ``warn`` gets one line per row file left out (unreadable,
+    ``presets`` (default: gutlab's own; the CLI passes :func:`load_presets` of its
+    ``--config-dir`` dirs) declare the tables. Rows of experiment ``e`` are read from
+    ``runs/e/`` for each of ``experiments`` (None: every preset declaring tables, and a
+    folder of rows no preset declares tables for is reported; one without rows is reported
+    missing). For each experiment with at least one trusted row it writes, into ``out``, its
+    tables as ``.csv``, ``.md`` and ``.tex`` (when ``tables``) and its figure as ``.png``
+    (when ``figures``, the paper's experiments only), atomically, with the permissions the
+    umask gives. ``warn`` gets one line per row file left out (unreadable,
     :func:`gutlab.results.row_problem`, a ``config_hash`` other than ``expected_hashes`` has
     for its path relative to ``runs``, a row under another experiment's folder), one per gap
     in the cells (missing, duplicate or out-of-range seeds; only with ``tables``) and one
@@ -743,20 +1266,25 @@ def write_outputs(runs: Path, out: Path, *, trials: int,
     """
     if trials < 1:
         raise GutlabError(f"trials must be at least 1, got {trials}", key="--trials")
+    presets = _presets(presets)
+    declared = tuple(name for name, preset in presets.items() if preset.tables)
     for name in experiments or ():
-        if name not in EXPERIMENTS:
+        if name not in presets:
             raise GutlabError(f"unknown experiment {name!r}", key="experiments",
-                              suggestion=did_you_mean(name, EXPERIMENTS)
-                              or f"one of {', '.join(EXPERIMENTS)}")
+                              suggestion=did_you_mean(name, declared)
+                              or f"one of {', '.join(declared)}")
+        if not presets[name].tables:
+            raise ConfigError(f"experiment {name!r} declares no tables", file=presets[name].source,
+                              key="tables", suggestion="add a tables: list (see gutlab/tables.py)")
     runs, out = Path(runs), Path(out)
-    wanted = tuple(experiments) if experiments is not None else EXPERIMENTS
+    wanted = tuple(experiments) if experiments is not None else declared
     rows: list[dict[str, Any]] = []
     problems: list[str] = []
     for name in wanted:
         scan = scan_rows(runs, only=name, expected_hashes=expected_hashes)
         problems += scan.problems
         for row in scan.rows:
-            why = table_problem(row)
+            why = table_problem(row, presets)
             if why is None and experiment_of(row) != name:
                 why = (f"a row of experiment {experiment_of(row)!r} under {name}/ "
                        f"({NOT_RERUN})")
@@ -771,26 +1299,32 @@ def write_outputs(runs: Path, out: Path, *, trials: int,
         lines.append(f"warning: {len(problems)} row file(s) left out of the cells (above)")
     lines += [f"warning: {name}: no trusted rows under {runs / name}; its table and figure "
               "are left as they were" for name in missing]
+    if experiments is None:
+        lines += _undeclared(runs, presets)
     if tables and present:
-        lines += [f"missing: {line}" for line in missing_report(rows, trials, present)]
+        lines += [f"missing: {line}" for line in missing_report(rows, trials, present, presets)]
     for line in lines:
         warn(line)
     written: list[Path] = []
     if tables and present:
-        built = build_tables(rows, trials=trials)
-        paths = write_tables({TABLE_OF[name]: built[TABLE_OF[name]] for name in present}, out)
+        built = build_tables(rows, trials=trials, presets=presets, experiments=present)
+        paths = write_tables(built, out)
         echo(f"{len(rows)} rows -> " + ", ".join(str(p) for p in paths))
         written += paths
     if figures and present:
         from gutlab.figures import FIGURES, draw_figures
 
-        paths = draw_figures(rows, out, trials=trials, experiments=present)
+        paths = draw_figures(rows, out, trials=trials, experiments=present, presets=presets)
         for name in present:
-            figure = FIGURES[name][0]
-            if out / figure not in paths:
-                line = f"warning: {name}: no rows its figure shows; {figure} is left as it was"
-                warn(line)
-                lines.append(line)
+            if name not in FIGURES:
+                line = f"warning: {name}: gutlab draws figures of the paper's experiments only"
+            elif out / FIGURES[name][0] not in paths:
+                line = (f"warning: {name}: no rows its figure shows; {FIGURES[name][0]} is left "
+                        "as it was")
+            else:
+                continue
+            warn(line)
+            lines.append(line)
         if paths:
             echo("figures -> " + ", ".join(str(p) for p in paths))
         written += paths
@@ -801,7 +1335,8 @@ def write_outputs(runs: Path, out: Path, *, trials: int,
     return OutputReport(tuple(written), len(rows), len(problems), missing, tuple(lines))
 
 
-__all__ = ["Cell", "OutputReport", "RowSet", "Table", "TableRow", "bootstrap_mean",
-           "bootstrap_per_win", "build_tables", "expected_cells", "group_cells", "load_rows",
-           "metric", "missing_report", "per_win", "table_problem", "wilson", "write_atomic",
-           "write_outputs", "write_tables"]
+__all__ = ["EXPERIMENTS", "Cell", "OutputReport", "Preset", "RowSet", "Table", "TableRow",
+           "TableSpec", "bootstrap_mean", "bootstrap_per_win", "build_table", "build_tables",
+           "expected_cells", "group_cells", "known_experiments", "load_presets", "load_rows",
+           "metric", "missing_report", "parse_preset", "per_win", "table_problem", "wilson",
+           "write_atomic", "write_outputs", "write_tables"]

@@ -12,3 +12,27 @@ axes:
   scenario: [explore_20v30, explore_25v25, explore_30v20]
   method: [gut_nc, qmix_pc, gut_pc, gut_fc]
 path: [scenario, method, seed]
+# The table `gutlab tables` writes from the rows (schema: gutlab/tables.py).
+tables:
+  - file: interaction_win_rate
+    title: "E1 interaction: winning rate"
+    rows:
+      key: scenario
+      header: ratio
+      values: {explore_20v30: 20e vs 30a, explore_25v25: 25e vs 25a, explore_30v20: 30e vs 20a}
+    columns:
+      key: method
+      field: column
+      values: {gut_nc: GUT (NC), qmix_pc: QMIX (PC), gut_pc: GUT (PC), gut_fc: GUT (FC)}
+    where: {information: complete}
+    assume: {information: complete}   # a row without information counts as complete
+    metrics:
+      - name: wr
+        label: win rate
+        aggregate: rate
+        interval: wilson
+        digits: 2
+        show_n: always
+    notes:
+      - "win rate over trials (a timeout is not a win) [Wilson 95 % interval] (n trials)"
+    csv: [ratio, scenario, method, column, trials, n, wins, timeouts, wr, wr_lo, wr_hi]

@@ -10,3 +10,32 @@ axes:
   scenario.information: [complete, linear, polynomial]
   method: [gut_fc]
 path: [scenario, scenario.information, seed]
+# The table `gutlab tables` writes from the rows (schema: gutlab/tables.py).
+tables:
+  - file: system_utility
+    title: "E2 information prediction: system utility"
+    rows:
+      key: scenario
+      header: ratio
+      blocks:
+        - label: without obstacles
+          values: {explore_20v30: "20:30", explore_20v25: "20:25", explore_25v25: "25:25",
+                   explore_25v20: "25:20", explore_30v20: "30:20"}
+        - label: with obstacles
+          values: {explore_obstacles: "25:25"}
+    columns:
+      key: information
+      values: {complete: complete, linear: linear, polynomial: polynomial}
+    where: {method: gut_fc}
+    outer: columns
+    metrics:
+      - {name: wr, label: WR, aggregate: rate, interval: wilson, digits: 2, show_n: when_short}
+      - {name: c_se_w, label: C_se/w, latex: "$C_{se}/w$", keys: [system_energy_cost, energy_cost],
+         aggregate: mean, per_win: true, interval: bootstrap, digits: 1}
+      - {name: c_shp_w, label: C_shp/w, latex: "$C_{shp}/w$", keys: [system_hp_cost, hp_cost],
+         aggregate: mean, per_win: true, interval: bootstrap, digits: 1}
+    notes:
+      - "WR: win rate [Wilson 95 %]; C_se/w, C_shp/w: system energy / HP cost (summed over
+        explorers) averaged over all trials, divided by WR [percentile bootstrap 95 % over
+        trials, {resamples} resamples, seed {seed}; ∞ = some resamples have no win]; — = no win"
+      - "(n=k) marks a cell with fewer trials than asked for"

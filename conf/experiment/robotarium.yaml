@@ -8,3 +8,26 @@ axes:
   scenario: [robotarium_1v1, robotarium_1v2, robotarium_4v3]
   method: [random, greedy, gut]
 path: [scenario, method, seed]
+# The table `gutlab tables` writes from the rows (schema: gutlab/tables.py).
+tables:
+  - file: robotarium
+    title: Robotarium
+    rows:
+      key: scenario
+      header: scenario
+      field: ratio
+      values: {robotarium_1v1: 1e vs 1a, robotarium_1v2: 1e vs 2a, robotarium_4v3: 4e vs 3a}
+    columns:
+      key: method
+      values: {random: Random, greedy: Greedy, gut: GUT}
+    metrics:
+      - {name: wr, label: win rate, aggregate: rate, interval: wilson, digits: 2,
+         show_n: when_short}
+      - {name: lost, field: lost_mean, label: lost explorers per round,
+         keys: [explorers_lost, lost_explorers], aggregate: mean, interval: bootstrap, digits: 2}
+      - {name: lost_per_win, keys: [explorers_lost, lost_explorers], aggregate: mean,
+         per_win: true, interval: none, hidden: true}
+    notes:
+      - "win rate [Wilson 95 %]; lost explorers: mean per round (trial) [percentile bootstrap
+        95 % over trials, {resamples} resamples, seed {seed}]"
+      - "(n=k) marks a cell with fewer trials than asked for"
