@@ -368,7 +368,7 @@ def _axis(value: Any, at: _At, *, blocks: bool) -> Axis:
         raise at.error(f"{len(values)} values, more than the limit of {MAX_TABLE_VALUES}")
     header = _text(spec.get("header", key), at["header"])
     row_field = spec.get("field", header if blocks else None)
-    return Axis(key, header, None if row_field is None else _name(row_field, at["field"]),
+    return Axis(key, header, None if row_field is None else _text(row_field, at["field"]),
                 tuple(values))
 
 
