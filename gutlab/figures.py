@@ -277,7 +277,7 @@ def build_figures(rows: Iterable[Mapping[str, Any]], *, trials: int | None = Non
     table has no columns, gets none.
     """
     rows = list(rows)
-    presets = tb.load_presets() if presets is None else presets
+    presets = tb.builtin_presets() if presets is None else presets
     if trials is None:
         seeds = [int(r["seed"]) for r in rows if tb.table_problem(r, presets) is None]
         trials = max(seeds, default=0) + 1

@@ -110,6 +110,13 @@ MAX_DIGITS = 12
 """Most decimals a metric prints; the paper prints 1 or 2 (a float holds about 16)."""
 MAX_TEXT = 1000
 """Longest title, label or note in characters; the paper's longest note has about 240."""
+MAX_NOTES = 20
+"""Most notes under a table; the paper's tables have 1 or 2."""
+MAX_KEYS = 10
+"""Most alternative row keys one metric reads (naming schemes differ by profile); the paper's
+metrics read 2."""
+MAX_CSV_COLUMNS = 200
+"""Most CSV columns a table declares; the paper's widest CSV has 18."""
 METRIC_DEFAULTS = {"rate": (("outcome",), "win")}
 """What a rate counts unless told: trials whose ``outcome`` is ``win``."""
 
@@ -166,7 +173,7 @@ class Metric:
     latex: str | None
     aggregate: str
     keys: tuple[str, ...]
-    equals: str | None
+    equals: str | int | bool | None
     per_win: bool
     interval: str
     digits: int
@@ -375,6 +382,8 @@ def _axis(value: Any, at: _At, *, blocks: bool) -> Axis:
 INTERVAL_OF = {"rate": ("wilson", "none"), "mean": ("bootstrap", "none")}
 """Intervals each aggregate may carry: Wilson for rates, bootstrap for means."""
 SHOW_N = ("never", "when_short", "always")
+"""When a metric's text ends in (n=k): never, when the cell holds fewer trials than asked
+for, or always."""
 METRIC_KEYS = ("name", "label", "latex", "aggregate", "keys", "equals", "per_win", "interval",
                "digits", "show_n", "field", "hidden")
 
@@ -391,12 +400,14 @@ def _metric(value: Any, at: _At) -> Metric:
     raw_keys = spec.get("keys", list(default_keys))
     raw_keys = [raw_keys] if isinstance(raw_keys, str) else raw_keys
     keys = tuple(_text(k, at["keys"][i]) for i, k in
-                 enumerate(_list(raw_keys, at["keys"], MAX_METRICS, "keys: [hp_cost]")))
+                 enumerate(_list(raw_keys, at["keys"], MAX_KEYS, "keys: [hp_cost]")))
     if "equals" in spec and aggregate != "rate":
         raise at["equals"].error("only a rate counts rows equal to a value",
                                  "remove equals, or use aggregate: rate")
-    equals = _key_value(spec.get("equals", default_equals), at["equals"]) if aggregate == "rate" \
-        else None
+    equals = spec.get("equals", default_equals) if aggregate == "rate" else None
+    if aggregate == "rate" and not isinstance(equals, str | int):
+        raise at["equals"].error(f"{_shown(equals)} is not a text, number or boolean",
+                                 'equals: win')
     per_win = spec.get("per_win", False)
     if not isinstance(per_win, bool):
         raise at["per_win"].error(f"{_shown(per_win)} is not true or false")
@@ -472,7 +483,7 @@ def _table(value: Any, at: _At) -> TableSpec:
                                       "give each metric its own name")
     notes = () if spec.get("notes") is None else tuple(
         _text(n, at["notes"][i]) for i, n in enumerate(_list(spec["notes"], at["notes"],
-                                                             MAX_METRICS, "notes: [...]")))
+                                                             MAX_NOTES, "notes: [...]")))
     available = ((["block"] if rows.has_blocks else []) + [rows.field or rows.header]
                  + ([columns.field] if columns and columns.field else []) + canonical
                  + list(CELL_FIELDS) + names)
@@ -480,7 +491,7 @@ def _table(value: Any, at: _At) -> TableSpec:
         chosen: tuple[str, ...] = tuple(available)
     else:
         chosen = tuple(_choice(c, at["csv"][i], available, "CSV column")
-                       for i, c in enumerate(_list(spec["csv"], at["csv"], 10 * MAX_METRICS,
+                       for i, c in enumerate(_list(spec["csv"], at["csv"], MAX_CSV_COLUMNS,
                                                    "csv: [ratio, n, wr]")))
     return TableSpec(file=_name(spec["file"], at["file"]),
                      title=_text(spec.get("title", spec["file"]), at["title"]), rows=rows,
@@ -582,14 +593,15 @@ def known_experiments(config_dirs: Sequence[Path] = ()) -> tuple[str, ...]:
 
 
 @functools.lru_cache(maxsize=1)
-def _builtin() -> Mapping[str, Preset]:
+def builtin_presets() -> Mapping[str, Preset]:
+    """gutlab's own presets (read once per process): what tables and figures default to."""
     from types import MappingProxyType
 
     return MappingProxyType(load_presets(()))
 
 
 def _presets(presets: Mapping[str, Preset] | None) -> Mapping[str, Preset]:
-    return _builtin() if presets is None else presets
+    return builtin_presets() if presets is None else presets
 
 
 def expected_cells(presets: Mapping[str, Preset] | None = None) -> list[Cell]:
@@ -1063,7 +1075,7 @@ def _measure(m: Metric, cell: Cell, rows: Sequence[Mapping[str, Any]], resamples
         values = [next((v for v in (_lookup(r, k) for k in m.keys) if v is not None), None)
                   for r in rows]
         kept = [v for v in values if v is not None]
-        hits = sum(str(v) == m.equals for v in kept)
+        hits = sum(_matches(v, m.equals) for v in kept)
         value = hits / len(kept) if kept else None
         lo, hi = wilson(hits, len(kept)) if m.interval == "wilson" else (math.nan, math.nan)
     elif m.per_win:
@@ -1091,6 +1103,13 @@ def _measure(m: Metric, cell: Cell, rows: Sequence[Mapping[str, Any]], resamples
     notes = ([f"{cell.label()}: {len(rows) - len(kept)} trials lack {m.keys[0]}"]
              if len(kept) < len(rows) else [])
     return fields, _with_ci(value, lo, hi, m.digits), notes
+
+
+def _matches(value: Any, wanted: Any) -> bool:
+    """A row's value is the one a rate counts: booleans only equal booleans, else as text."""
+    if isinstance(value, bool) or isinstance(wanted, bool):
+        return value is wanted
+    return str(value) == str(wanted)
 
 
 def _n_suffix(m: Metric, n: int, trials: int) -> str:
@@ -1337,6 +1356,6 @@ def write_outputs(runs: Path, out: Path, *, trials: int,
 
 __all__ = ["EXPERIMENTS", "Cell", "OutputReport", "Preset", "RowSet", "Table", "TableRow",
            "TableSpec", "bootstrap_mean", "bootstrap_per_win", "build_table", "build_tables",
-           "expected_cells", "group_cells", "known_experiments", "load_presets", "load_rows",
-           "metric", "missing_report", "parse_preset", "per_win", "table_problem", "wilson",
-           "write_atomic", "write_outputs", "write_tables"]
+           "builtin_presets", "expected_cells", "group_cells", "known_experiments",
+           "load_presets", "load_rows", "metric", "missing_report", "parse_preset", "per_win",
+           "table_problem", "wilson", "write_atomic", "write_outputs", "write_tables"]
