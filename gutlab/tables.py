@@ -16,7 +16,8 @@ list; each table is a mapping:
 - ``rows``: ``key`` (a key of the result rows, e.g. ``scenario``), ``values`` (a mapping of
   each value to its label, in display order) or ``blocks`` (a list of ``label`` + ``values``,
   shown as row groups), ``header`` (the label column's header, default the key) and
-  ``field`` (the CSV column of the label, default the header);
+  ``field`` (the CSV column of the label, default the header, or ``<header>_label`` when
+  that is a key's column);
 - ``columns`` (optional): ``key`` and ``values`` as for rows, and ``field`` (a CSV column
   for the column label, default none);
 - ``where`` (optional): keys every cell of the table holds fixed (``{method: gut_fc}``);
@@ -70,7 +71,7 @@ import math
 import sys
 import zlib
 from collections.abc import Callable, Collection, Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, NamedTuple
 
@@ -335,7 +336,7 @@ def _shown(value: Any) -> str:
     return text if len(text) <= 60 else text[:57] + "..."
 
 
-def _values(value: Any, at: _At, block: str, seen: dict[str, str]) -> list[tuple[str, str, str]]:
+def _values(value: Any, at: _At, block: str, seen: set[str]) -> list[tuple[str, str, str]]:
     if not isinstance(value, dict) or not value:
         raise at.error(f"expected a mapping of values to labels, got {_shown(value)}",
                        "values: {explore_25v25: 25e vs 25a}")
@@ -344,21 +345,21 @@ def _values(value: Any, at: _At, block: str, seen: dict[str, str]) -> list[tuple
         name = _key_value(raw, at)
         if name in seen:
             raise at[name].error(f"value {name!r} appears twice", "list each value once")
-        seen[name] = name
+        seen.add(name)
         out.append((name, _text(label, at[name]), block))
     return out
 
 
-def _axis(value: Any, at: _At, *, blocks: bool) -> Axis:
-    allowed = ["key", "header", "field", "values"] + (["blocks"] if blocks else [])
+def _axis(value: Any, at: _At, *, is_rows: bool) -> Axis:
+    allowed = ["key", "header", "field", "values"] + (["blocks"] if is_rows else [])
     example = "{key: scenario, values: {explore_25v25: 25e vs 25a}}"
     spec = _mapping(value, at, allowed, ("key",), example)
     key = _text(spec["key"], at["key"])
     if not key:
         raise at["key"].error("the key is empty", example)
-    seen: dict[str, str] = {}
+    seen: set[str] = set()
     if ("values" in spec) == ("blocks" in spec):
-        raise at.error("give either values or blocks" if blocks else "missing key 'values'",
+        raise at.error("give either values or blocks" if is_rows else "missing key 'values'",
                        example)
     if "values" in spec:
         values = _values(spec["values"], at["values"], "", seen)
@@ -374,8 +375,8 @@ def _axis(value: Any, at: _At, *, blocks: bool) -> Axis:
     if len(values) > MAX_TABLE_VALUES:
         raise at.error(f"{len(values)} values, more than the limit of {MAX_TABLE_VALUES}")
     header = _text(spec.get("header", key), at["header"])
-    row_field = spec.get("field", header if blocks else None)
-    return Axis(key, header, None if row_field is None else _text(row_field, at["field"]),
+    label_field = spec.get("field", header if is_rows else None)
+    return Axis(key, header, None if label_field is None else _text(label_field, at["field"]),
                 tuple(values))
 
 
@@ -442,9 +443,9 @@ CELL_FIELDS = ("trials", "n", "wins", "timeouts")
 def _table(value: Any, at: _At) -> TableSpec:
     spec = _mapping(value, at, TABLE_KEYS, ("file", "rows", "metrics"),
                     "{file: my_table, rows: {...}, metrics: [...]}")
-    rows = _axis(spec["rows"], at["rows"], blocks=True)
+    rows = _axis(spec["rows"], at["rows"], is_rows=True)
     columns = None if spec.get("columns") is None else _axis(spec["columns"], at["columns"],
-                                                              blocks=False)
+                                                              is_rows=False)
     where = []
     if spec.get("where") is not None:
         if not isinstance(spec["where"], dict):
@@ -484,7 +485,18 @@ def _table(value: Any, at: _At) -> TableSpec:
     notes = () if spec.get("notes") is None else tuple(
         _text(n, at["notes"][i]) for i, n in enumerate(_list(spec["notes"], at["notes"],
                                                              MAX_NOTES, "notes: [...]")))
-    available = ((["block"] if rows.has_blocks else []) + [rows.field or rows.header]
+    if rows.field in keys and "field" not in spec["rows"]:
+        rows = replace(rows, field=f"{rows.field}_label")  # the key's column keeps its name
+    labels = [("rows.field", rows.field)] + ([("columns.field", columns.field)]
+                                             if columns and columns.field else [])
+    for place, name in labels:
+        if name in (*keys, *CELL_FIELDS, *names, "block"):
+            raise at[place].error(f"CSV column {name!r} is taken by a key or metric",
+                                  f"field: {name}_label")
+    if len(labels) == 2 and labels[0][1] == labels[1][1]:
+        raise at["columns.field"].error(f"CSV column {labels[1][1]!r} is the rows' too",
+                                        "give each its own field")
+    available = ((["block"] if rows.has_blocks else []) + [rows.field]
                  + ([columns.field] if columns and columns.field else []) + canonical
                  + list(CELL_FIELDS) + names)
     if spec.get("csv") is None:
@@ -1142,7 +1154,7 @@ def build_table(spec: TableSpec, preset: Preset,
             used.append(cell)
             group = cells[cell]
             stats = _cell_stats(group)
-            record: dict[str, Any] = {"block": block, spec.rows.field or spec.rows.header: label}
+            record: dict[str, Any] = {"block": block, spec.rows.field: label}
             if spec.columns is not None and spec.columns.field:
                 record[spec.columns.field] = column_label
             record.update({**fixed, "trials": trials, **stats})

@@ -274,3 +274,14 @@ def test_the_papers_tables_are_declared_in_its_presets():
         "robotarium": ["robotarium"]}
     assert len(tb.expected_cells()) == 12 + 18 + 9
     assert not hasattr(tb, "TABLE_OF") and not hasattr(tb, "INTERACTION_METHODS")
+
+
+def test_the_row_label_column_never_hides_a_key():
+    data = mine(rows={"key": "payload", "values": {1: "one kg", 2: "two kg"}})
+    (table,) = tb.parse_preset(data, "experiment/mine.yaml").tables
+    assert table.csv[:4] == ("payload_label", "scenario", "method", "payload")
+    data = mine(rows={"key": "payload", "field": "method", "values": {1: "one kg"}})
+    with pytest.raises(ConfigError) as error:
+        tb.parse_preset(data, "experiment/mine.yaml")
+    assert str(error.value) == ("experiment/mine.yaml: tables[0].rows.field: CSV column "
+                                "'method' is taken by a key or metric (field: method_label)")
