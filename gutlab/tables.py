@@ -22,7 +22,7 @@ list; each table is a mapping:
   for the column label, default none);
 - ``where`` (optional): keys every cell of the table holds fixed (``{method: gut_fc}``);
 - ``assume`` (optional): the value a row without one of the table's keys is taken to hold
-  (E1: ``{information: complete}``, as rows of every information model but E2's are);
+  (E1: ``{information: complete}``: an E1 row without ``information`` is a complete one);
 - ``metrics``: a list, each with ``name`` (its CSV columns are ``<name>``, ``<name>_lo``,
   ``<name>_hi``; ``field`` renames the first), ``label`` (the header), ``latex`` (the header
   in LaTeX, default the escaped label), ``aggregate`` (``rate``: the share of trials whose
@@ -39,12 +39,14 @@ list; each table is a mapping:
   ``timeouts`` and each metric's columns.
 
 A cell is the rows of one experiment sharing ``scenario``, ``method`` and every other key
-its tables group by (rows, columns, where); every table of a preset must fix each of these
-keys, so no table silently pools rows another table tells apart. Rows belong to a table by
-their ``experiment`` key, never by scenario: E1 and E2 share scenarios. A cell should hold
-the seeds ``0 .. trials-1``; :func:`missing_report` lists the gaps, duplicates (the first row
-in a canonical order is kept) and seeds outside that range (ignored), and the tables show n
-wherever a metric asks for it.
+its tables group by (rows, columns, where; a row's value of such a key is a name or a whole
+number, dotted keys read nested values); every table of a preset must fix each of these
+keys, so no table silently pools rows another table tells apart. Figures are not declared:
+:mod:`gutlab.figures` draws the paper's three from its tables' rows and columns. Rows
+belong to a table by their ``experiment`` key, never by scenario: E1 and E2 share scenarios.
+A cell should hold the seeds ``0 .. trials-1``; :func:`missing_report` lists the gaps,
+duplicates (the first row in a canonical order is kept) and seeds outside that range
+(ignored), and the tables show n wherever a metric asks for it.
 
 Statistics, chosen so that a re-run on the same rows gives byte-identical files:
 
