@@ -78,22 +78,27 @@ examples:
   gutlab run scenario=explore_25v25 method=gut_fc seed=0
   gutlab run -m experiment=interaction trials=3
 """,
-    "tables": """usage: gutlab tables [--runs DIR] [--out DIR] [--trials N] [--only NAME[,NAME]]
+    "tables": """usage: gutlab tables [--runs DIR] [--out DIR] [--trials N] [--only NAMES]
+                     [--config-dir DIR]
 
-Aggregate the result rows under --runs (default results/runs) into the experiments' tables
-in --out (default results): .csv, .md and .tex. Missing seeds, invalid rows and stale rows
-are reported; a table with no rows is never written (an existing one is kept).
+Aggregate the result rows under --runs (default results/runs) into the tables their
+experiment presets declare, in --out (default results): .csv, .md and .tex. Missing seeds and
+the rows left out (unreadable, impossible values, another version) are reported; a table
+with no rows is never written (an existing one is kept). Rows of an experiment no preset
+declares tables for are reported too.
 
 options:
-  --runs DIR     where the rows are (default results/runs)
-  --out DIR      where the tables go (default results)
-  --trials N     seeds expected per configuration (default 10)
-  --only NAMES   only these experiments (comma separated)
+  --runs DIR        where the rows are (default results/runs)
+  --out DIR         where the tables go (default results)
+  --trials N        seeds expected per configuration (default 10)
+  --only NAMES      only these experiments (comma separated)
+  --config-dir DIR  also read DIR/experiment/*.yaml presets (repeatable)
 
 example:
   gutlab tables --runs results/runs --trials 10
 """,
-    "figures": """usage: gutlab figures [--runs DIR] [--out DIR] [--trials N] [--only NAME[,NAME]]
+    "figures": """usage: gutlab figures [--runs DIR] [--out DIR] [--trials N] [--only NAMES]
+                      [--config-dir DIR]
 
 Draw the experiments' figure panels (.png) from the result rows; a figure with no rows is
 never drawn (an existing one is kept). Options as for gutlab tables.
@@ -425,10 +430,6 @@ def _validate(cfg: Any) -> None:
               "`gutlab validate -m ...` checks every configuration", file=sys.stderr)
 
 
-EXPERIMENTS = ("interaction", "prediction", "robotarium")
-"""The paper's three sweeps (conf/experiment/), in the order `gutlab paper` runs them."""
-
-
 def _paper(args: list[str]) -> None:
     """Run the three experiment sweeps on the local cores, then write their tables/figures."""
     import subprocess
@@ -439,7 +440,7 @@ def _paper(args: list[str]) -> None:
     results = Path(_pop_option(args, "--results") or "results")
     only = _pop_option(args, "--only")
     talk = _pop_flag(args, "-v")
-    chosen = _experiments(only)
+    chosen = _experiments(only, known=_paper_experiments()) or _paper_experiments()
     unexpected = [a for a in args if a.startswith("-")]
     if unexpected:
         raise GutlabError(f"unexpected option {unexpected[0]}",
@@ -470,15 +471,22 @@ def _paper(args: list[str]) -> None:
                           suggestion="run `gutlab paper` again: finished jobs are skipped")
 
 
-def _experiments(only: str | None) -> tuple[str, ...]:
+def _paper_experiments() -> tuple[str, ...]:
+    from gutlab.tables import EXPERIMENTS
+
+    return EXPERIMENTS
+
+
+def _experiments(only: str | None, *, known: Sequence[str]) -> tuple[str, ...] | None:
+    """The experiments ``--only`` names (each checked against ``known``), or None for all."""
     if only is None:
-        return EXPERIMENTS
+        return None
     chosen = tuple(name.strip() for name in only.split(",") if name.strip())
     for name in chosen or ("",):
-        if name not in EXPERIMENTS:
+        if name not in known:
             raise GutlabError(f"unknown experiment {name!r}", key="--only",
-                              suggestion=did_you_mean(name, EXPERIMENTS)
-                              or f"one of {', '.join(EXPERIMENTS)}")
+                              suggestion=did_you_mean(name, known)
+                              or f"one of {', '.join(known)}")
     return chosen
 
 
@@ -499,26 +507,41 @@ def _int_option(args: list[str], flag: str, default: int, *, limit: int) -> int:
     return check_count(_parse_int(text, flag), flag, limit=limit)
 
 
-def _output_args(args: list[str], command: str) -> tuple[Path, Path, int, tuple[str, ...]]:
-    """``--runs DIR --out DIR --trials N --only NAMES`` of `gutlab tables` / `figures`."""
+def _output_args(args: list[str], command: str) -> dict[str, Any]:
+    """``--runs DIR --out DIR --trials N --only NAMES --config-dir DIR`` of `gutlab tables` /
+    `gutlab figures`, as keyword arguments of :func:`_write_outputs`."""
+    from gutlab.tables import load_presets
+
     runs = Path(_pop_option(args, "--runs") or "results/runs")
     out = Path(_pop_option(args, "--out") or "results")
     trials = _int_option(args, "--trials", 10, limit=100_000)
-    chosen = _experiments(_pop_option(args, "--only"))
+    only = _pop_option(args, "--only")
+    config_dirs = []
+    while (folder := _pop_option(args, "--config-dir")) is not None:
+        if not Path(folder).is_dir():
+            raise GutlabError(f"no folder {folder}", key="--config-dir",
+                              suggestion="a folder holding experiment/<name>.yaml")
+        config_dirs.append(Path(folder))
     if args:
         raise GutlabError(f"unexpected arguments {' '.join(args)[:80]}",
                           suggestion=f"see gutlab {command} --help")
-    return runs, out, trials, chosen
+    presets = load_presets(config_dirs)
+    known = tuple(name for name, preset in presets.items() if preset.tables)
+    return {"runs": runs, "out": out, "trials": trials, "presets": presets,
+            "experiments": _experiments(only, known=known)}
 
 
-def _write_outputs(runs: Path, out: Path, trials: int, *, experiments: Sequence[str],
-                   tables: bool = True, figures: bool = True) -> None:
-    """The chosen experiments' rows, read once, into tables and/or figures in ``out``; exit 2
-    when there was nothing to write (existing outputs are then left as they were)."""
+def _write_outputs(runs: Path, out: Path, trials: int, *,
+                   experiments: Sequence[str] | None, tables: bool = True, figures: bool = True,
+                   presets: Any = None) -> None:
+    """The chosen experiments' rows (None: every declared one), read once, into tables and/or
+    figures in ``out``; exit 2 when there was nothing to write (existing outputs are then
+    left as they were)."""
     from gutlab.tables import write_outputs
 
-    report = write_outputs(runs, out, trials=trials, experiments=tuple(experiments),
-                           tables=tables, figures=figures)
+    report = write_outputs(runs, out, trials=trials,
+                           experiments=None if experiments is None else tuple(experiments),
+                           tables=tables, figures=figures, presets=presets)
     if report.nothing_written:
         raise SystemExit(EXIT_USAGE)
 
@@ -881,11 +904,9 @@ def _main(args: list[str]) -> None:
         elif command == "paper":
             _paper(rest)
         elif command == "tables":
-            runs, out, trials, chosen = _output_args(rest, "tables")
-            _write_outputs(runs, out, trials, experiments=chosen, figures=False)
+            _write_outputs(**_output_args(rest, "tables"), figures=False)
         elif command == "figures":
-            runs, out, trials, chosen = _output_args(rest, "figures")
-            _write_outputs(runs, out, trials, experiments=chosen, tables=False)
+            _write_outputs(**_output_args(rest, "figures"), tables=False)
         else:
             raise GutlabError(f"unknown command {command!r}",
                               suggestion=did_you_mean(command, COMMANDS)
