@@ -3,23 +3,29 @@
 Formulas come from YAML files that users share, so they are data, never code. A formula is
 parsed with :mod:`ast` and every node is checked against a short whitelist: numbers, declared
 names, the operators ``+ - * / // % **``, comparisons, ``and``/``or``/``not``,
-``a if c else b``, and calls of whitelisted functions by bare name. Everything else (strings,
-attribute access, subscripts, lambdas, comprehensions, keyword arguments, calls of anything that
-is not a plain function name, names starting with ``_``) is refused at load with the file, the
-key and what was wrong. Powers are bounded: a literal exponent above :data:`MAX_EXPONENT` is
-refused at load, a computed one at evaluation. The checked tree is turned into nested closures
-over numpy, so evaluation never goes through ``eval`` and one call yields a whole matrix when
-the bindings are row and column vectors.
+``a if c else b``, and calls of whitelisted functions by bare name with a checked number of
+arguments. Everything else (strings, attribute access, subscripts, lambdas, comprehensions,
+keyword arguments, calls of anything that is not a plain function name, names starting with
+``_``, any character that is not ASCII) is refused at load with the file, the key, what was
+wrong and a short excerpt of the formula. Powers are bounded: a literal exponent above
+:data:`MAX_EXPONENT` is refused at load, a computed one at evaluation. The checked tree is
+turned into closures over numpy in one pass (sub-expressions of literals are folded once), so
+compiling is linear in the formula's length, evaluation never goes through ``eval``, and one
+call yields a whole matrix when the bindings are row and column vectors.
 
 (simpleeval would do the whitelisting, but it evaluates scalars node by node at every call and
-its power bound is a global; a 150-line compiler to closures is both faster and stricter.)
+its power bound is a global; a small compiler to closures is both faster and stricter.)
 """
 
 from __future__ import annotations
 
 import ast
+import functools
+import inspect
 import math
 import operator
+import re
+import unicodedata
 from collections.abc import Callable, Collection, Mapping, Sequence
 from typing import Any
 
@@ -28,44 +34,124 @@ import numpy as np
 from gutlab.errors import ConfigError, did_you_mean
 
 MAX_EXPONENT = 64.0
-"""Largest power a formula may raise to, in absolute value."""
+"""Largest power a formula may raise to, in absolute value (the paper's forms use m/n <= 30)."""
 MAX_LENGTH = 4000
-"""Longest formula text accepted."""
+"""Longest formula text accepted; the paper's longest payoff is under 250 characters."""
 MAX_DEPTH = 60
-"""Deepest expression nesting accepted (guards the recursive compiler)."""
+"""Deepest real nesting accepted (brackets, calls, unary signs, conditionals, right-hand
+operands); a chain such as ``a + b - c + ...`` is flat. The paper's formulas nest 5 deep; the
+limit keeps the recursive compiler and the evaluation far from Python's recursion limit."""
+EXCERPT_WIDTH = 40
+"""Characters of a formula quoted in an error; a longer formula is cut around the fault."""
 
 CONSTANTS = {"pi": math.pi, "e": math.e}
 
+ASCII_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
+"""What a declared name must look like.
 
-def _nary(reduce: Callable) -> Callable:
-    def call(*args):
-        if not args:
-            raise ValueError("needs at least one argument")
-        result = args[0]
-        for value in args[1:]:
-            result = reduce(result, value)
+Only ASCII: Python folds identifiers by NFKC (full-width 'ａ' and mathematical bold '𝐚' both
+become 'a') while YAML keys are not folded, and NFKC leaves other look-alikes alone (Cyrillic
+'а', Greek 'ο'), so a shared file could show one name and read another. Refusing every
+non-ASCII name removes both problems at once (no two accepted names can collide after
+normalisation), and the paper's names are all ASCII."""
+
+_NOT_CONSTANT = object()
+
+Evaluator = Callable[[Mapping[str, Any]], Any]
+
+
+class FormulaError(ConfigError):
+    """A formula that cannot be compiled or evaluated."""
+
+
+def excerpt(text: str, column: int | None = None) -> str:
+    """``text`` quoted (escaped like ``repr``); a long one cut to :data:`EXCERPT_WIDTH`
+    characters around ``column`` (0-based), which is marked with a caret ``^``."""
+    if len(text) <= EXCERPT_WIDTH:
+        return repr(text)
+    if column is None:
+        return repr(text[:EXCERPT_WIDTH]) + "..."
+    column = min(max(column, 0), len(text))
+    start = max(0, min(column - EXCERPT_WIDTH // 2, len(text) - EXCERPT_WIDTH))
+    end = start + EXCERPT_WIDTH
+    piece = repr(text[start:column] + "^" + text[column:end])
+    return ("..." if start else "") + piece + ("..." if end < len(text) else "")
+
+
+def describe_non_ascii(char: str) -> str:
+    """Why ``char`` is refused, naming the ASCII letter it imitates when there is one."""
+    code = f"U+{ord(char):04X}"
+    name = unicodedata.name(char, "")
+    label = f"{char!r} ({code} {name})" if name else f"{char!r} ({code})"
+    folded = unicodedata.normalize("NFKC", char)
+    imitated = re.search(r"(SMALL|CAPITAL) LETTER ([A-Z])\Z", name)
+    if len(folded) == 1 and folded.isascii() and folded.isalpha():
+        return f"{label} is not the Latin letter {folded!r}"
+    if folded.isascii() and folded.isprintable() and folded.strip():
+        return f"{label} is not {folded!r}"
+    if imitated:
+        letter = imitated.group(2) if imitated.group(1) == "CAPITAL" else imitated.group(2).lower()
+        return f"{label} is not the Latin letter {letter!r}"
+    return f"{label} is not an ASCII character"
+
+
+def _first_non_ascii(text: str) -> int | None:
+    if text.isascii():
+        return None
+    return next(i for i, char in enumerate(text) if not char.isascii())
+
+
+# -- functions: each called with a fixed, checked number of positional arguments -----------
+# (numpy ufuncs take ``out`` as an extra positional argument: ``sqrt(x, x)`` would write into
+# the binding array x, so a builtin is never called with more arguments than it declares)
+
+
+def _fold(combine: Callable) -> Callable:
+    def call(first, *rest):
+        result = first
+        for value in rest:
+            result = combine(result, value)
         return result
 
     return call
 
 
-BUILTIN_FUNCTIONS: dict[str, Callable] = {
-    "sqrt": np.sqrt,
-    "exp": np.exp,
-    "log": np.log,
-    "abs": np.abs,
-    "floor": np.floor,
-    "ceil": np.ceil,
-    "min": _nary(np.minimum),
-    "max": _nary(np.maximum),
-    "where": np.where,
-    "clip": np.clip,
+_BUILTINS: dict[str, tuple[Callable, int, float]] = {
+    # name: (function, fewest arguments, most arguments)
+    "sqrt": (np.sqrt, 1, 1),
+    "exp": (np.exp, 1, 1),
+    "log": (np.log, 1, 1),
+    "abs": (np.abs, 1, 1),
+    "floor": (np.floor, 1, 1),
+    "ceil": (np.ceil, 1, 1),
+    "min": (_fold(np.minimum), 2, math.inf),
+    "max": (_fold(np.maximum), 2, math.inf),
+    "where": (np.where, 3, 3),
+    "clip": (np.clip, 3, 3),
 }
+
+BUILTIN_FUNCTIONS: dict[str, Callable] = {name: spec[0] for name, spec in _BUILTINS.items()}
 """Functions every formula may call (elementwise); registered helpers are added at load."""
 
 
-class FormulaError(ConfigError):
-    """A formula that cannot be compiled or evaluated."""
+@functools.lru_cache(maxsize=256)
+def _arity(function: Callable) -> tuple[int, float]:
+    """Fewest and most positional arguments ``function`` takes (ufuncs: exactly ``nin``)."""
+    if isinstance(function, np.ufunc):
+        return function.nin, function.nin
+    try:
+        parameters = inspect.signature(function).parameters.values()
+    except (TypeError, ValueError):
+        return 0, 0  # unreadable signature: callable with no arguments only
+    positional = [p for p in parameters if p.kind in (p.POSITIONAL_ONLY,
+                                                      p.POSITIONAL_OR_KEYWORD)]
+    fewest = sum(1 for p in positional if p.default is p.empty)
+    most = math.inf if any(p.kind is p.VAR_POSITIONAL for p in parameters) else len(positional)
+    return fewest, most
+
+
+def _count(number: float) -> str:
+    return "any number of" if number == math.inf else str(int(number))
 
 
 def _power(base, exponent):
@@ -97,8 +183,18 @@ _COMPARE = {
 _SYMBOLS = {ast.Add: "+", ast.Sub: "-", ast.Mult: "*", ast.Div: "/", ast.FloorDiv: "//",
             ast.Mod: "%", ast.Pow: "**", ast.MatMult: "@", ast.BitAnd: "&", ast.BitOr: "|",
             ast.BitXor: "^", ast.LShift: "<<", ast.RShift: ">>"}
+_READABLE = {"Lambda": "a lambda", "ListComp": "a comprehension", "List": "a list",
+             "Tuple": "a tuple", "Dict": "a dict", "Set": "a set", "JoinedStr": "an f-string",
+             "NamedExpr": "assignment (':=')", "Starred": "unpacking",
+             "GeneratorExp": "a generator", "DictComp": "a comprehension",
+             "SetComp": "a comprehension", "Await": "await", "Yield": "yield"}
+_EVALUATION_ERRORS = (ValueError, TypeError, ArithmeticError, IndexError)
 
-Evaluator = Callable[[Mapping[str, Any]], Any]
+
+def _one_line(error: BaseException) -> str:
+    """The first line of an error's text, cut short (a helper's message is not ours)."""
+    line = (str(error).strip().splitlines() or [type(error).__name__])[0]
+    return line if len(line) <= 3 * EXCERPT_WIDTH else line[:3 * EXCERPT_WIDTH] + "..."
 
 
 class Formula:
@@ -119,12 +215,12 @@ class Formula:
         except KeyError as missing:
             raise FormulaError(f"{missing.args[0]!r} has no value here", file=self.file,
                                key=self.key) from None
-        except (ValueError, TypeError, ArithmeticError) as error:
-            raise FormulaError(f"cannot evaluate {self.text!r}: {error}", file=self.file,
-                               key=self.key) from None
+        except _EVALUATION_ERRORS as error:
+            raise FormulaError(f"cannot evaluate {excerpt(self.text)}: {_one_line(error)}",
+                               file=self.file, key=self.key) from None
 
     def __repr__(self) -> str:
-        return f"Formula({self.text!r})"
+        return f"Formula({excerpt(self.text)})"
 
 
 def compile_formula(
@@ -137,147 +233,230 @@ def compile_formula(
 ) -> Formula:
     """Check ``text`` against the whitelist and compile it; numbers compile to constants."""
     if isinstance(text, bool) or not isinstance(text, str | int | float):
-        raise FormulaError(f"expected a number or a formula string, got {text!r}", file=file,
-                           key=key)
+        raise FormulaError(f"expected a number or a formula string, got {excerpt(repr(text))}",
+                           file=file, key=key)
     if not isinstance(text, str):
-        value = float(text)
+        try:
+            value = float(text)
+        except OverflowError:
+            value = math.inf
         if not math.isfinite(value):
-            raise FormulaError(f"expected a finite number, got {text!r}", file=file, key=key)
+            raise FormulaError(f"expected a finite number, got {excerpt(repr(text))}",
+                               file=file, key=key, suggestion="numbers must fit a float "
+                               "(about 1.8e308 at most)")
         return Formula(repr(text), lambda env: value, frozenset(), file=file, key=key)
     if len(text) > MAX_LENGTH:
         raise FormulaError(f"formula is {len(text)} characters long, the limit is {MAX_LENGTH}",
                            file=file, key=key, suggestion="split it with 'derived' values")
-    if not text.strip():
+    source = text.strip()
+    if not source:
         raise FormulaError("the formula is empty", file=file, key=key)
+    compiler = _Compiler(source, set(names), functions or {}, file=file, key=key)
+    odd = _first_non_ascii(source)
+    if odd is not None:
+        raise compiler.fail(describe_non_ascii(source[odd]), odd,
+                            "formulas are plain ASCII: retype the name")
     try:
-        tree = ast.parse(text.strip(), mode="eval")
+        tree = ast.parse(source, mode="eval")
     except SyntaxError as error:
-        where = f" at column {error.offset}" if error.offset else ""
-        raise FormulaError(f"cannot parse {text!r}{where}: {error.msg}", file=file, key=key,
+        column = _syntax_column(source, error)
+        shown = compiler.quote(column)
+        if len(source) <= EXCERPT_WIDTH:
+            shown += f" at column {column + 1}"
+        raise FormulaError(f"cannot parse {shown}: {error.msg}", file=file, key=key,
                            suggestion="write an arithmetic expression such as 'a * x + b'"
                            ) from None
-    compiler = _Compiler(text, set(names), {**BUILTIN_FUNCTIONS, **(functions or {})},
-                         file=file, key=key)
-    evaluate = compiler.compile(tree.body, 0)
+    except (RecursionError, MemoryError):
+        raise FormulaError(f"cannot parse {excerpt(source)}: it nests too deeply for the "
+                           f"parser", file=file, key=key,
+                           suggestion=f"the limit is {MAX_DEPTH} levels") from None
+    evaluate, _ = compiler.compile(tree.body, 0)
     return Formula(text, evaluate, frozenset(compiler.used), file=file, key=key)
 
 
+def _syntax_column(source: str, error: SyntaxError) -> int:
+    lines = source.split("\n")
+    line = min(max((error.lineno or 1) - 1, 0), len(lines) - 1)
+    return sum(len(earlier) + 1 for earlier in lines[:line]) + max((error.offset or 1) - 1, 0)
+
+
 class _Compiler:
-    def __init__(self, text: str, names: set[str], functions: Mapping[str, Callable], *,
+    """One pass over the checked tree; each node yields (evaluator, value if constant)."""
+
+    def __init__(self, source: str, names: set[str], functions: Mapping[str, Callable], *,
                  file: str | None, key: str | None) -> None:
-        self.text = text
+        self.source = source
         self.names = names
         self.functions = functions
         self.file = file
         self.key = key
         self.used: set[str] = set()
+        self.line_starts = [0]
+        for line in source.split("\n")[:-1]:
+            self.line_starts.append(self.line_starts[-1] + len(line) + 1)
 
-    def refuse(self, what: str, suggestion: str | None = None) -> FormulaError:
-        return FormulaError(f"{what} is not allowed in a formula: {self.text!r}", file=self.file,
+    # -- messages ---------------------------------------------------------------------------
+    def column(self, node: ast.AST) -> int | None:
+        """The node's 0-based offset in the source (ASCII only, so bytes are characters)."""
+        line = getattr(node, "lineno", None)
+        if line is None or not 1 <= line <= len(self.line_starts):
+            return None
+        return self.line_starts[line - 1] + node.col_offset
+
+    def quote(self, column: int | None) -> str:
+        """A short formula whole; a long one as an excerpt with a caret at ``column``."""
+        if len(self.source) <= EXCERPT_WIDTH or column is None:
+            return excerpt(self.source)
+        return f"{excerpt(self.source, column)} (column {column + 1})"
+
+    def fail(self, what: str, column: int | None, suggestion: str | None = None
+             ) -> FormulaError:
+        """``what`` at ``column``: the formula quoted, and the column (a caret if long)."""
+        where = f" at column {column + 1}" if column is not None else ""
+        if len(self.source) > EXCERPT_WIDTH:
+            where = ""
+        return FormulaError(f"{what} in {self.quote(column)}{where}", file=self.file,
                             key=self.key, suggestion=suggestion)
 
-    def compile(self, node: ast.AST, depth: int) -> Evaluator:
+    def refuse(self, what: str, node: ast.AST, suggestion: str | None = None) -> FormulaError:
+        return FormulaError(f"{what} is not allowed in a formula: "
+                            f"{self.quote(self.column(node))}", file=self.file, key=self.key,
+                            suggestion=suggestion)
+
+    def unknown(self, kind: str, name: str, node: ast.AST, suggestion: str | None
+                ) -> FormulaError:
+        return FormulaError(f"unknown {kind} {name!r} in {self.quote(self.column(node))}",
+                            file=self.file, key=self.key, suggestion=suggestion)
+
+    # -- compiling --------------------------------------------------------------------------
+    def compile(self, node: ast.AST, depth: int) -> tuple[Evaluator, Any]:
         if depth > MAX_DEPTH:
-            raise self.refuse(f"nesting deeper than {MAX_DEPTH}")
+            raise self.refuse(f"nesting deeper than {MAX_DEPTH}", node,
+                              "split the formula with 'derived' values")
         deeper = depth + 1
         if isinstance(node, ast.Constant):
             return self.constant(node)
         if isinstance(node, ast.Name):
-            return self.name(node.id)
+            return self.name(node)
         if isinstance(node, ast.BinOp):
-            op = _BINARY.get(type(node.op))
-            if op is None:
-                raise self.refuse(f"the operator {_SYMBOLS.get(type(node.op), '?')!r}")
-            if op is _power:
-                self.check_exponent(node.right, deeper)
-            left, right = self.compile(node.left, deeper), self.compile(node.right, deeper)
-            return lambda env: op(left(env), right(env))
+            return self.chain(node, deeper)
         if isinstance(node, ast.UnaryOp):
             op = _UNARY.get(type(node.op))
             if op is None:
-                raise self.refuse("the operator '~'")
-            operand = self.compile(node.operand, deeper)
-            return lambda env: op(operand(env))
+                raise self.refuse("the operator '~'", node)
+            operand, value = self.compile(node.operand, deeper)
+            return self.folded(lambda env: op(operand(env)), value is not _NOT_CONSTANT, node)
         if isinstance(node, ast.Compare):
             return self.comparison(node, deeper)
         if isinstance(node, ast.BoolOp):
-            combine = np.logical_and if isinstance(node.op, ast.And) else np.logical_or
-            parts = [self.compile(value, deeper) for value in node.values]
-
-            def boolean(env):
-                result = parts[0](env)
-                for part in parts[1:]:
-                    result = combine(result, part(env))
-                return result.astype(float) if isinstance(result, np.ndarray) else float(result)
-
-            return boolean
+            return self.boolean(node, deeper)
         if isinstance(node, ast.IfExp):
-            test, body, orelse = (self.compile(n, deeper) for n in (node.test, node.body,
-                                                                       node.orelse))
-            return lambda env: np.where(test(env), body(env), orelse(env))
+            parts = [self.compile(n, deeper) for n in (node.test, node.body, node.orelse)]
+            (test, _), (body, _), (orelse, _) = parts
+            return self.folded(lambda env: np.where(test(env), body(env), orelse(env)),
+                               all(v is not _NOT_CONSTANT for _, v in parts), node)
         if isinstance(node, ast.Call):
             return self.call(node, deeper)
         if isinstance(node, ast.Attribute):
-            raise self.refuse(f"attribute access ('.{node.attr}')")
+            raise self.refuse(f"attribute access ('.{node.attr}')", node)
         if isinstance(node, ast.Subscript):
-            raise self.refuse("indexing ('[...]')")
+            raise self.refuse("indexing ('[...]')", node)
         kind = type(node).__name__
-        readable = {"Lambda": "a lambda", "ListComp": "a comprehension", "List": "a list",
-                    "Tuple": "a tuple", "Dict": "a dict", "Set": "a set", "JoinedStr":
-                    "an f-string", "NamedExpr": "assignment (':=')", "Starred": "unpacking",
-                    "GeneratorExp": "a generator", "DictComp": "a comprehension",
-                    "SetComp": "a comprehension", "Await": "await", "Yield": "yield"}
-        raise self.refuse(readable.get(kind, f"the construct {kind}"))
+        raise self.refuse(_READABLE.get(kind, f"the construct {kind}"), node)
 
-    def constant(self, node: ast.Constant) -> Evaluator:
+    def folded(self, evaluate: Evaluator, constant: bool, node: ast.AST
+               ) -> tuple[Evaluator, Any]:
+        """A sub-expression of literals only is evaluated once, here, and becomes a literal."""
+        if not constant:
+            return evaluate, _NOT_CONSTANT
+        try:
+            with np.errstate(all="ignore"):
+                value = evaluate({})
+        except _EVALUATION_ERRORS as error:
+            raise self.refuse(f"this expression ({_one_line(error)})", node) from None
+        if isinstance(value, np.ndarray):
+            value = value[()]  # an immutable scalar: nothing can write into a shared literal
+        return (lambda env: value), value
+
+    def constant(self, node: ast.Constant) -> tuple[Evaluator, Any]:
         value = node.value
         if isinstance(value, bool) or not isinstance(value, int | float):
-            shown = repr(value) if len(repr(value)) < 30 else repr(value)[:27] + "..."
-            raise self.refuse(f"the constant {shown}", "formulas hold numbers and names only")
+            raise self.refuse(f"the constant {excerpt(repr(value))[1:-1]}", node,
+                              "formulas hold numbers and names only")
         try:
             number = float(value)
         except OverflowError:
-            raise self.refuse("a number this large") from None
-        return lambda env: number
+            number = math.inf
+        if not math.isfinite(number):
+            raise self.refuse("a number this large", node, "numbers must fit a float "
+                              "(about 1.8e308 at most)")
+        return (lambda env: number), number
 
-    def name(self, name: str) -> Evaluator:
+    def name(self, node: ast.Name) -> tuple[Evaluator, Any]:
+        name = node.id
         if name.startswith("_"):
-            raise self.refuse(f"the name {name!r} (names starting with '_')")
+            raise self.refuse(f"the name {name!r} (names starting with '_')", node)
         if name in self.names:
             self.used.add(name)
-            return lambda env: env[name]
+            return (lambda env: env[name]), _NOT_CONSTANT
         if name in CONSTANTS:
             value = CONSTANTS[name]
-            return lambda env: value
-        if name in self.functions:
-            raise self.refuse(f"the function {name!r} used as a value",
+            return (lambda env: value), value
+        if name in self.functions or name in _BUILTINS:
+            raise self.refuse(f"the function {name!r} used as a value", node,
                               f"call it: {name}(...)")
-        raise FormulaError(f"unknown variable {name!r} in {self.text!r}", file=self.file,
-                           key=self.key, suggestion=did_you_mean(name, self.names)
+        raise self.unknown("variable", name, node, did_you_mean(name, self.names)
                            or "declare it under params, state or derived, or bind it in a "
                            "strategy")
 
-    def check_exponent(self, node: ast.AST, depth: int) -> None:
-        """Refuse, at load time, an exponent made of literals only that is beyond the limit."""
-        if any(isinstance(n, ast.Name | ast.Call) for n in ast.walk(node)):
-            return  # depends on the state: bounded at evaluation
-        try:
-            with np.errstate(all="ignore"):
-                value = float(np.max(np.abs(self.compile(node, depth)({}))))
-        except (ValueError, TypeError, ArithmeticError) as error:
-            raise self.refuse(f"this exponent ({error})") from None
-        if not value <= MAX_EXPONENT:
-            raise self.refuse(f"an exponent of {value:g} (the limit is {MAX_EXPONENT:g})")
+    def chain(self, node: ast.BinOp, depth: int) -> tuple[Evaluator, Any]:
+        """``a + b - c * d``: the left spine of binary operators is one flat chain."""
+        steps: list[tuple[ast.BinOp, Callable]] = []
+        while isinstance(node, ast.BinOp):
+            op = _BINARY.get(type(node.op))
+            if op is None:
+                raise self.refuse(f"the operator {_SYMBOLS.get(type(node.op), '?')!r}", node)
+            steps.append((node, op))
+            node = node.left
+        first, first_value = self.compile(node, depth)
+        constant = first_value is not _NOT_CONSTANT
+        operations: list[tuple[Callable, Evaluator]] = []
+        for step, op in reversed(steps):
+            right, value = self.compile(step.right, depth)
+            if op is _power and value is not _NOT_CONSTANT:
+                self.check_exponent(value, step.right)
+            constant = constant and value is not _NOT_CONSTANT
+            operations.append((op, right))
+        if len(operations) == 1:
+            (operation, second), = operations
 
-    def comparison(self, node: ast.Compare, depth: int) -> Evaluator:
+            def evaluate(env):
+                return operation(first(env), second(env))
+        else:
+            def evaluate(env):
+                result = first(env)
+                for operation, operand in operations:
+                    result = operation(result, operand(env))
+                return result
+        return self.folded(evaluate, constant, steps[0][0])
+
+    def check_exponent(self, value: Any, node: ast.AST) -> None:
+        """Refuse, at load time, a literal exponent beyond the limit (a computed one is
+        bounded at evaluation)."""
+        size = float(np.max(np.abs(value)))
+        if not size <= MAX_EXPONENT:
+            raise self.refuse(f"an exponent of {size:g} (the limit is {MAX_EXPONENT:g})", node)
+
+    def comparison(self, node: ast.Compare, depth: int) -> tuple[Evaluator, Any]:
         ops = []
         for op in node.ops:
             function = _COMPARE.get(type(op))
             if function is None:
-                raise self.refuse(f"the comparison {type(op).__name__!r}",
+                raise self.refuse(f"the comparison {type(op).__name__!r}", node,
                                   "use <, <=, >, >=, == or !=")
             ops.append(function)
-        operands = [self.compile(n, depth) for n in (node.left, *node.comparators)]
+        parts = [self.compile(n, depth) for n in (node.left, *node.comparators)]
+        operands = [evaluate for evaluate, _ in parts]
 
         def compare(env):
             values = [operand(env) for operand in operands]
@@ -286,25 +465,58 @@ class _Compiler:
                 result = np.logical_and(result, op(values[i], values[i + 1]))
             return np.asarray(result, dtype=float)
 
-        return compare
+        return self.folded(compare, all(v is not _NOT_CONSTANT for _, v in parts), node)
 
-    def call(self, node: ast.Call, depth: int) -> Evaluator:
+    def boolean(self, node: ast.BoolOp, depth: int) -> tuple[Evaluator, Any]:
+        combine = np.logical_and if isinstance(node.op, ast.And) else np.logical_or
+        compiled = [self.compile(value, depth) for value in node.values]
+        parts = [evaluate for evaluate, _ in compiled]
+
+        def boolean(env):
+            result = parts[0](env)
+            for part in parts[1:]:
+                result = combine(result, part(env))
+            return result.astype(float) if isinstance(result, np.ndarray) else float(result)
+
+        return self.folded(boolean, all(v is not _NOT_CONSTANT for _, v in compiled), node)
+
+    def call(self, node: ast.Call, depth: int) -> tuple[Evaluator, Any]:
         if not isinstance(node.func, ast.Name):
             if isinstance(node.func, ast.Attribute):
-                raise self.refuse(f"calling a method ('.{node.func.attr}(...)')")
-            raise self.refuse("calling anything but a function by name")
+                raise self.refuse(f"calling a method ('.{node.func.attr}(...)')", node)
+            raise self.refuse("calling anything but a function by name", node)
         name = node.func.id
         if name.startswith("_"):
-            raise self.refuse(f"the name {name!r} (names starting with '_')")
-        function = self.functions.get(name)
-        if function is None:
-            raise FormulaError(f"unknown function {name!r} in {self.text!r}", file=self.file,
-                               key=self.key, suggestion=did_you_mean(name, self.functions)
-                               or f"available: {', '.join(sorted(self.functions))}")
+            raise self.refuse(f"the name {name!r} (names starting with '_')", node)
+        if name in self.functions:
+            function = self.functions[name]
+            fewest, most = _arity(function)
+        elif name in _BUILTINS:
+            function, fewest, most = _BUILTINS[name]
+        else:
+            known = {*_BUILTINS, *self.functions}
+            raise self.unknown("function", name, node, did_you_mean(name, known)
+                               or f"available: {', '.join(sorted(known))}")
         if node.keywords or any(isinstance(arg, ast.Starred) for arg in node.args):
-            raise self.refuse("keyword or unpacked arguments", "pass arguments by position")
-        args = [self.compile(arg, depth) for arg in node.args]
-        return lambda env: function(*(arg(env) for arg in args))
+            raise self.refuse("keyword or unpacked arguments", node, "pass arguments by position")
+        count = len(node.args)
+        if not fewest <= count <= most:
+            takes = (f"{fewest}" if fewest == most else
+                     f"at least {fewest}" if most == math.inf else f"{fewest} to {_count(most)}")
+            raise self.fail(f"{name}() takes {takes} argument{'s' * (most != 1)}, got {count}",
+                            self.column(node), f"write {name}({', '.join(['x'] * fewest)}"
+                            f"{', ...' if most > fewest else ''})")
+        args = [self.compile(arg, depth)[0] for arg in node.args]
+        if count == 1:
+            (a,) = args
+            return (lambda env: function(a(env))), _NOT_CONSTANT
+        if count == 2:
+            a, b = args
+            return (lambda env: function(a(env), b(env))), _NOT_CONSTANT
+        if count == 3:
+            a, b, c = args
+            return (lambda env: function(a(env), b(env), c(env))), _NOT_CONSTANT
+        return (lambda env: function(*[arg(env) for arg in args])), _NOT_CONSTANT
 
 
 def check_finite(
