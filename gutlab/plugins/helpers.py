@@ -1,6 +1,8 @@
 """Built-in payoff helpers: functions a YAML payoff formula may call by name.
 
-Each takes and returns floats or numpy arrays (formulas are evaluated over whole matrices).
+Each takes and returns floats or numpy arrays (formulas are evaluated over whole matrices),
+never writes into its arguments, and refuses a bad call with a one-line ``ValueError`` (the
+formula reports it with the file and key).
 """
 
 from __future__ import annotations
@@ -10,18 +12,45 @@ from scipy.special import gammaln
 
 POISSON_TERMS = 99
 """The authors' solver truncates its Poisson sums at 99 terms (brief §4, [code])."""
+MAX_POISSON_TERMS = 1000
+"""Most terms ``poisson_mean`` sums: ten times the authors' 99, which already leaves a tail
+below 1e-30 for every mean under 40 (the paper's means are distances over speeds, below 10)."""
+
+
+def _shape_of(arguments: tuple, helper: str) -> tuple[int, ...]:
+    """The common broadcast shape of the arguments, or a one-line error naming them."""
+    try:
+        return np.broadcast_shapes(*(np.shape(a) for a in arguments))
+    except ValueError:
+        shapes = ", ".join(str(np.shape(a)) for a in arguments)
+        raise ValueError(f"{helper}: arguments of shapes {shapes} do not broadcast") from None
 
 
 def poisson_mean(lam, terms=POISSON_TERMS):
     """Truncated Poisson expectation Σ_{k=0}^{terms} k·P(k; λ), as the authors' solver sums it."""
+    if np.ndim(terms) != 0 or not float(terms).is_integer() or not (
+            1 <= float(terms) <= MAX_POISSON_TERMS):
+        raise ValueError(f"poisson_mean: terms must be one whole number from 1 to "
+                         f"{MAX_POISSON_TERMS}, got {np.asarray(terms).ravel()[:3].tolist()}")
     lam = np.asarray(lam, dtype=float)
-    count = int(np.clip(terms, 1, 10_000))
-    k = np.arange(count + 1).reshape((-1,) + (1,) * lam.ndim)
+    count = int(terms)
+    positive = lam > 0
     with np.errstate(divide="ignore", invalid="ignore"):
-        log_pmf = k * np.log(lam) - lam - gammaln(k + 1)
-    pmf = np.where(lam > 0, np.exp(log_pmf), (k == 0).astype(float))
-    total = (k * pmf).sum(axis=0)
-    return float(total) if total.ndim == 0 else total
+        log_lam = np.log(lam)
+    if lam.ndim == 0:  # one mean: the terms as one short vector
+        k = np.arange(count + 1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            log_pmf = k * log_lam - lam - gammaln(k + 1)
+        pmf = np.where(positive, np.exp(log_pmf), (k == 0).astype(float))
+        return float((k * pmf).sum())
+    # a matrix of means: one term at a time (never a terms x matrix array), in the order in
+    # which numpy sums the leading axis, so the result is the vectorised one to the bit
+    total = np.zeros(lam.shape)
+    for k in range(1, count + 1):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            log_pmf = k * log_lam - lam - gammaln(k + 1)
+        total += k * np.where(positive, np.exp(log_pmf), 0.0)
+    return total
 
 
 def piecewise(x, *bounds_and_values):
@@ -31,6 +60,7 @@ def piecewise(x, *bounds_and_values):
     """
     if len(bounds_and_values) % 2 != 1:
         raise ValueError("piecewise takes x, then pairs of (bound, value), then a final value")
+    _shape_of((x, *bounds_and_values), "piecewise")
     result = np.asarray(bounds_and_values[-1], dtype=float)
     pairs = list(zip(bounds_and_values[:-1:2], bounds_and_values[1:-1:2], strict=True))
     for bound, value in reversed(pairs):
