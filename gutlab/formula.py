@@ -78,6 +78,13 @@ def excerpt(text: str, column: int | None = None) -> str:
     return ("..." if start else "") + piece + ("..." if end < len(text) else "")
 
 
+def short_repr(value: Any) -> str:
+    """``repr(value)``, cut to about :data:`EXCERPT_WIDTH` characters (values from a file can
+    be any size)."""
+    shown = repr(value)
+    return shown if len(shown) <= EXCERPT_WIDTH else shown[:EXCERPT_WIDTH] + "..."
+
+
 def describe_non_ascii(char: str) -> str:
     """Why ``char`` is refused, naming the ASCII letter it imitates when there is one."""
     code = f"U+{ord(char):04X}"
@@ -233,7 +240,7 @@ def compile_formula(
 ) -> Formula:
     """Check ``text`` against the whitelist and compile it; numbers compile to constants."""
     if isinstance(text, bool) or not isinstance(text, str | int | float):
-        raise FormulaError(f"expected a number or a formula string, got {excerpt(repr(text))}",
+        raise FormulaError(f"expected a number or a formula string, got {short_repr(text)}",
                            file=file, key=key)
     if not isinstance(text, str):
         try:
@@ -241,7 +248,7 @@ def compile_formula(
         except OverflowError:
             value = math.inf
         if not math.isfinite(value):
-            raise FormulaError(f"expected a finite number, got {excerpt(repr(text))}",
+            raise FormulaError(f"expected a finite number, got {short_repr(text)}",
                                file=file, key=key, suggestion="numbers must fit a float "
                                "(about 1.8e308 at most)")
         return Formula(repr(text), lambda env: value, frozenset(), file=file, key=key)
@@ -381,7 +388,7 @@ class _Compiler:
     def constant(self, node: ast.Constant) -> tuple[Evaluator, Any]:
         value = node.value
         if isinstance(value, bool) or not isinstance(value, int | float):
-            raise self.refuse(f"the constant {excerpt(repr(value))[1:-1]}", node,
+            raise self.refuse(f"the constant {short_repr(value)}", node,
                               "formulas hold numbers and names only")
         try:
             number = float(value)

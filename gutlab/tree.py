@@ -9,6 +9,9 @@ equilibrium probabilities along it (chain rule), and a selection rule (``map``, 
 
 from __future__ import annotations
 
+import hashlib
+import math
+import re
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -16,7 +19,16 @@ from typing import Any
 import numpy as np
 
 from gutlab.errors import ConfigError, did_you_mean
-from gutlab.formula import BUILTIN_FUNCTIONS, Formula, check_finite, compile_formula
+from gutlab.formula import (
+    ASCII_NAME,
+    BUILTIN_FUNCTIONS,
+    Formula,
+    check_finite,
+    compile_formula,
+    describe_non_ascii,
+    excerpt,
+    short_repr,
+)
 from gutlab.needs import NEED_LEVELS
 from gutlab.registry import registry
 from gutlab.solve import PROBABILITY_FLOOR, Solution, SolutionCache
@@ -25,6 +37,31 @@ GAME_KEYS = ("name", "description", "params", "state", "derived", "levels")
 LEVEL_KEYS = ("question", "needs", "objective", "ally", "adversary", "payoff")
 OBJECTIVES = ("max", "min")
 RESERVED = frozenset(BUILTIN_FUNCTIONS) | {"pi", "e"}
+
+# Limits, checked at load before anything is solved. The paper's trees have 3 levels of at
+# most 3x3 strategies: 9 sub-games, 58 matrix cells in all. Each limit is far above that and
+# keeps the worst accepted tree to seconds and megabytes (a 100x100 mixed game takes Gambit
+# about 0.3 s; a tree of 10 strategies x 7 levels, 1.1 million sub-games, took 86 s and 3.4 GB).
+MAX_LEVELS = 16
+"""Levels per tree (the paper: 3)."""
+MAX_STRATEGIES = 100
+"""Strategies per side of one level (the paper: at most 3)."""
+MAX_CELLS = 10_000
+"""Payoff cells of one sub-game, ally x adversary strategies (the paper: at most 9)."""
+MAX_SUBGAMES = 1000
+"""Sub-games of one tree if every ally strategy were played: the sum over levels of the
+product of the ally strategy counts above (the paper: 1 + 2 + 6 = 9)."""
+MAX_TREE_CELLS = 100_000
+"""Payoff cells over all those sub-games, what solving a whole tree costs (the paper: 58);
+ten 100x100 sub-games, about 3 s of solving."""
+MAX_LABEL_LENGTH = 40
+"""Longest level or strategy name (the paper's longest: 11 characters)."""
+MAX_FILE_STEM = 200
+"""Longest file stem :meth:`SubGame.file_stem` gives (file systems allow 255 bytes)."""
+LABEL = re.compile(r"[A-Za-z][A-Za-z0-9_-]*\Z")
+"""What a level or strategy name must look like: printable, safe in a file name (``gutlab
+solve --nfg`` names one file per sub-game from the level and the path) and in a key path."""
+_YAML_BOOLEANS = "YAML reads yes/no/on/off/true/false unquoted as booleans: quote it"
 
 
 @dataclass(frozen=True)
@@ -69,6 +106,18 @@ class SubGame:
         if sign < 0:
             title += " (cost negated: ally maximises -payoff)"
         return to_nfg(sign * self.matrix, title=title, strategies=(self.ally, self.adversary))
+
+    def file_stem(self, index: int) -> str:
+        """A safe file name stem for this sub-game: its index, level and path.
+
+        Level and strategy names match :data:`LABEL`, so the stem holds no separator and no
+        '..'; a stem longer than :data:`MAX_FILE_STEM` is cut and ends in a hash of the whole.
+        """
+        stem = "_".join((f"{index:02d}", self.level, *self.path))
+        if len(stem) <= MAX_FILE_STEM:
+            return stem
+        digest = hashlib.sha256(stem.encode()).hexdigest()[:12]
+        return f"{stem[:MAX_FILE_STEM - 13]}-{digest}"
 
 
 @dataclass(frozen=True)
@@ -121,7 +170,13 @@ class GameTree:
                 raise ConfigError(f"unknown state variable {name!r}", file=self.source,
                                   key="state", suggestion=did_you_mean(name, values)
                                   or f"declared: {', '.join(values)}")
-            values.update({k: float(v) for k, v in state.items()})
+            try:
+                values.update({k: float(v) for k, v in state.items()})
+            except (TypeError, ValueError, OverflowError):
+                name, bad = next((k, v) for k, v in state.items() if not _is_number(v))
+                raise ConfigError(f"state variable {name!r} must be a finite number, got "
+                                  f"{short_repr(bad)}", file=self.source,
+                                  key=f"state.{name}") from None
         env = {**self.params, **values}
         for name, formula in self.derived.items():
             value = formula(env)
@@ -135,16 +190,29 @@ class GameTree:
         rows, cols = len(level.ally.strategies), len(level.adversary.strategies)
         for side, shape in ((level.ally, (rows, 1)), (level.adversary, (1, cols))):
             for name, formulas in side.bindings.items():
-                local[name] = np.array([float(f(env)) for f in formulas]).reshape(shape)
+                try:
+                    values = np.array([float(f(env)) for f in formulas]).reshape(shape)
+                except (TypeError, ValueError):
+                    raise _not_one_number(formulas, env) from None
+                values.flags.writeable = False  # a helper cannot write into a binding
+                local[name] = values
         key = f"levels.{level.name}.payoff"
         labels = (list(level.ally.strategies), list(level.adversary.strategies))
-        if isinstance(level.payoff, Formula):
-            values = np.broadcast_to(np.asarray(level.payoff(local), dtype=float), (rows, cols))
-        else:
-            values = np.empty((rows, cols))
-            for g, row in enumerate(level.payoff):
-                for k, cell in enumerate(row):
-                    values[g, k] = np.broadcast_to(cell(local), (rows, cols))[g, k]
+        try:
+            if isinstance(level.payoff, Formula):
+                values = np.broadcast_to(np.asarray(level.payoff(local), dtype=float),
+                                         (rows, cols))
+            else:
+                values = np.empty((rows, cols))
+                for g, row in enumerate(level.payoff):
+                    for k, cell in enumerate(row):
+                        values[g, k] = np.broadcast_to(cell(local), (rows, cols))[g, k]
+        except (TypeError, ValueError) as error:
+            raise ConfigError(f"the payoff is not a number or a {rows}x{cols} matrix here "
+                              f"({str(error).splitlines()[0][:120] if str(error) else error!r})",
+                              file=self.source, key=key, suggestion="combine the bindings "
+                              "with arithmetic; a helper must return one value per cell"
+                              ) from None
         check_finite(values, file=self.source, key=key, labels=labels)
         return np.array(values, dtype=float)
 
@@ -162,8 +230,11 @@ class GameTree:
 
     def expand(self, state: Mapping[str, float] | None = None):
         """Every sub-game reached with non-zero probability, and the joint over leaves."""
-        key = tuple(sorted(state.items())) if state else ()
-        found = self._memo.get(key)
+        try:
+            key = tuple(sorted(state.items())) if state else ()
+            found = self._memo.get(key)
+        except TypeError:  # an unhashable value: environment() names it
+            key, found = None, None
         if found is not None:
             return found
         env = self.environment(state)
@@ -183,14 +254,18 @@ class GameTree:
                     continue
                 child = dict(scope)
                 for binding, formulas in level.ally.bindings.items():
-                    child[binding] = float(formulas[g](scope))
+                    try:
+                        child[binding] = float(formulas[g](scope))
+                    except (TypeError, ValueError):
+                        raise _not_one_number(formulas[g:g + 1], scope) from None
                 visit(depth + 1, child, (*path, name), p * weight)
 
         visit(0, env, (), 1.0)
         result = (tuple(subgames), tuple(leaves))
         if len(self._memo) > 4096:
             self._memo.clear()
-        self._memo[key] = result
+        if key is not None:
+            self._memo[key] = result
         return result
 
     def solve(
@@ -214,11 +289,42 @@ class GameTree:
 # -- loading -------------------------------------------------------------------------------
 
 
+def _is_number(value: Any) -> bool:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return False
+    try:
+        return math.isfinite(float(value))
+    except OverflowError:
+        return False
+
+
+def _not_one_number(formulas: Sequence[Formula], env: Mapping[str, Any]) -> ConfigError:
+    """The error for a binding whose value is not one number (a helper returned an array)."""
+    for formula in formulas:
+        value = formula(env)
+        if np.size(value) != 1:
+            return ConfigError(f"a binding must be one number, got an array of shape "
+                               f"{np.shape(value)}", file=formula.file, key=formula.key,
+                               suggestion="bindings are read per strategy: compute matrices "
+                               "in the payoff")
+    return ConfigError("a binding must be one number", file=formulas[0].file,
+                       key=formulas[0].key)
+
+
+def _path(key: str, name: Any) -> str:
+    """``key.name`` for a key path in an error; a name that is not short printable ASCII
+    text is shown escaped, so a hostile key cannot reach the terminal raw."""
+    if (isinstance(name, str) and name.isascii() and name.isprintable()
+            and len(name) <= MAX_LABEL_LENGTH):
+        return f"{key}.{name}" if key else name
+    return f"{key}[{short_repr(name)}]"
+
+
 def _check_keys(mapping: Mapping, allowed: Sequence[str], *, file: str, key: str) -> None:
     for name in mapping:
         if name not in allowed:
-            where = f"{key}.{name}" if key else str(name)
-            raise ConfigError(f"unknown key {name!r}", file=file, key=where,
+            raise ConfigError(f"unknown key {short_repr(name)}", file=file,
+                              key=_path(key, name),
                               suggestion=did_you_mean(str(name), allowed)
                               or f"allowed keys: {', '.join(allowed)}")
 
@@ -227,18 +333,66 @@ def _mapping(value: Any, *, file: str, key: str, what: str) -> Mapping:
     if value is None:
         return {}
     if not isinstance(value, Mapping):
-        raise ConfigError(f"expected {what}, got {type(value).__name__} {value!r}",
+        raise ConfigError(f"expected {what}, got {type(value).__name__} {short_repr(value)}",
                           file=file, key=key)
+    return value
+
+
+def _text(value: Any, *, file: str, key: str) -> str:
+    if value is None:
+        return ""
+    if not isinstance(value, str):
+        raise ConfigError(f"expected text, got {type(value).__name__} {short_repr(value)}",
+                          file=file, key=key, suggestion="quote it")
     return value
 
 
 def _number(value: Any, *, file: str, key: str) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float):
-        raise ConfigError(f"expected a number, got {value!r}", file=file, key=key,
-                          suggestion="write expressions under 'derived'")
-    if not np.isfinite(value):
-        raise ConfigError(f"expected a finite number, got {value!r}", file=file, key=key)
+        raise ConfigError(f"expected a number, got {short_repr(value)}", file=file, key=key,
+                          suggestion=_YAML_BOOLEANS if isinstance(value, bool)
+                          else "write expressions under 'derived'")
+    if not _is_number(value):
+        raise ConfigError(f"expected a finite number, got {short_repr(value)}", file=file,
+                          key=key, suggestion="numbers must fit a float (about 1.8e308 at "
+                          "most), and NaN and infinity are not numbers here")
     return float(value)
+
+
+def _check_name(name: Any, *, file: str, key: str) -> str:
+    """A variable name: a string matching :data:`ASCII_NAME` (why ASCII: see there)."""
+    if isinstance(name, str) and not name.isascii():
+        odd = next(char for char in name if not char.isascii())
+        raise ConfigError(f"{excerpt(name)} is not a usable variable name: "
+                          f"{describe_non_ascii(odd)}", file=file, key=key,
+                          suggestion="names are plain ASCII letters, digits and _")
+    if not isinstance(name, str) or not ASCII_NAME.match(name):
+        raise ConfigError(f"{short_repr(name)} is not a usable variable name", file=file,
+                          key=key, suggestion=_YAML_BOOLEANS if isinstance(name, bool) else
+                          "use letters, digits and _, starting with a letter")
+    return name
+
+
+def _check_label(name: Any, *, file: str, key: str, what: str) -> str:
+    """A level or strategy name: a string matching :data:`LABEL`, at most
+    :data:`MAX_LABEL_LENGTH` characters."""
+    if isinstance(name, bool) or name is None:
+        raise ConfigError(f"{what} {name!r} is not a name", file=file, key=key,
+                          suggestion=_YAML_BOOLEANS if name is not None else
+                          "write a name (null is not one)")
+    if not isinstance(name, str):
+        raise ConfigError(f"{what} {short_repr(name)} is not a name", file=file, key=key,
+                          suggestion="names are text: quote it, or name it (for example "
+                          f"'s{name}')")
+    if not name.isascii():
+        odd = next(char for char in name if not char.isascii())
+        raise ConfigError(f"{what} {excerpt(name)} is not usable: {describe_non_ascii(odd)}",
+                          file=file, key=key, suggestion="names are plain ASCII")
+    if not LABEL.match(name) or len(name) > MAX_LABEL_LENGTH:
+        raise ConfigError(f"{what} {excerpt(name)} is not usable", file=file, key=key,
+                          suggestion=f"use letters, digits, _ and -, starting with a letter, "
+                          f"at most {MAX_LABEL_LENGTH} characters")
+    return name
 
 
 class _Names:
@@ -249,9 +403,7 @@ class _Names:
         self.origin: dict[str, str] = {}
 
     def declare(self, name: str, key: str) -> None:
-        if not isinstance(name, str) or not name.isidentifier() or name.startswith("_"):
-            raise ConfigError(f"{name!r} is not a usable variable name", file=self.file, key=key,
-                              suggestion="use letters, digits and _, not starting with _")
+        _check_name(name, file=self.file, key=key)
         if name in RESERVED:
             raise ConfigError(f"{name!r} is the name of a built-in function or constant",
                               file=self.file, key=key, suggestion="rename the variable")
@@ -264,14 +416,27 @@ class _Names:
 def _side(value: Any, *, file: str, key: str, visible: set[str], functions) -> Side:
     """Parse a strategy set: a list of names, or a mapping name -> {binding: value}."""
     if isinstance(value, Sequence) and not isinstance(value, str):
-        value = {name: None for name in value}
+        listed = list(value)
+        for index, name in enumerate(listed):
+            _check_label(name, file=file, key=f"{key}[{index}]", what="strategy")
+            if listed.index(name) != index:
+                raise ConfigError(f"strategy {name!r} is listed twice", file=file,
+                                  key=f"{key}[{index}]", suggestion="each strategy once")
+        value = {name: None for name in listed}
     value = _mapping(value, file=file, key=key, what="a mapping of strategy names to bindings")
     if not value:
         raise ConfigError("the strategy set is empty", file=file, key=key,
                           suggestion="list at least one strategy")
-    strategies = tuple(str(s) for s in value)
+    if len(value) > MAX_STRATEGIES:
+        raise ConfigError(f"{len(value)} strategies, the limit is {MAX_STRATEGIES}", file=file,
+                          key=key, suggestion="split the decision into levels")
+    strategies = tuple(_check_label(s, file=file, key=_path(key, s), what="strategy")
+                       for s in value)
     per_strategy = {s: _mapping(value[s], file=file, key=f"{key}.{s}", what="a mapping of "
                                 "binding names to numbers or expressions") for s in strategies}
+    for s in strategies:
+        for binding in per_strategy[s]:
+            _check_name(binding, file=file, key=_path(f"{key}.{s}", binding))
     names = list(per_strategy[strategies[0]])
     for s in strategies:
         if set(per_strategy[s]) != set(names):
@@ -290,6 +455,35 @@ def _side(value: Any, *, file: str, key: str, visible: set[str], functions) -> S
     return Side(strategies, bindings)
 
 
+class _Size:
+    """The worst-case size of the tree so far (every ally strategy played), against the
+    limits, so that a tree too big to solve is refused at load, level by level."""
+
+    def __init__(self, file: str) -> None:
+        self.file = file
+        self.subgames_here = 1  # sub-games of the next level
+        self.subgames = 0
+        self.cells = 0
+
+    def add(self, key: str, rows: int, cols: int) -> None:
+        if rows * cols > MAX_CELLS:
+            raise ConfigError(f"a {rows}x{cols} game has {rows * cols} cells, the limit is "
+                              f"{MAX_CELLS}", file=self.file, key=key,
+                              suggestion="split the decision into levels")
+        self.subgames += self.subgames_here
+        self.cells += self.subgames_here * rows * cols
+        if self.subgames > MAX_SUBGAMES:
+            raise ConfigError(f"the tree reaches {self.subgames} sub-games if every ally "
+                              f"strategy is played, the limit is {MAX_SUBGAMES}", file=self.file,
+                              key=key, suggestion="fewer ally strategies or fewer levels")
+        if self.cells > MAX_TREE_CELLS:
+            raise ConfigError(f"the tree's sub-games hold {self.cells} payoff cells if every "
+                              f"ally strategy is played, the limit is {MAX_TREE_CELLS}",
+                              file=self.file, key=key,
+                              suggestion="fewer strategies or fewer levels")
+        self.subgames_here *= rows
+
+
 def load_game(config: Mapping[str, Any], *, source: str, solver: str = "gambit") -> GameTree:
     """Validate a game mapping (as composed by Hydra) and compile every formula in it."""
     file = source
@@ -301,16 +495,17 @@ def load_game(config: Mapping[str, Any], *, source: str, solver: str = "gambit")
     params = {}
     for name, value in _mapping(config.get("params"), file=file, key="params",
                                 what="a mapping of parameter names to numbers").items():
-        names.declare(name, f"params.{name}")
+        names.declare(name, _path("params", name))
         params[name] = _number(value, file=file, key=f"params.{name}")
     state = {}
     for name, value in _mapping(config.get("state"), file=file, key="state",
                                 what="a mapping of state variables to default numbers").items():
-        names.declare(name, f"state.{name}")
+        names.declare(name, _path("state", name))
         state[name] = _number(value, file=file, key=f"state.{name}")
     derived = {}
     for name, text in _mapping(config.get("derived"), file=file, key="derived",
                                what="a mapping of names to expressions").items():
+        _check_name(name, file=file, key=_path("derived", name))
         derived[name] = compile_formula(text, set(names.origin), functions=functions,
                                         file=file, key=f"derived.{name}")
         names.declare(name, f"derived.{name}")
@@ -320,9 +515,14 @@ def load_game(config: Mapping[str, Any], *, source: str, solver: str = "gambit")
     if not level_configs:
         raise ConfigError("the game has no levels", file=file, key="levels",
                           suggestion="declare at least one level")
+    if len(level_configs) > MAX_LEVELS:
+        raise ConfigError(f"{len(level_configs)} levels, the limit is {MAX_LEVELS}", file=file,
+                          key="levels", suggestion="merge levels")
+    size = _Size(file)
     inherited: set[str] = set()  # ancestors' ally bindings, visible to every later level
     levels = []
     for level_name, raw in level_configs.items():
+        _check_label(level_name, file=file, key=_path("levels", level_name), what="level")
         key = f"levels.{level_name}"
         raw = _mapping(raw, file=file, key=key, what="a level mapping")
         _check_keys(raw, LEVEL_KEYS, file=file, key=key)
@@ -331,20 +531,29 @@ def load_game(config: Mapping[str, Any], *, source: str, solver: str = "gambit")
                 raise ConfigError(f"missing required key {required!r}", file=file,
                                   key=f"{key}.{required}")
         objective = raw["objective"]
-        if objective not in OBJECTIVES:
-            raise ConfigError(f"objective must be 'max' or 'min', got {objective!r}", file=file,
-                              key=f"{key}.objective", suggestion="max for a win probability, "
-                              "min for a cost")
+        if not isinstance(objective, str) or objective not in OBJECTIVES:
+            raise ConfigError(f"objective must be 'max' or 'min', got "
+                              f"{short_repr(objective)}", file=file, key=f"{key}.objective",
+                              suggestion="max for a win probability, min for a cost")
         needs = raw.get("needs", "teaming")
-        if needs not in NEED_LEVELS:
-            raise ConfigError(f"unknown needs level {needs!r}", file=file, key=f"{key}.needs",
-                              suggestion=did_you_mean(str(needs), NEED_LEVELS)
+        if not isinstance(needs, str) or needs not in NEED_LEVELS:
+            raise ConfigError(f"unknown needs level {short_repr(needs)}", file=file,
+                              key=f"{key}.needs", suggestion=did_you_mean(str(needs),
+                                                                          NEED_LEVELS)
                               or f"one of {', '.join(NEED_LEVELS)}")
+        question = _text(raw.get("question"), file=file, key=f"{key}.question")
+        for side_key in ("ally", "adversary"):  # the sizes first: refuse before compiling
+            count = len(raw[side_key]) if isinstance(raw[side_key], Sequence | Mapping) else 0
+            if count > MAX_STRATEGIES:
+                raise ConfigError(f"{count} strategies, the limit is {MAX_STRATEGIES}",
+                                  file=file, key=f"{key}.{side_key}",
+                                  suggestion="split the decision into levels")
         scope = set(names.origin) | inherited
         ally = _side(raw["ally"], file=file, key=f"{key}.ally", visible=scope,
                      functions=functions)
         adversary = _side(raw["adversary"], file=file, key=f"{key}.adversary", visible=scope,
                           functions=functions)
+        size.add(key, len(ally.strategies), len(adversary.strategies))
         for side_key, side in (("ally", ally), ("adversary", adversary)):
             for binding in side.bindings:
                 names.declare(binding, f"{key}.{side_key}.{side.strategies[0]}.{binding}")
@@ -359,10 +568,10 @@ def load_game(config: Mapping[str, Any], *, source: str, solver: str = "gambit")
             payoff = compile_formula(payoff, payoff_scope, functions=functions, file=file,
                                      key=f"{key}.payoff")
         inherited |= set(ally.bindings)
-        levels.append(Level(str(level_name), str(raw.get("question") or ""), needs, objective,
-                            ally, adversary, payoff))
+        levels.append(Level(level_name, question, needs, objective, ally, adversary, payoff))
 
-    tree = GameTree(str(config.get("name") or source), str(config.get("description") or ""),
+    tree = GameTree(_text(config.get("name"), file=file, key="name") or source,
+                    _text(config.get("description"), file=file, key="description"),
                     source, params, state, derived, tuple(levels), solver)
     registry("solver").resolve(solver)
     tree.expand()  # the default state must give a finite, solvable tree: fail at load

@@ -30,8 +30,10 @@ def poisson_mean(lam, terms=POISSON_TERMS):
     """Truncated Poisson expectation Σ_{k=0}^{terms} k·P(k; λ), as the authors' solver sums it."""
     if np.ndim(terms) != 0 or not float(terms).is_integer() or not (
             1 <= float(terms) <= MAX_POISSON_TERMS):
+        shown = (np.asarray(terms).item() if np.size(terms) == 1
+                 else f"an array of shape {np.shape(terms)}")
         raise ValueError(f"poisson_mean: terms must be one whole number from 1 to "
-                         f"{MAX_POISSON_TERMS}, got {np.asarray(terms).ravel()[:3].tolist()}")
+                         f"{MAX_POISSON_TERMS}, got {shown}")
     lam = np.asarray(lam, dtype=float)
     count = int(terms)
     positive = lam > 0
