@@ -46,8 +46,9 @@ MAX_LEVELS = 16
 """Levels per tree (the paper: 3)."""
 MAX_STRATEGIES = 100
 """Strategies per side of one level (the paper: at most 3)."""
-MAX_CELLS = 10_000
-"""Payoff cells of one sub-game, ally x adversary strategies (the paper: at most 9)."""
+MAX_CELLS = 2500
+"""Payoff cells of one sub-game, ally x adversary strategies (the paper: at most 9); 50x50
+or 100x25, a twentieth of a second for Gambit."""
 MAX_SUBGAMES = 1000
 """Sub-games of one tree if every ally strategy were played: the sum over levels of the
 product of the ally strategy counts above (the paper: 1 + 2 + 6 = 9)."""
