@@ -15,6 +15,9 @@ POISSON_TERMS = 99
 MAX_POISSON_TERMS = 1000
 """Most terms ``poisson_mean`` sums: ten times the authors' 99, which already leaves a tail
 below 1e-30 for every mean under 40 (the paper's means are distances over speeds, below 10)."""
+POISSON_VECTOR_CELLS = 1_000_000
+"""Up to this many terms x cells (8 MB a temporary) ``poisson_mean`` sums all terms at once;
+beyond, term by term (a 100x100 matrix of 1000 terms would otherwise take 80 MB a temporary)."""
 
 
 def _shape_of(arguments: tuple, helper: str) -> tuple[int, ...]:
@@ -36,17 +39,18 @@ def poisson_mean(lam, terms=POISSON_TERMS):
                          f"{MAX_POISSON_TERMS}, got {shown}")
     lam = np.asarray(lam, dtype=float)
     count = int(terms)
+    if (count + 1) * lam.size <= POISSON_VECTOR_CELLS:  # all terms at once: the fast way
+        k = np.arange(count + 1).reshape((-1,) + (1,) * lam.ndim)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            log_pmf = k * np.log(lam) - lam - gammaln(k + 1)
+        pmf = np.where(lam > 0, np.exp(log_pmf), (k == 0).astype(float))
+        total = (k * pmf).sum(axis=0)
+        return float(total) if total.ndim == 0 else total
+    # a big matrix of means: one term at a time, never a terms x matrix array, added in the
+    # order numpy sums the leading axis above (so the result does not depend on the way)
     positive = lam > 0
     with np.errstate(divide="ignore", invalid="ignore"):
         log_lam = np.log(lam)
-    if lam.ndim == 0:  # one mean: the terms as one short vector
-        k = np.arange(count + 1)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            log_pmf = k * log_lam - lam - gammaln(k + 1)
-        pmf = np.where(positive, np.exp(log_pmf), (k == 0).astype(float))
-        return float((k * pmf).sum())
-    # a matrix of means: one term at a time (never a terms x matrix array), in the order in
-    # which numpy sums the leading axis, so the result is the vectorised one to the bit
     total = np.zeros(lam.shape)
     for k in range(1, count + 1):
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -62,9 +66,12 @@ def piecewise(x, *bounds_and_values):
     """
     if len(bounds_and_values) % 2 != 1:
         raise ValueError("piecewise takes x, then pairs of (bound, value), then a final value")
-    _shape_of((x, *bounds_and_values), "piecewise")
     result = np.asarray(bounds_and_values[-1], dtype=float)
     pairs = list(zip(bounds_and_values[:-1:2], bounds_and_values[1:-1:2], strict=True))
-    for bound, value in reversed(pairs):
-        result = np.where(np.asarray(x) <= bound, value, result)
+    try:
+        for bound, value in reversed(pairs):
+            result = np.where(np.asarray(x) <= bound, value, result)
+    except ValueError:  # the shapes: checked only on failure, this is on the hot path
+        _shape_of((x, *bounds_and_values), "piecewise")
+        raise
     return float(result) if np.ndim(result) == 0 else result
