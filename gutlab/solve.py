@@ -6,6 +6,7 @@ is negated by the caller before it gets here, so every solver sees one conventio
 
 from __future__ import annotations
 
+import math
 from collections import OrderedDict
 from dataclasses import dataclass
 
@@ -81,8 +82,23 @@ def solve_zero_sum(matrix: ArrayLike, solver: str = "gambit") -> Solution:
     # Equilibria are invariant under a positive affine map of the payoffs; solvers' absolute
     # tolerances are not, so hand them the game rescaled to [0, 1].
     low, high = float(a.min()), float(a.max())  # high > low: a constant game is a saddle
-    x, y = registry("solver").get(solver)((a - low) / (high - low))
-    x, y = _clean(np.asarray(x, dtype=float)), _clean(np.asarray(y, dtype=float))
+    if not math.isfinite(high - low):  # payoffs near the float limit: scale before shifting
+        scale = max(abs(low), abs(high))
+        a_scaled, low, high = a / scale, low / scale, high / scale
+    else:
+        a_scaled = a
+    function = registry("solver").get(solver)
+    try:
+        x, y = function((a_scaled - low) / (high - low))
+        x, y = _clean(np.asarray(x, dtype=float)), _clean(np.asarray(y, dtype=float))
+    except (RuntimeError, ValueError, ArithmeticError) as error:
+        raise GutlabError(f"the solver {solver!r} failed on a {a.shape[0]}x{a.shape[1]} game: "
+                          f"{str(error).splitlines()[0][:120] if str(error) else error!r}",
+                          suggestion="check the payoffs' magnitudes at this state") from None
+    if not (np.isfinite(x).all() and np.isfinite(y).all()):
+        raise GutlabError(f"the solver {solver!r} returned no distribution for a "
+                          f"{a.shape[0]}x{a.shape[1]} game",
+                          suggestion="check the payoffs' magnitudes at this state")
     return Solution(_frozen(x), _frozen(y), float(x @ a @ y), False, solver)
 
 

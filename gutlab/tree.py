@@ -55,6 +55,9 @@ product of the ally strategy counts above (the paper: 1 + 2 + 6 = 9)."""
 MAX_TREE_CELLS = 100_000
 """Payoff cells over all those sub-games, what solving a whole tree costs (the paper: 58);
 ten 100x100 sub-games, about 3 s of solving."""
+MAX_TREE_FORMULAS = 200_000
+"""Formula evaluations to expand a tree once if every ally strategy is played: bindings per
+strategy, payoff cells, in every sub-game (the paper: about 100); a fraction of a second."""
 MAX_LABEL_LENGTH = 40
 """Longest level or strategy name (the paper's longest: 11 characters)."""
 MAX_FILE_STEM = 200
@@ -465,8 +468,10 @@ class _Size:
         self.subgames_here = 1  # sub-games of the next level
         self.subgames = 0
         self.cells = 0
+        self.formulas = 0
 
-    def add(self, key: str, rows: int, cols: int) -> None:
+    def add(self, key: str, rows: int, cols: int, formulas: int) -> None:
+        """A level of ``rows`` x ``cols`` strategies evaluating ``formulas`` per sub-game."""
         if rows * cols > MAX_CELLS:
             raise ConfigError(f"a {rows}x{cols} game has {rows * cols} cells, the limit is "
                               f"{MAX_CELLS}", file=self.file, key=key,
@@ -482,6 +487,12 @@ class _Size:
                               f"ally strategy is played, the limit is {MAX_TREE_CELLS}",
                               file=self.file, key=key,
                               suggestion="fewer strategies or fewer levels")
+        self.formulas += self.subgames_here * formulas
+        if self.formulas > MAX_TREE_FORMULAS:
+            raise ConfigError(f"expanding the tree evaluates {self.formulas} formulas if every "
+                              f"ally strategy is played, the limit is {MAX_TREE_FORMULAS}",
+                              file=self.file, key=key,
+                              suggestion="fewer bindings, strategies or levels")
         self.subgames_here *= rows
 
 
@@ -554,7 +565,10 @@ def load_game(config: Mapping[str, Any], *, source: str, solver: str = "gambit")
                      functions=functions)
         adversary = _side(raw["adversary"], file=file, key=f"{key}.adversary", visible=scope,
                           functions=functions)
-        size.add(key, len(ally.strategies), len(adversary.strategies))
+        rows, cols = len(ally.strategies), len(adversary.strategies)
+        payoff_formulas = rows * cols if isinstance(raw["payoff"], Mapping) else 1
+        size.add(key, rows, cols, 2 * rows * len(ally.bindings) + cols * len(adversary.bindings)
+                 + payoff_formulas)
         for side_key, side in (("ally", ally), ("adversary", adversary)):
             for binding in side.bindings:
                 names.declare(binding, f"{key}.{side_key}.{side.strategies[0]}.{binding}")

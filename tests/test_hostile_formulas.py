@@ -27,6 +27,7 @@ from gutlab.tree import (
     MAX_STRATEGIES,
     MAX_SUBGAMES,
     MAX_TREE_CELLS,
+    MAX_TREE_FORMULAS,
     load_game,
 )
 
@@ -370,6 +371,24 @@ def test_trees_too_big_to_solve_are_refused_at_load(levels, expected, monkeypatc
 
     monkeypatch.setattr("gutlab.tree.GameTree.expand", no_solving)
     assert expected in game_refusal(lambda c: c.update(levels=levels))
+
+
+def test_too_many_bindings_are_refused_at_load(monkeypatch):
+    monkeypatch.setattr("gutlab.tree.GameTree.expand", lambda *a, **k: pytest.fail("solved"))
+    # 100 sub-games at level two, each evaluating 100 strategies x 20 bindings
+    many = {f"s{g}": {f"w{b}": 1.0 for b in range(20)} for g in range(100)}
+    levels = {"one": {"objective": "max", "ally": [f"s{g}" for g in range(100)],
+                      "adversary": ["t"], "payoff": "1"},
+              "two": {"objective": "max", "ally": many, "adversary": ["t"], "payoff": "w0"}}
+    assert f"the limit is {MAX_TREE_FORMULAS}" in game_refusal(lambda c: c.update(levels=levels))
+
+
+def test_payoffs_near_the_float_limit_solve_or_refuse_cleanly():
+    table = [[1.7e308, -1.7e308], [-1.7e308, 1.7e308]]  # their range overflows a float
+    tree = load_game({"levels": {"l": {"objective": "max", "ally": ["a", "b"],
+                                       "adversary": ["c", "d"], "payoff": {"table": table}}}},
+                     source="g.yaml")
+    np.testing.assert_allclose(tree.expand()[0][0].solution.ally, [0.5, 0.5])
 
 
 def test_a_tree_at_the_limits_of_real_use_loads():
