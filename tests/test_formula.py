@@ -167,3 +167,26 @@ def test_check_finite_names_the_cell():
 def test_nan_is_reported():
     with pytest.raises(FormulaError, match="evaluates to nan"):
         check_finite(compile_formula("log(x) * 0 + sqrt(-y)", NAMES)({"x": 1.0, "y": 1.0}))
+
+
+def test_excerpt_is_short_and_marks_the_column():
+    from gutlab.formula import EXCERPT_WIDTH, excerpt
+
+    assert excerpt("a + b") == "'a + b'"
+    text = "a + " * 100 + "zz" + " + a" * 100
+    shown = excerpt(text, text.index("zz"))
+    assert "^zz" in shown and len(shown) <= EXCERPT_WIDTH + 10
+    assert shown.startswith("...'") and shown.endswith("'...")
+    assert excerpt("\x1b" * 50).count("\\x1b") == EXCERPT_WIDTH
+
+
+def test_short_formula_errors_keep_the_whole_formula():
+    with pytest.raises(FormulaError) as raised:
+        compile_formula("x + zz", NAMES, file="g.yaml", key="k")
+    assert str(raised.value).startswith("g.yaml: k: unknown variable 'zz' in 'x + zz' (")
+
+
+def test_literal_sub_expressions_fold_to_the_same_numbers():
+    assert compile_formula("4/3", NAMES)({}) == 4 / 3
+    assert compile_formula("x * (2 ** 0.5)", NAMES)({"x": 2.0}) == 2.0 * 2 ** 0.5
+    assert compile_formula("-(3 - 5) ** 2 + pi", NAMES)({}) == -4.0 + math.pi
