@@ -40,8 +40,8 @@ RESERVED = frozenset(BUILTIN_FUNCTIONS) | {"pi", "e"}
 
 # Limits, checked at load before anything is solved. The paper's trees have 3 levels of at
 # most 3x3 strategies: 9 sub-games, 58 matrix cells in all. Each limit is far above that and
-# keeps the worst accepted tree to seconds and megabytes (a 100x100 mixed game takes Gambit
-# about 0.3 s; a tree of 10 strategies x 7 levels, 1.1 million sub-games, took 86 s and 3.4 GB).
+# keeps the worst accepted tree to seconds and megabytes (a 50x50 mixed game takes Gambit about
+# 0.06 s; a tree of 10 strategies x 7 levels, 1.1 million sub-games, took 86 s and 3.4 GB).
 MAX_LEVELS = 16
 """Levels per tree (the paper: 3)."""
 MAX_STRATEGIES = 100
@@ -54,7 +54,7 @@ MAX_SUBGAMES = 1000
 product of the ally strategy counts above (the paper: 1 + 2 + 6 = 9)."""
 MAX_TREE_CELLS = 100_000
 """Payoff cells over all those sub-games, what solving a whole tree costs (the paper: 58);
-ten 100x100 sub-games, about 3 s of solving."""
+forty 50x50 mixed sub-games, about 3 s of solving."""
 MAX_TREE_FORMULAS = 200_000
 """Formula evaluations to expand a tree once if every ally strategy is played: bindings per
 strategy, payoff cells, in every sub-game (the paper: about 100); a fraction of a second."""
