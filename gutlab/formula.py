@@ -20,7 +20,6 @@ its power bound is a global; a small compiler to closures is both faster and str
 from __future__ import annotations
 
 import ast
-import functools
 import inspect
 import math
 import operator
@@ -141,7 +140,6 @@ BUILTIN_FUNCTIONS: dict[str, Callable] = {name: spec[0] for name, spec in _BUILT
 """Functions every formula may call (elementwise); registered helpers are added at load."""
 
 
-@functools.lru_cache(maxsize=256)
 def _arity(function: Callable) -> tuple[int, float]:
     """Fewest and most positional arguments ``function`` takes (ufuncs: exactly ``nin``)."""
     if isinstance(function, np.ufunc):
