@@ -215,8 +215,7 @@ def _nfg_files(folder_name: str, decision: Any) -> list[tuple[Path, Any]]:
         raise GutlabError(f"{folder} is not a folder", key="--nfg", suggestion="--nfg DIR")
     files = []
     for index, sub in enumerate(decision.subgames):
-        stem = "_".join((f"{index:02d}", sub.level, *sub.path))
-        stem = re.sub(r"[^A-Za-z0-9_.-]", "-", stem).lstrip(".")[:120]
+        stem = re.sub(r"[^A-Za-z0-9_.-]", "-", sub.file_stem(index)).lstrip(".")  # belt and braces
         files.append((folder / f"{stem}.nfg", sub))
     existing = [str(path) for path, _ in files if os.path.lexists(path)]
     if existing:

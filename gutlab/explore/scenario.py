@@ -132,6 +132,12 @@ class Scenario:
 _NUM = "number"
 _POS = "positive"
 _NONNEG = "non-negative"
+MAX_AGENTS = 10_000
+"""Most explorers or aliens a scenario may ask for: the paper's worlds have 20-30 a side, the
+crowd benchmarks reach a few thousand; more would run for hours, not fail."""
+MAX_INTEGER = 10_000_000
+"""Largest value of any other integer knob (steps, substeps, schedules): the paper's largest
+is 3000 steps."""
 _INT = "positive integer"
 _NONNEG_INT = "non-negative integer"
 _VEC2 = "pair of numbers"
@@ -226,6 +232,9 @@ def _check_value(kind: str, value: Any, key: str, file: str | None) -> Any:
             raise fail(f"a {kind}")
         if value < (1 if kind == _INT else 0):
             raise fail(f"a {kind}")
+        limit = MAX_AGENTS if key.endswith(".count") else MAX_INTEGER
+        if value > limit:
+            raise fail(f"a {kind} of at most {limit}")
         return int(value)
     if not _is_number(value):
         raise fail(f"a {kind} number")
