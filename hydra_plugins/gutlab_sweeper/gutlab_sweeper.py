@@ -53,7 +53,14 @@ class GutlabSweeper(BasicSweeper):
 
         experiment = config.get("experiment")
         self.path: list[str] | None = None
-        preset = _preset(experiment) if experiment is not None else None  # checks its name
+        try:
+            preset = _preset(experiment) if experiment is not None else None  # checks its name
+        except ConfigError as error:
+            from gutlab.jobs import choices_of, source_file
+
+            error.file = error.file or source_file(
+                config, "experiment", choices_of(config).get("experiment") or "experiment")
+            raise
         self.sweep_dir = str(config.hydra.sweep.dir)
         if preset is None:
             return
