@@ -29,19 +29,41 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 
 from gutlab.explore.formations import assign_greedy, layout, place
 from gutlab.explore.navigation import Navigator
 from gutlab.explore.partition import split_by_energy
+from gutlab.explore.scenario import Scenario
+from gutlab.explore.team import Team
 from gutlab.explore.types import GroupOrder
 
-if TYPE_CHECKING:
-    from gutlab.explore.world import ExploreWorld
-
 _PATROL, _DEFEND, _ATTACK = "patrol", "defend", "attack"
+
+ALIEN_MODES = ("patrol", "attack", "defend", "follow", "flee")
+"""What an alien policy may ask of an alien; ``target`` is an explorer id or -1 (nearest)."""
+PATROL, ATTACK, DEFEND, FOLLOW, FLEE = range(5)
+"""The codes of :data:`ALIEN_MODES` in the world's ``alien_mode`` array."""
+
+
+class WorldState(Protocol):
+    """What this layer reads from the world (an ``ExploreWorld``), declared here because the
+    world imports this module and must not be imported back."""
+
+    scenario: Scenario
+    navigator: Navigator
+    explorers: Team
+    aliens: Team
+    plan: TeamPlan
+    step_count: int
+    alien_home: np.ndarray
+    alien_axis: np.ndarray
+    alien_phase: np.ndarray
+    alien_mode: np.ndarray
+
+    def distances(self) -> np.ndarray: ...
 
 
 @dataclass
@@ -78,7 +100,7 @@ class TeamPlan:
 
     @classmethod
     def build(
-        cls, world: ExploreWorld, orders: list[GroupOrder], previous: TeamPlan | None = None
+        cls, world: WorldState, orders: list[GroupOrder], previous: TeamPlan | None = None
     ) -> TeamPlan:
         """Split every order into sub-groups by energy and start its anchor at the centroid.
 
@@ -169,7 +191,7 @@ def _rotate(v: np.ndarray, degrees: float) -> np.ndarray:
     return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1]])
 
 
-def _anchor_waypoint(world: ExploreWorld, state: OrderState) -> np.ndarray:
+def _anchor_waypoint(world: WorldState, state: OrderState) -> np.ndarray:
     """Next point on the anchor's route to the treasure (cached like agents' routes)."""
     nav, goal = world.navigator, world.scenario.treasure
     if not nav.active:
@@ -182,7 +204,7 @@ def _anchor_waypoint(world: ExploreWorld, state: OrderState) -> np.ndarray:
     return state.waypoint
 
 
-def explorer_goals(world: ExploreWorld) -> tuple[np.ndarray, np.ndarray]:
+def explorer_goals(world: WorldState) -> tuple[np.ndarray, np.ndarray]:
     """Goal point per explorer and whether it moves at its fleeing speed."""
     sc = world.scenario
     e = world.explorers
@@ -251,10 +273,8 @@ def explorer_goals(world: ExploreWorld) -> tuple[np.ndarray, np.ndarray]:
     return goals, fast
 
 
-def alien_goals(world: ExploreWorld) -> tuple[np.ndarray, np.ndarray]:
+def alien_goals(world: WorldState) -> tuple[np.ndarray, np.ndarray]:
     """Goal point per alien (vectorised over all aliens) and whether it moves at flee speed."""
-    from gutlab.explore.world import ATTACK, DEFEND, FLEE, FOLLOW
-
     sc = world.scenario
     beh = sc.alien_behaviour
     a, e = world.aliens, world.explorers

@@ -47,7 +47,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -55,9 +54,11 @@ import pymunk
 import pymunk.batch as pbatch
 
 from gutlab.explore import behaviour
+from gutlab.explore.behaviour import ALIEN_MODES, PATROL
 from gutlab.explore.formations import patrol_slots, place
 from gutlab.explore.navigation import Navigator, inside_any
-from gutlab.explore.scenario import Scenario, Side
+from gutlab.explore.scenario import Scenario
+from gutlab.explore.team import Team
 from gutlab.explore.types import GroupOrder, WorldView
 
 EXPLORER_CAT = 0b0001
@@ -65,82 +66,12 @@ ALIEN_CAT = 0b0010
 OBSTACLE_CAT = 0b0100
 WALL_CAT = 0b1000
 
-ALIEN_MODES = ("patrol", "attack", "defend", "follow", "flee")
-"""What an alien policy may ask of an alien; ``target`` is an explorer id or -1 (nearest)."""
 _MODE_ALIASES = {
     "dependent": "follow",
     "independent": "attack",
     "hold": "defend",
     "retreat": "flee",
 }
-PATROL, ATTACK, DEFEND, FOLLOW, FLEE = range(5)
-
-
-@dataclass
-class Team:
-    """Per-agent state of one side, as numpy arrays indexed by agent id."""
-
-    side: Side
-    pos: np.ndarray
-    energy: np.ndarray
-    hp: np.ndarray
-    dead: np.ndarray
-    retreated: np.ndarray
-    target: np.ndarray
-    attacks: np.ndarray  # attacks made
-    hits: np.ndarray  # attacks received
-    moves: np.ndarray  # steps moved
-    comms: np.ndarray  # communication rounds
-    bodies: list[pymunk.Body]
-    shapes: list[pymunk.Circle]
-
-    @classmethod
-    def create(cls, side: Side, pos: np.ndarray, space: pymunk.Space, category: int) -> Team:
-        """Bodies at ``pos`` added to ``space``, full energy and HP."""
-        n = len(pos)
-        bodies, shapes = [], []
-        for p in pos:
-            body = pymunk.Body(1.0, math.inf)
-            body.position = (float(p[0]), float(p[1]))
-            shape = pymunk.Circle(body, side.radius)
-            shape.friction = 0.0
-            shape.elasticity = 0.0
-            shape.filter = pymunk.ShapeFilter(categories=category)
-            space.add(body, shape)
-            bodies.append(body)
-            shapes.append(shape)
-        return cls(
-            side=side,
-            pos=np.array(pos, dtype=float),
-            energy=np.full(n, side.energy),
-            hp=np.full(n, side.hp),
-            dead=np.zeros(n, dtype=bool),
-            retreated=np.zeros(n, dtype=bool),
-            target=np.full(n, -1, dtype=int),
-            attacks=np.zeros(n, dtype=int),
-            hits=np.zeros(n, dtype=int),
-            moves=np.zeros(n, dtype=int),
-            comms=np.zeros(n, dtype=int),
-            bodies=bodies,
-            shapes=shapes,
-        )
-
-    @property
-    def alive(self) -> np.ndarray:
-        return ~self.dead
-
-    @property
-    def active(self) -> np.ndarray:
-        """Alive and not retreated: takes part in fights and decisions."""
-        return ~self.dead & ~self.retreated
-
-    @property
-    def can_move(self) -> np.ndarray:
-        return ~self.dead & (self.energy > 0)
-
-    @property
-    def can_attack(self) -> np.ndarray:
-        return self.active & (self.energy >= self.side.costs.attack) & (self.energy > 0)
 
 
 class ExploreWorld:
