@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from gutlab.explore.metrics import episode_row
-from gutlab.explore.scenario import Scenario, load_scenario
+from gutlab.explore.scenario import Scenario, load_scenario, scenario_from_mapping
 from gutlab.explore.schedule import NEVER, Schedule
 from gutlab.explore.types import GroupOrder, WorldView
 from gutlab.explore.world import ExploreWorld
@@ -166,6 +166,40 @@ def alien_policy_decider(policy: str, config: Mapping[str, Any] | None = None) -
 
     decider.policy = decide  # type: ignore[attr-defined]
     return decider
+
+
+METHOD_META_KEYS = ("name", "profile")
+"""Keys of a composed method mapping that name it rather than configure it."""
+
+
+def run_configured(
+    scenario: Mapping[str, Any],
+    method: Mapping[str, Any],
+    *,
+    game: Any = None,
+    rng: np.random.Generator,
+    source: str | None = None,
+    on_step: Callable[[ExploreWorld], None] | None = None,
+) -> dict[str, Any]:
+    """One episode from composed config mappings, deciders bound by name: the one place that
+    builds them, so ``gutlab run`` (:func:`gutlab.explore.profile.run`) and the renderer play
+    the same episode for a seed. ``source`` names the scenario file in config errors."""
+    sc = scenario_from_mapping(scenario, file=source)
+    name = str(method["name"])
+    settings = {k: v for k, v in method.items() if k not in METHOD_META_KEYS}
+    decider = method_decider(name, settings, tree=game, predictor=sc.information,
+                             redecide_every=sc.redecide_every)
+    aliens = alien_policy_decider(sc.alien_policy, sc.raw)
+    return run_episode(
+        sc,
+        decider,
+        aliens,
+        rng=rng,
+        on_step=on_step,
+        method=name,
+        alien_policy=sc.alien_policy,
+        information=sc.information,
+    )
 
 
 def _aliens_sense(view: WorldView, perception: float) -> np.ndarray:

@@ -12,11 +12,14 @@ from typing import Any
 
 import numpy as np
 
-from gutlab.explore.episode import alien_policy_decider, method_decider, run_episode
+from gutlab.explore.episode import (
+    METHOD_META_KEYS,
+    alien_policy_decider,
+    method_decider,
+    run_configured,
+)
 from gutlab.explore.scenario import scenario_from_mapping
 from gutlab.explore.world import ExploreWorld
-
-_NOT_METHOD_KEYS = ("name", "profile")
 
 
 def run(
@@ -33,32 +36,17 @@ def run(
 
     ``game`` is the loaded GUT tree for tree-solving methods; ``progress(step, max_steps)``
     is called after every step; ``source`` names the scenario file in config errors;
-    ``on_step(world)`` sees the world after every step, so a renderer records exactly the
-    episode ``gutlab run`` would play instead of rebuilding the deciders itself.
+    ``on_step(world)`` sees the world after every step (see :func:`run_configured`).
     """
-    sc = scenario_from_mapping(scenario, file=source)
-    name = str(method["name"])
-    settings = {k: v for k, v in method.items() if k not in _NOT_METHOD_KEYS}
-    decider = method_decider(name, settings, tree=game, predictor=sc.information,
-                             redecide_every=sc.redecide_every)
-    aliens = alien_policy_decider(sc.alien_policy, sc.raw)
 
     def after_step(world: ExploreWorld) -> None:
         if progress is not None:
-            progress(world.step_count, sc.max_steps)
+            progress(world.step_count, world.scenario.max_steps)
         if on_step is not None:
             on_step(world)
 
-    return run_episode(
-        sc,
-        decider,
-        aliens,
-        rng=rng,
-        on_step=after_step,
-        method=name,
-        alien_policy=sc.alien_policy,
-        information=sc.information,
-    )
+    return run_configured(scenario, method, game=game, rng=rng, source=source,
+                          on_step=after_step)
 
 
 def render(
@@ -92,6 +80,6 @@ def check(
     validate`` and a sweep's check of each configuration call it)."""
     sc = scenario_from_mapping(scenario, file=scenario_file)
     name = str(method["name"])
-    settings = {k: v for k, v in method.items() if k not in _NOT_METHOD_KEYS}
+    settings = {k: v for k, v in method.items() if k not in METHOD_META_KEYS}
     method_decider(name, settings, tree=game, predictor=sc.information)
     alien_policy_decider(sc.alien_policy, sc.raw)
