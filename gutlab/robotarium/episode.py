@@ -62,6 +62,7 @@ from gutlab.robotarium.control import (
 from gutlab.robotarium.kinematics import DT, _advance
 from gutlab.robotarium.methods import MethodSpec, Strategy, composite_strategies, method_spec
 from gutlab.robotarium.obstacles import Router, barrier_rows, min_distance
+from gutlab.robotarium.render import Recording, draw_episode
 from gutlab.robotarium.scenario import (
     Scenario,
     formation_offsets,
@@ -99,16 +100,6 @@ class _State:
     waypoint: np.ndarray = field(default_factory=lambda: np.zeros(2))
     leader_target: np.ndarray = field(default_factory=lambda: np.zeros(2))
     routes: dict[int, tuple[int, np.ndarray, np.ndarray]] = field(default_factory=dict)
-
-
-@dataclass
-class _Record:
-    """Per-step snapshots for rendering."""
-
-    poses: list[np.ndarray] = field(default_factory=list)
-    alive: list[np.ndarray] = field(default_factory=list)
-    targets: list[np.ndarray] = field(default_factory=list)
-    strategies: list[Strategy | None] = field(default_factory=list)
 
 
 def observables(sc: Scenario) -> tuple[str, ...]:
@@ -189,7 +180,7 @@ class _Episode:
         self.min_clearance = math.inf
         self.outcome = "timeout"
         self.steps = 0
-        self.record = _Record() if record else None
+        self.record = Recording() if record else None
 
     # -- perception and decision -------------------------------------------------------
     def leader(self) -> int:
@@ -511,8 +502,6 @@ def render(
 ) -> None:
     """Run the episode and draw it to scale: a PNG grid of ``frames`` evenly spaced frames
     and, if ``gif`` is given, an animated GIF of the whole episode."""
-    from gutlab.robotarium.render import draw_episode
-
     if frames < 1:
         raise ConfigError(f"frames must be at least 1, got {frames}", key="frames")
     episode = _prepare(scenario, method, game, rng, record=True)

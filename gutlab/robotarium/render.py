@@ -8,15 +8,14 @@ radius, the obstacle regions and the leader's current target. Agg only: no displ
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from gutlab.robotarium.kinematics import ARENA_X, ARENA_Y, DT, ROBOT_DIAMETER
-
-if TYPE_CHECKING:
-    from gutlab.robotarium.episode import _Record
-    from gutlab.robotarium.scenario import Scenario
+from gutlab.robotarium.methods import Strategy
+from gutlab.robotarium.scenario import Scenario
 
 EXPLORER_COLOUR = "tab:blue"
 ALIEN_COLOUR = "tab:red"
@@ -25,7 +24,18 @@ GIF_FRAMES = 60  # at most this many frames in the animation (one every k steps)
 GIF_FPS = 10
 
 
-def _draw(ax: Any, sc: Scenario, record: _Record, index: int, row: dict[str, Any]) -> None:
+@dataclass
+class Recording:
+    """Per-step snapshots an episode keeps for drawing (matplotlib is imported only when
+    drawing, so the episode can import this module for every run)."""
+
+    poses: list[np.ndarray] = field(default_factory=list)
+    alive: list[np.ndarray] = field(default_factory=list)
+    targets: list[np.ndarray] = field(default_factory=list)
+    strategies: list[Strategy | None] = field(default_factory=list)
+
+
+def _draw(ax: Any, sc: Scenario, record: Recording, index: int, row: dict[str, Any]) -> None:
     """One frame: the arena at step ``index`` of the record."""
     from matplotlib.patches import Circle, Polygon, Rectangle
 
@@ -67,7 +77,7 @@ def _draw(ax: Any, sc: Scenario, record: _Record, index: int, row: dict[str, Any
     ax.set_title(f"t = {(index + 1) * DT:.1f} s  step {index + 1}  {label}", fontsize=8)
 
 
-def draw_episode(sc: Scenario, record: _Record, row: dict[str, Any], *, png: str,
+def draw_episode(sc: Scenario, record: Recording, row: dict[str, Any], *, png: str,
                  gif: str | None, frames: int) -> None:
     """Write the PNG grid (``frames`` evenly spaced frames, the last one the final step) and
     the GIF (if ``gif``)."""
