@@ -124,3 +124,20 @@ def test_find_cycle_names_the_cycle() -> None:
     graph = {"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}
     assert find_cycle(graph) == ["a", "b", "c", "a"]
     assert find_cycle({"a": {"b"}, "b": set()}) is None
+
+
+SHORTEST_PATH_SOLVERS = {"shortest_path", "dijkstra", "bellman_ford", "johnson", "floyd_warshall"}
+"""scipy.sparse.csgraph's shortest-path solvers: only gutlab/routes.py, the one planner."""
+
+
+def test_only_the_route_planner_solves_shortest_paths() -> None:
+    users = []
+    for path in sorted(PACKAGE_ROOT.rglob("*.py")):
+        tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom) and (node.module or "").startswith(
+                "scipy.sparse.csgraph"
+            ):
+                if SHORTEST_PATH_SOLVERS & {alias.name for alias in node.names}:
+                    users.append(module_name(path))
+    assert users == ["gutlab.routes"]

@@ -7,6 +7,7 @@ import numpy as np
 from gutlab.robotarium.control import si_barrier_certificate, si_to_uni, uni_to_si_states
 from gutlab.robotarium.kinematics import step
 from gutlab.robotarium.obstacles import Router, barrier_rows, circle, polygon, signed_distance
+from gutlab.routes import VisibilityGraph
 
 
 def test_signed_distance_of_a_square_and_a_circle() -> None:
@@ -45,3 +46,32 @@ def test_router_goes_around_and_keeps_clear_goals() -> None:
     assert not router.blocked(start, point)
     free = np.array([-1.0, 0.8])
     np.testing.assert_allclose(router.waypoint(start, free), free)
+
+
+# The shared planner (gutlab.routes), tested here because the Robotarium's Router is one of its
+# two users (the Explore Navigator, tested in tests/explore/test_safety.py, is the other).
+
+
+def test_visibility_graph_routes_through_the_shortest_chain() -> None:
+    inf = np.inf
+    # nodes 0-1-2 in a line (1 + 1) and a detour 0-3-2 (1 + 2); 0 and 2 do not see each other
+    lengths = np.array([
+        [inf, 1.0, inf, 1.0],
+        [1.0, inf, 1.0, inf],
+        [inf, 1.0, inf, 2.0],
+        [1.0, inf, 2.0, inf],
+    ])
+    graph = VisibilityGraph(lengths)
+    assert graph.route(np.array([0.5, inf, inf, inf]), np.array([inf, inf, 0.5, inf])) == [0, 1, 2]
+    # the goal seen from node 3 only: the detour's last leg
+    assert graph.route(np.array([0.5, inf, inf, inf]), np.array([inf, inf, inf, 0.1])) == [0, 3]
+    # the start sees node 1 and node 3, both 1 from the goal's node 0: the tie goes to node 1
+    assert graph.route(np.array([inf, 1.0, inf, 1.0]), np.array([0.0, inf, inf, inf])) == [1, 0]
+
+
+def test_visibility_graph_without_a_route_says_none() -> None:
+    inf = np.inf
+    lengths = np.array([[inf, inf], [inf, inf]])  # two nodes that do not see each other
+    graph = VisibilityGraph(lengths)
+    assert graph.route(np.array([1.0, inf]), np.array([inf, 1.0])) is None
+    assert VisibilityGraph(np.zeros((0, 0))).route(np.zeros(0), np.zeros(0)) is None

@@ -4,8 +4,9 @@ Why this shape: obstacles are few static convex polygons ("mountains"), so the s
 around them runs through their corners. Inflating each polygon by the largest agent radius
 plus a clearance turns "a disc of radius r stays out of the polygon" into "a point stays out of
 the inflated polygon", so the corners of the inflated polygons are the only waypoints needed.
-Corner-to-corner visibility and all-pairs shortest paths are computed once per world (scipy's
-csgraph); a query then only needs the line-of-sight tests from the start and to the goal,
+Corner-to-corner visibility and all-pairs shortest paths are computed once per world
+(:class:`gutlab.routes.VisibilityGraph`, the planner the Robotarium profile shares); a query
+then only needs the line-of-sight tests from the start and to the goal,
 which pymunk answers with swept-circle segment queries against the real obstacle shapes.
 Physics (pymunk collisions with static obstacles) is the second line of defence: whatever the
 planner says, no body can pass through an obstacle.
@@ -17,8 +18,8 @@ from collections.abc import Sequence
 
 import numpy as np
 import pymunk
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import shortest_path
+
+from gutlab.routes import VisibilityGraph
 
 
 def outward_normals(poly: np.ndarray) -> np.ndarray:
@@ -133,13 +134,7 @@ class Navigator:
                     weights[i, j] = weights[j, i] = float(
                         np.linalg.norm(self.nodes[i] - self.nodes[j])
                     )
-        if v:
-            self.dist, self.pred = shortest_path(
-                csr_matrix(weights), method="D", directed=False, return_predecessors=True
-            )
-        else:
-            self.dist = np.zeros((0, 0))
-            self.pred = np.zeros((0, 0), dtype=int)
+        self.graph = VisibilityGraph(weights)
 
     @property
     def active(self) -> bool:
@@ -196,16 +191,8 @@ class Navigator:
             [d > 0.5 and self.clear(start, n, r) for n, d in zip(self.nodes, d_start, strict=True)]
         )
         to_goal = np.array([self.clear(n, goal, r) for n in self.nodes])
-        if not from_start.any() or not to_goal.any():
+        chain = self.graph.route(np.where(from_start, d_start, np.inf),
+                                 np.where(to_goal, d_goal, np.inf))
+        if chain is None:
             return [goal]
-        total = d_start[:, None] + self.dist + d_goal[None, :]
-        total[~from_start, :] = np.inf
-        total[:, ~to_goal] = np.inf
-        flat = int(np.argmin(total))
-        if not np.isfinite(total.flat[flat]):
-            return [goal]
-        i, j = divmod(flat, len(self.nodes))
-        chain = [j]
-        while chain[-1] != i:
-            chain.append(int(self.pred[i, chain[-1]]))
-        return [self.nodes[k] for k in reversed(chain)] + [goal]
+        return [self.nodes[k] for k in chain] + [goal]

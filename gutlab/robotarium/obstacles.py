@@ -11,7 +11,8 @@ alone fails:
   into the region (up to the Euler step, which the clearance absorbs);
 - **routing** (progress): a barrier only brakes, so a robot whose goal lies behind a region
   stops against it. A visibility graph over points placed just outside every region gives
-  the next waypoint of the shortest route, and the robot steers to that instead.
+  the next waypoint of the shortest route (:class:`gutlab.routes.VisibilityGraph`, the
+  planner the Explore profile shares), and the robot steers to that instead.
 
 Regions are circles and convex polygons (counter-clockwise after loading); the geometry is
 numpy over all query points at once.
@@ -22,6 +23,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
+from gutlab.routes import VisibilityGraph
 
 NODE_MARGIN = 0.1
 """How far beyond the clearance routing points sit (metres): room to pass at full speed."""
@@ -153,8 +156,8 @@ def barrier_rows(
 class Router:
     """Shortest routes around the regions on a visibility graph of points just outside them.
 
-    The graph between routing points is static, so its visibility is computed once; a query
-    only checks the segments from the start and to the goal.
+    The graph between routing points is static, so its visibility and shortest paths are
+    computed once; a query only checks the segments from the start and to the goal.
     """
 
     def __init__(
@@ -179,12 +182,14 @@ class Router:
             points = points[min_distance(regions, points.T) > self.check]
         self.nodes = points  # (k, 2)
         k = len(points)
-        self.edges = np.full((k, k), np.inf)
+        lengths = np.full((k, k), np.inf)
         for i in range(k):
             free = self._visible(points[i], points)
             length = np.hypot(*(points - points[i]).T)
-            self.edges[i, free] = length[free]
-            self.edges[i, i] = np.inf
+            lengths[i, free] = length[free]
+            lengths[i, i] = np.inf
+        # an edge both ways or not at all (sampling from either end could disagree by rounding)
+        self.graph = VisibilityGraph(np.maximum(lengths, lengths.T))
 
     def _nodes(self, region: Region) -> np.ndarray:
         if region.kind == "circle":
@@ -233,29 +238,11 @@ class Router:
         start = np.asarray(start, dtype=float)
         if not self.regions or not self.blocked(start, goal):
             return goal
-        k = len(self.nodes)
-        if k == 0:
-            return goal
         from_start = np.where(self._visible(start, self.nodes),
                               np.hypot(*(self.nodes - start).T), np.inf)
         to_goal = np.where(self._visible(goal, self.nodes),
                            np.hypot(*(self.nodes - goal).T), np.inf)
-        # Dijkstra from the start over the nodes (k is a few dozen: dense arrays are fine)
-        dist = from_start.copy()
-        first = np.arange(k)  # the first node of the best route to each node
-        done = np.zeros(k, dtype=bool)
-        for _ in range(k):
-            open_ = np.where(done, np.inf, dist)
-            i = int(np.argmin(open_))
-            if not np.isfinite(open_[i]):
-                break
-            done[i] = True
-            through = dist[i] + self.edges[i]
-            better = (through < dist) & ~done
-            dist[better] = through[better]
-            first[better] = first[i]
-        total = dist + to_goal
-        best = int(np.argmin(total))
-        if not np.isfinite(total[best]):
+        route = self.graph.route(from_start, to_goal)
+        if route is None:
             return goal  # no route: the barrier rows still keep the robot out
-        return self.nodes[first[best]].copy()
+        return self.nodes[route[0]].copy()
