@@ -536,7 +536,7 @@ def _write_outputs(runs: Path, out: Path, trials: int, *,
     """The chosen experiments' rows (None: every declared one), read once, into tables and/or
     figures in ``out``; exit 2 when there was nothing to write (existing outputs are then
     left as they were)."""
-    from gutlab.tables import write_outputs
+    from gutlab.outputs import write_outputs
 
     report = write_outputs(runs, out, trials=trials,
                            experiments=None if experiments is None else tuple(experiments),

@@ -39,21 +39,3 @@ def config_file(group: str, name: str, *, prefix: str = "") -> Path:
                           suggestion=did_you_mean(stem, names)
                           or f"available: {', '.join(names)}")
     return path
-
-
-def load_game_file(path: Path, *, solver: str = "gambit", transform=None):
-    """A game tree from a YAML file (``transform`` may rewrite the mapping first)."""
-    from omegaconf import OmegaConf
-
-    from gutlab.config_guard import check_config_file
-    from gutlab.errors import ConfigError
-    from gutlab.tree import load_game
-
-    text = check_config_file(Path(path), group="game")  # data, never instructions
-    try:
-        mapping = OmegaConf.to_container(OmegaConf.create(text), resolve=True)
-    except Exception as error:  # noqa: BLE001 - YAML errors of any kind become one line
-        raise ConfigError(f"cannot read the game: {error}", file=str(path)) from None
-    if transform is not None:
-        mapping = transform(mapping)
-    return load_game(mapping, source=str(path), solver=solver)

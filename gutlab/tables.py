@@ -70,16 +70,15 @@ import functools
 import io
 import json
 import math
-import sys
 import zlib
-from collections.abc import Callable, Collection, Iterable, Mapping, Sequence
+from collections.abc import Collection, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, NamedTuple
 
 import numpy as np
 
-from gutlab.errors import ConfigError, GutlabError, did_you_mean
+from gutlab.errors import ConfigError, did_you_mean
 from gutlab.results import (
     PATH_COLUMN,
     experiment_of,
@@ -1232,144 +1231,8 @@ def write_tables(tables: Mapping[str, Table], out_dir: Path) -> list[Path]:
     return written
 
 
-@dataclass(frozen=True)
-class OutputReport:
-    """What :func:`write_outputs` did: the files written and what it left alone, and why."""
-
-    written: tuple[Path, ...]
-    rows: int
-    left_out: int
-    missing: tuple[str, ...]
-    lines: tuple[str, ...]
-
-    @property
-    def nothing_written(self) -> bool:
-        """True when no table or figure was written (the CLI exits 2 then)."""
-        return not self.written
-
-
-def _stderr(line: str) -> None:
-    print(line, file=sys.stderr)
-
-
-def _undeclared(runs: Path, presets: Mapping[str, Preset]) -> list[str]:
-    """One line per folder of ``runs`` holding rows that no preset declares tables for."""
-    if not runs.is_dir():
-        return []
-    lines = []
-    for folder in sorted(p for p in runs.iterdir() if p.is_dir()):
-        preset = presets.get(folder.name)
-        if folder.name in OWN_FOLDERS or (preset is not None and preset.tables):
-            continue
-        count = sum(1 for p in folder.rglob("result*.json") if p.is_file())
-        if not count:
-            continue
-        where = (f"add tables: to {preset.source}" if preset is not None else
-                 f"no preset is named {folder.name!r}; pass the config dir holding it")
-        lines.append(f"warning: {folder.name}: {count} row file(s) under {folder} are in no "
-                     f"table ({where})")
-    return lines
-
-
-def write_outputs(runs: Path, out: Path, *, trials: int,
-                  experiments: Sequence[str] | None = None, tables: bool = True,
-                  figures: bool = True, expected_hashes: Mapping[str, str] | None = None,
-                  presets: Mapping[str, Preset] | None = None,
-                  echo: Callable[[str], None] = print,
-                  warn: Callable[[str], None] = _stderr) -> OutputReport:
-    """Read the rows once and write the declared tables and/or figures of their experiments.
-
-    ``presets`` (default: gutlab's own; the CLI passes :func:`load_presets` of its
-    ``--config-dir`` dirs) declare the tables. Rows of experiment ``e`` are read from
-    ``runs/e/`` for each of ``experiments`` (None: every preset declaring tables, and a
-    folder of rows no preset declares tables for is reported; one without rows is reported
-    missing). For each experiment with at least one trusted row it writes, into ``out``, its
-    tables as ``.csv``, ``.md`` and ``.tex`` (when ``tables``) and its figure as ``.png``
-    (when ``figures``, the paper's experiments only), atomically, with the permissions the
-    umask gives. ``warn`` gets one line per row file left out (unreadable,
-    :func:`gutlab.results.row_problem`, a ``config_hash`` other than ``expected_hashes`` has
-    for its path relative to ``runs``, a row under another experiment's folder), one per gap
-    in the cells (missing, duplicate or out-of-range seeds; only with ``tables``) and one
-    per experiment with no trusted row; ``echo`` gets the files written.
-
-    It never writes a table or figure without rows, so an experiment missing from ``runs``
-    leaves its committed files as they were, and it never touches the files of an
-    experiment outside ``experiments``. Nothing written is said in the report
-    (:attr:`OutputReport.nothing_written`) and in a last ``warn`` line.
-    """
-    if trials < 1:
-        raise GutlabError(f"trials must be at least 1, got {trials}", key="--trials")
-    presets = _presets(presets)
-    declared = tuple(name for name, preset in presets.items() if preset.tables)
-    for name in experiments or ():
-        if name not in presets:
-            raise GutlabError(f"unknown experiment {name!r}", key="experiments",
-                              suggestion=did_you_mean(name, declared)
-                              or f"one of {', '.join(declared)}")
-        if not presets[name].tables:
-            raise ConfigError(f"experiment {name!r} declares no tables", file=presets[name].source,
-                              key="tables", suggestion="add a tables: list (see gutlab/tables.py)")
-    runs, out = Path(runs), Path(out)
-    wanted = tuple(experiments) if experiments is not None else declared
-    rows: list[dict[str, Any]] = []
-    problems: list[str] = []
-    for name in wanted:
-        scan = scan_rows(runs, only=name, expected_hashes=expected_hashes)
-        problems += scan.problems
-        for row in scan.rows:
-            why = table_problem(row, presets)
-            if why is None and experiment_of(row) != name:
-                why = (f"a row of experiment {experiment_of(row)!r} under {name}/ "
-                       f"({NOT_RERUN})")
-            if why:
-                problems.append(f"{row[PATH_COLUMN]}: {why}")
-            else:
-                rows.append(row)
-    present = tuple(name for name in wanted if any(experiment_of(r) == name for r in rows))
-    missing = tuple(name for name in wanted if name not in present)
-    lines = [f"warning: {problem}" for problem in problems]
-    if problems:
-        lines.append(f"warning: {len(problems)} row file(s) left out of the cells (above)")
-    lines += [f"warning: {name}: no trusted rows under {runs / name}; its table and figure "
-              "are left as they were" for name in missing]
-    if experiments is None:
-        lines += _undeclared(runs, presets)
-    if tables and present:
-        lines += [f"missing: {line}" for line in missing_report(rows, trials, present, presets)]
-    for line in lines:
-        warn(line)
-    written: list[Path] = []
-    if tables and present:
-        built = build_tables(rows, trials=trials, presets=presets, experiments=present)
-        paths = write_tables(built, out)
-        echo(f"{len(rows)} rows -> " + ", ".join(str(p) for p in paths))
-        written += paths
-    if figures and present:
-        from gutlab.figures import FIGURES, draw_figures
-
-        paths = draw_figures(rows, out, trials=trials, experiments=present, presets=presets)
-        for name in present:
-            if name not in FIGURES:
-                line = f"warning: {name}: gutlab draws figures of the paper's experiments only"
-            elif out / FIGURES[name][0] not in paths:
-                line = (f"warning: {name}: no rows its figure shows; {FIGURES[name][0]} is left "
-                        "as it was")
-            else:
-                continue
-            warn(line)
-            lines.append(line)
-        if paths:
-            echo("figures -> " + ", ".join(str(p) for p in paths))
-        written += paths
-    if not written:
-        last = f"nothing written: no trusted rows of {', '.join(wanted)} under {runs}"
-        warn(last)
-        lines.append(last)
-    return OutputReport(tuple(written), len(rows), len(problems), missing, tuple(lines))
-
-
-__all__ = ["EXPERIMENTS", "Cell", "OutputReport", "Preset", "RowSet", "Table", "TableRow",
+__all__ = ["EXPERIMENTS", "Cell", "Preset", "RowSet", "Table", "TableRow",
            "TableSpec", "bootstrap_mean", "bootstrap_per_win", "build_table", "build_tables",
            "builtin_presets", "expected_cells", "group_cells", "known_experiments",
            "load_presets", "load_rows", "metric", "missing_report", "parse_preset", "per_win",
-           "table_problem", "wilson", "write_atomic", "write_outputs", "write_tables"]
+           "table_problem", "wilson", "write_atomic", "write_tables"]

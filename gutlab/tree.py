@@ -14,6 +14,7 @@ import math
 import re
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -607,3 +608,19 @@ def _table(rows: Any, ally: Side, adversary: Side, *, file: str, key: str,
                               key=f"{key}[{g}][{k}]") for k, cell in enumerate(row))
         for g, row in enumerate(rows)
     )
+
+
+def load_game_file(path: Path, *, solver: str = "gambit", transform=None):
+    """A game tree from a YAML file (``transform`` may rewrite the mapping first)."""
+    from omegaconf import OmegaConf
+
+    from gutlab.config_guard import check_config_file
+
+    text = check_config_file(Path(path), group="game")  # data, never instructions
+    try:
+        mapping = OmegaConf.to_container(OmegaConf.create(text), resolve=True)
+    except Exception as error:  # noqa: BLE001 - YAML errors of any kind become one line
+        raise ConfigError(f"cannot read the game: {error}", file=str(path)) from None
+    if transform is not None:
+        mapping = transform(mapping)
+    return load_game(mapping, source=str(path), solver=solver)

@@ -88,10 +88,7 @@ def find_cycle(graph: dict[str, set[str]]) -> list[str] | None:
     return None
 
 
-OUTSIDE_CYCLES = (
-    ("gutlab.config_guard", "gutlab.paths"),
-    ("gutlab.figures", "gutlab.tables"),
-)
+OUTSIDE_CYCLES: tuple[tuple[str, str], ...] = ()
 """Cycles among modules another branch owns (reported there); each pair's two edges are
 left out of the graph until that branch removes them, and a pair that no longer forms a
 cycle fails the test so the list only shrinks."""

@@ -12,6 +12,7 @@ import yaml
 
 from gutlab import tables as tb
 from gutlab.errors import ConfigError
+from gutlab.outputs import write_outputs
 from gutlab.results import write_row
 
 Z = 1.959963984540054  # the 97.5 % normal quantile
@@ -84,7 +85,7 @@ def test_a_table_of_an_experiment_that_is_not_the_papers(tmp_path):
     presets = tb.load_presets([config_dir(tmp_path)])
     write_mine(tmp_path / "runs")
     said, warned = [], []
-    report = tb.write_outputs(tmp_path / "runs", tmp_path / "out", trials=3,
+    report = write_outputs(tmp_path / "runs", tmp_path / "out", trials=3,
                               experiments=("mine",), presets=presets, echo=said.append,
                               warn=warned.append)
     assert sorted(p.name for p in report.written) == ["mine_reach.csv", "mine_reach.md",
@@ -139,7 +140,7 @@ def test_rows_no_preset_declares_are_reported_not_ignored(tmp_path):
            "outcome": "win"}
     write_row(runs / "run" / "single" / "result.json", row)       # a single run: in no table
     warned = []
-    report = tb.write_outputs(runs, tmp_path / "out", trials=3, warn=warned.append,
+    report = write_outputs(runs, tmp_path / "out", trials=3, warn=warned.append,
                               echo=lambda line: None)
     assert report.nothing_written
     undeclared = [line for line in warned if "in no table" in line]
@@ -149,14 +150,14 @@ def test_rows_no_preset_declares_are_reported_not_ignored(tmp_path):
     no_tables = MINE.split("tables:")[0]
     presets = tb.load_presets([config_dir(tmp_path, text=no_tables)])
     warned = []
-    tb.write_outputs(runs, tmp_path / "out", trials=3, presets=presets, warn=warned.append,
+    write_outputs(runs, tmp_path / "out", trials=3, presets=presets, warn=warned.append,
                      echo=lambda line: None)
     assert [line for line in warned if "in no table" in line] == [
         f"warning: mine: 11 row file(s) under {runs / 'mine'} are in no table (add tables: to "
         f"{tmp_path / 'conf' / 'experiment' / 'mine.yaml'})"]
     with pytest.raises(ConfigError, match="mine.yaml: tables: experiment 'mine' declares no "
                                           "tables"):
-        tb.write_outputs(runs, tmp_path / "out", trials=3, presets=presets,
+        write_outputs(runs, tmp_path / "out", trials=3, presets=presets,
                          experiments=("mine",))
 
 

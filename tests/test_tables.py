@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from gutlab import tables as tb
+from gutlab.outputs import write_outputs
 
 
 def make_rows(trials: int = 10, seed: int = 1, skip: frozenset = frozenset()) -> list[dict]:
@@ -321,7 +322,7 @@ def test_a_fresh_clone_keeps_the_committed_tables(tmp_path):
     out = tmp_path / "results"
     before = committed(out)
     said, warned = [], []
-    report = tb.write_outputs(out / "runs", out, trials=10, echo=said.append,
+    report = write_outputs(out / "runs", out, trials=10, echo=said.append,
                               warn=warned.append)
     assert report.nothing_written and report.written == () and said == []
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
@@ -338,7 +339,7 @@ def test_only_the_experiments_asked_for_are_written_and_reported(tmp_path):
     out = tmp_path / "results"
     before = committed(out)
     warned = []
-    report = tb.write_outputs(tmp_path / "runs", out, trials=2, experiments=("robotarium",),
+    report = write_outputs(tmp_path / "runs", out, trials=2, experiments=("robotarium",),
                               warn=warned.append, echo=lambda line: None)
     assert sorted(p.name for p in report.written) == sorted(OUTPUTS["robotarium"])
     for name in OUTPUTS["interaction"] + OUTPUTS["prediction"]:
@@ -354,7 +355,7 @@ def test_every_experiment_found_is_written(tmp_path):
     out = tmp_path / "results"
     before = committed(out)
     warned = []
-    report = tb.write_outputs(tmp_path / "runs", out, trials=2, warn=warned.append,
+    report = write_outputs(tmp_path / "runs", out, trials=2, warn=warned.append,
                               echo=lambda line: None)
     assert sorted(p.name for p in report.written) == sorted(OUTPUTS["interaction"]
                                                             + OUTPUTS["robotarium"])
@@ -393,7 +394,7 @@ def test_impossible_values_are_reported_by_path_and_key_and_left_out(tmp_path):
     assert record["n"] == 0 and "-5" not in table.to_markdown()
 
     warned = []
-    report = tb.write_outputs(runs, tmp_path / "out", trials=2, warn=warned.append,
+    report = write_outputs(runs, tmp_path / "out", trials=2, warn=warned.append,
                               echo=lambda line: None)
     assert report.left_out == 3
     assert "warning: 3 row file(s) left out of the cells (above)" in warned
@@ -409,7 +410,7 @@ def test_rows_of_another_config_or_version_are_left_out(tmp_path):
     write_rows(tmp_path / "runs", rows)
     stale = "robotarium/robotarium_1v1/greedy/-/seed0/result.json"
     warned = []
-    report = tb.write_outputs(tmp_path / "runs", tmp_path / "out", trials=1,
+    report = write_outputs(tmp_path / "runs", tmp_path / "out", trials=1,
                               expected_hashes={stale: "bbbbbbbbbbbbbbbb"},
                               warn=warned.append, echo=lambda line: None)
     assert report.rows == 7 and report.left_out == 2
@@ -432,7 +433,7 @@ def test_unknown_experiment_asked_for_is_a_user_error(tmp_path):
     from gutlab.errors import GutlabError
 
     with pytest.raises(GutlabError, match="unknown experiment 'robotarum'.*did you mean"):
-        tb.write_outputs(tmp_path, tmp_path, trials=1, experiments=("robotarum",))
+        write_outputs(tmp_path, tmp_path, trials=1, experiments=("robotarum",))
 
 
 def test_a_figure_without_its_rows_is_left_alone(tmp_path):
@@ -442,7 +443,7 @@ def test_a_figure_without_its_rows_is_left_alone(tmp_path):
     out = tmp_path / "results"
     before = committed(out)
     warned = []
-    report = tb.write_outputs(tmp_path / "runs", out, trials=1, warn=warned.append,
+    report = write_outputs(tmp_path / "runs", out, trials=1, warn=warned.append,
                               echo=lambda line: None)
     assert sorted(p.name for p in report.written) == sorted(OUTPUTS["prediction"][:3])
     assert (out / "prediction_obstacles.png").read_bytes() == before["prediction_obstacles.png"]

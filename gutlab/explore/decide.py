@@ -325,7 +325,8 @@ def load_named_game(game: str, *, aliens: bool = False, solver: str = "gambit") 
     name in a method file. ``aliens=True`` gives the :func:`swap_sides` version. The tree is
     shared between calls, so its solved-sub-game cache is too.
     """
-    from gutlab.paths import config_file, load_game_file
+    from gutlab.paths import config_file
+    from gutlab.tree import load_game_file
 
     return load_game_file(config_file("game", game), solver=solver,
                           transform=swap_sides if aliens else None)

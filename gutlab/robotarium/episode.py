@@ -111,7 +111,8 @@ def observables(sc: Scenario) -> tuple[str, ...]:
 
 def _load_default_game(name: str) -> GameTree:
     """``conf/game/<name>.yaml``, for callers that give no tree (random and greedy only)."""
-    from gutlab.paths import config_file, load_game_file
+    from gutlab.paths import config_file
+    from gutlab.tree import load_game_file
 
     return load_game_file(config_file("game", name))
 
