@@ -2,6 +2,9 @@
 
 Gambit's Python API is moving toward 17.x (labels only, no integer indexing of players), so
 every pygambit call in gutlab is here; ``pygambit>=16.7,<17`` is pinned in pyproject.toml.
+pygambit is imported when a mixed sub-game first reaches Gambit, not with this module: its
+import (about 0.8 s, with scipy.stats and pandas) is wasted on episodes whose sub-games all
+have saddle points and on methods that never solve a tree.
 """
 
 from __future__ import annotations
@@ -9,15 +12,18 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-import pygambit as gbt
 
 
-def _game(matrix: np.ndarray, title: str = "gutlab sub-game") -> gbt.Game:
+def _game(matrix: np.ndarray, title: str = "gutlab sub-game"):
+    import pygambit as gbt
+
     return gbt.Game.from_arrays(matrix, -matrix, title=title)
 
 
 def lp_solve(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Gambit's linear-programming solver for two-player constant-sum games, in floats."""
+    import pygambit as gbt
+
     game = _game(matrix)
     result = gbt.nash.lp_solve(game, rational=False)
     if not result.equilibria:
