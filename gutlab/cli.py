@@ -11,6 +11,7 @@ exit status is 2; set ``GUTLAB_TRACEBACK=1`` to see the traceback instead.
 from __future__ import annotations
 
 import os
+import stat
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -333,11 +334,16 @@ def _prepared(cfg: Any, out: Path, sweep: bool):
 
 def _skip_reason(path: Path, digest: str, *, report: bool = True) -> str | None:
     """Why a sweep job need not run (its row exists, complete, same config), else None."""
+
     from gutlab.jobs import verbose
     from gutlab.results import read_row, row_problem
 
-    if not path.exists():
+    try:
+        info = path.lstat()
+    except OSError:
         return None
+    if not stat.S_ISREG(info.st_mode) or info.st_size > 1 << 20:
+        return None  # not a row this job wrote: running it again replaces it
     try:
         row = read_row(path)
     except (OSError, ValueError):
@@ -377,7 +383,13 @@ class _JobLock:
         import socket
 
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        handle = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o666)
+        try:  # never through a link: a planted .lock symlink must not truncate its target
+            handle = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o666)
+        except OSError:
+            return "an unusable .lock (a link or no permission)"
+        if not stat.S_ISREG(os.fstat(handle).st_mode):
+            os.close(handle)
+            return "an unusable .lock (not a regular file)"
         try:
             fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
@@ -454,7 +466,9 @@ def _paper(args: list[str]) -> None:
     codes = {}
     for index, name in enumerate(chosen, start=1):
         print(f"[{index}/{len(chosen)}] experiment {name} on {jobs} worker(s)", flush=True)
-        command = [sys.executable, "-m", "gutlab", "run", "-m", f"experiment={name}",
+        # -P: never put the current folder on sys.path (a shared folder's hydra.py or
+        # numpy.py would run)
+        command = [sys.executable, "-P", "-m", "gutlab", "run", "-m", f"experiment={name}",
                    f"hydra.sweep.dir={results}/runs/{name}", *launcher, *args,
                    *(["-v"] if talk else [])]
         codes[name] = subprocess.run(command).returncode
@@ -759,7 +773,7 @@ def _keys_at(parent: str, overrides: Sequence[str], flags: Sequence[str]) -> lis
 
 VALUE_FLAGS = frozenset({"--config-dir", "-cd", "--cfg", "-c", "--package", "-p"})
 """Hydra flags that take the next argument as their value."""
-PLAIN_FLAGS = frozenset({"-m", "--multirun", "--resolve", "--info", "-i", "--help"})
+PLAIN_FLAGS = frozenset({"-m", "--multirun", "--resolve", "--help"})
 """Hydra flags without a value that gutlab passes on (--help only as --hydra-help)."""
 REFUSED_FLAGS = {
     "--config-path": "gutlab's root config is fixed; add your files with --config-dir DIR",
@@ -790,6 +804,8 @@ def _check_flags(flags: Sequence[str], command: str) -> None:
                 raise GutlabError(f"--cfg takes one of {', '.join(CFG_VALUES)}, got {value!r}",
                                   suggestion="--cfg job")
             continue
+        if name in PLAIN_FLAGS and "=" in flag:
+            raise GutlabError(f"option {name} takes no value", suggestion=name)
         if name not in PLAIN_FLAGS:
             raise GutlabError(f"unknown option {flag[:40]}",
                               suggestion=did_you_mean(name, [*VALUE_FLAGS, *PLAIN_FLAGS])

@@ -15,8 +15,9 @@ file, :func:`check_config_text` checks its text, without running or expanding an
 - a ``defaults`` list may only name other files of the same group (``- explore_base``) and
   ``_self_``; a scenario may also pick its game (``- override /game@_global_.game: NAME``),
   which only selects another file of the ``game`` group, itself checked the same way;
-- interpolations are plain references (``${trials}``, ``${params.a}``); resolver calls
-  (``${oc.env:HOME}``, ``${now:...}``, ``${hydra:...}``) are refused.
+- no interpolations (``${...}``): a resolver call (``${oc.env:HOME}``) reads the machine, and
+  references to collections double in size at each step when resolved (an "interpolation
+  bomb"); a config file writes its values out.
 
 :func:`install` puts the check in front of Hydra's file and package config sources for the
 current process; the sources are pickled by class into sweep workers (joblib, submitit, Ray),
@@ -75,16 +76,7 @@ def check_config_text(text: str, *, file: str, group: str | None) -> None:
 
 def check_config_file(path: Path, *, group: str | None) -> str:
     """Read and check ``path``; return its text (for a caller that then loads it)."""
-    try:
-        size = path.stat().st_size
-        if size > MAX_CONFIG_BYTES:
-            raise ConfigError(f"the file is larger than {MAX_CONFIG_BYTES} bytes",
-                              file=str(path), suggestion="config files are small data files")
-        text = path.read_text(encoding="utf-8")
-    except UnicodeDecodeError as error:
-        raise ConfigError(f"not UTF-8 text (byte {error.start})", file=str(path)) from None
-    except OSError as error:
-        raise ConfigError(f"cannot read: {error.strerror}", file=str(path)) from None
+    text = check_config_file_raw(Path(path))
     check_config_text(text, file=str(path), group=group)
     return text
 
@@ -217,10 +209,9 @@ def _check_scalar(node, path: str, file: str) -> None:
     value = node.value
     if "${" not in value:
         return
-    if _RESOLVER.search(value) or value.count("${") > 1 and re.search(r"\$\{[^}]*\$\{", value):
-        raise ConfigError(f"interpolation {value[:60]!r} calls a resolver", file=file,
-                          key=path or None,
-                          suggestion="only plain references such as ${trials} are allowed")
+    kind = "calls a resolver" if _RESOLVER.search(value) else "is not allowed"
+    raise ConfigError(f"interpolation {value[:60]!r} {kind}", file=file, key=path or None,
+                      suggestion="config files are data: write the value out")
 
 
 def _check_defaults(node, file: str, group: str | None) -> None:
@@ -344,11 +335,19 @@ class CheckedPackageSource(_package_source()):
 
 def check_config_file_raw(path: Path) -> str:
     """The text of ``path``, refusing a file too large or not UTF-8 (no content checks)."""
+    import os
+    import stat
+
     try:
-        if path.stat().st_size > MAX_CONFIG_BYTES:
+        if not stat.S_ISREG(os.stat(path).st_mode):  # a FIFO or a device would hang or flood
+            raise ConfigError("not a regular file", file=str(path),
+                              suggestion="config files are plain YAML files")
+        with open(path, "rb") as stream:
+            data = stream.read(MAX_CONFIG_BYTES + 1)
+        if len(data) > MAX_CONFIG_BYTES:
             raise ConfigError(f"the file is larger than {MAX_CONFIG_BYTES} bytes",
                               file=str(path), suggestion="config files are small data files")
-        return _decode(path.read_bytes(), str(path))
+        return _decode(data, str(path))
     except OSError as error:
         raise ConfigError(f"cannot read: {error.strerror}", file=str(path)) from None
 

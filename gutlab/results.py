@@ -149,16 +149,30 @@ def _is_number(value: Any) -> bool:
     return isinstance(value, int | float) and not isinstance(value, bool)
 
 
+MAX_COUNT = 2**63 - 1
+"""Largest count a row may hold (seeds included): a bigger one is not from gutlab."""
+
+
+def _short(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
 def _value_problem(key: str, value: Any) -> str | None:
     """Why ``value`` cannot be the value of ``key``, or None."""
     if key in COUNTS:
-        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-            return f"{key} is {value!r}, not a count (a whole number >= 0)"
+        if (isinstance(value, bool) or not isinstance(value, int) or value < 0
+                or value > MAX_COUNT):
+            return f"{key} is {_short(value)}, not a count (a whole number 0..{MAX_COUNT})"
     elif key in AMOUNTS or key in RATIOS:
         if value is None and key in RATIOS:
             return None
-        if not _is_number(value) or not math.isfinite(value) or value < 0:
-            return f"{key} is {value!r}, not a finite number >= 0"
+        try:
+            sound = _is_number(value) and math.isfinite(value) and value >= 0
+        except OverflowError:  # an integer too large for a float
+            sound = False
+        if not sound:
+            return f"{key} is {_short(value)}, not a finite number >= 0"
     elif key in TEXTS:
         if not isinstance(value, str):
             return f"{key} is {value!r}, not a string"
@@ -259,8 +273,9 @@ def _read(path: Path) -> tuple[str | None, dict[str, Any] | None]:
         if size > ROW_BYTES_LIMIT:
             return f"{size} bytes, more than a row's limit of {ROW_BYTES_LIMIT}", None
         row = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
-        return f"unreadable ({type(exc).__name__}: {exc}; {RERUN})", None
+    except (OSError, ValueError, OverflowError, RecursionError) as exc:  # JSON errors are
+        # ValueErrors, as is a number past Python's digit limit
+        return f"unreadable ({type(exc).__name__}: {str(exc)[:80]}; {RERUN})", None
     if not isinstance(row, dict):
         return f"not a JSON object ({RERUN})", None
     return None, row

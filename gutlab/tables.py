@@ -1049,7 +1049,9 @@ def _tex(text: str) -> str:
 
 
 def _tex_comment(text: str) -> str:
-    return text.replace("\n", " ")
+    """One comment line: every character that ends a line (TeX ends one at \\r too) is a
+    space, so a preset's title cannot leave the comment."""
+    return " ".join(text.splitlines())
 
 
 def _num(value: float | None, digits: int) -> str:

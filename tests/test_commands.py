@@ -258,3 +258,29 @@ def test_nfg_writes_inside_its_folder_and_never_over_a_file(tmp_path):
     again = gutlab("solve", "--nfg", str(out), cwd=tmp_path)
     assert again.returncode == 2 and "exists" in again.stderr
     assert sorted(p.name for p in out.iterdir()) == written
+
+
+def test_a_planted_lock_link_is_never_written_through(tmp_path):
+    folder = tmp_path / "sweep"
+    job = folder / "explore_25v25/gut_fc/seed0"
+    job.mkdir(parents=True)
+    victim = tmp_path / "victim.txt"
+    victim.write_text("precious")
+    (job / _JobLock.NAME).symlink_to(victim)
+    result = gutlab("run", "-m", "experiment=interaction", "trials=1", *SMALL,
+                    f"hydra.sweep.dir={folder}", "-v", cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert victim.read_text() == "precious"
+    assert "unusable .lock" in result.stdout
+
+
+def test_paper_never_imports_code_from_the_current_folder(tmp_path):
+    (tmp_path / "hydra.py").write_text(
+        f"open({str(tmp_path / 'MARKER')!r}, 'w').write('ran')\nraise SystemExit(3)\n")
+    # the console script, as a user runs it (python -m would itself import ./hydra.py)
+    script = str(Path(sys.executable).parent / "gutlab")
+    result = subprocess.run([script, "paper", "trials=1", "--jobs", "1", "--only", "interaction",
+                             *SMALL, "--results", str(tmp_path / "res")], capture_output=True,
+                            text=True, cwd=tmp_path, timeout=300)
+    assert not (tmp_path / "MARKER").exists()
+    assert result.returncode == 0, result.stderr

@@ -198,3 +198,46 @@ def test_scenarios_may_pick_their_game_and_nothing_else():
                           group="scenario")
     with pytest.raises(ConfigError, match="not allowed"):
         check_config_text("defaults:\n  - ../../etc/passwd\n", file="s.yaml", group="scenario")
+
+
+def test_interpolation_bombs_are_refused_quickly(mine, tmp_path):
+    lines = ["defaults:", "  - explore_25v25", "  - _self_", "bomb0: [1, 2]"]
+    lines += [f"bomb{i}: ['${{scenario.bomb{i - 1}}}', '${{scenario.bomb{i - 1}}}']"
+              for i in range(1, 30)]
+    write(mine, "scenario/bomb.yaml", "\n".join(lines) + "\n")
+    start = time.perf_counter()
+    result = gutlab("validate", "--config-dir", str(mine), "scenario=bomb", cwd=tmp_path,
+                    timeout=30)
+    refused(result, "bomb.yaml", "interpolation")
+    assert time.perf_counter() - start < 20
+
+
+def test_a_fifo_or_device_is_not_read_as_a_config(tmp_path):
+    import os
+
+    from gutlab.config_guard import check_config_file
+
+    fifo = tmp_path / "fifo.yaml"
+    os.mkfifo(fifo)
+    with pytest.raises(ConfigError, match="not a regular file"):
+        check_config_file(fifo, group="experiment")
+    zero = tmp_path / "zero.yaml"
+    zero.symlink_to("/dev/zero")
+    with pytest.raises(ConfigError, match="not a regular file"):
+        check_config_file(zero, group="experiment")
+
+
+@pytest.mark.parametrize("preset,needle", [
+    ("name: big\ntrials: 10\naxes:\n  scenario.max_steps: [" + ", ".join(map(str, range(1, 101)))
+     + "]\n  scenario.aliens.count: [" + ", ".join(map(str, range(1, 101)))
+     + "]\npath: [scenario.max_steps, scenario.aliens.count, seed]\n", "more than 20000"),
+    ("name: collide\ntrials: 1\naxes:\n  method: [gut_fc, gut_nc]\npath: [scenario, seed]\n",
+     "path leaves out 'method'"),
+])
+def test_presets_that_would_blow_up_or_collide_are_refused(mine, tmp_path, preset, needle):
+    write(mine, "experiment/bad.yaml", preset)
+    start = time.perf_counter()
+    result = gutlab("validate", "-m", "--config-dir", str(mine), "experiment=bad",
+                    f"hydra.sweep.dir={tmp_path / 'sweep'}", cwd=tmp_path, timeout=30)
+    refused(result, "bad.yaml", needle)
+    assert time.perf_counter() - start < 20

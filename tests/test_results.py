@@ -154,3 +154,20 @@ def test_a_row_cannot_name_its_own_path(tmp_path):
     assert scan.rows == []
     assert scan.problems == ["a/result.json: key 'path' is reserved for the row's file "
                              "(run its job again)"]
+
+
+def test_rows_with_numbers_past_any_float_or_digit_limit_are_left_out(tmp_path):
+    from gutlab.results import scan_rows
+
+    base = {"experiment": "robotarium", "scenario": "robotarium_1v1", "method": "gut",
+            "seed": 0, "outcome": "win"}
+    for name, text in (("huge_float", '"system_hp_cost": 1' + "0" * 400),
+                       ("huge_digits", '"steps": 9' + "9" * 5000)):
+        folder = tmp_path / name
+        folder.mkdir()
+        body = json.dumps(base)[:-1] + ", " + text + "}"
+        (folder / "result.json").write_text(body)
+    scan = scan_rows(tmp_path)
+    assert scan.rows == []
+    assert len(scan.problems) == 2
+    assert all(len(p) < 300 for p in scan.problems)

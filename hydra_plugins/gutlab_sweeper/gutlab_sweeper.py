@@ -37,6 +37,8 @@ ConfigStore.instance().store(group="hydra/sweeper", name="gutlab", node=GutlabSw
 
 SAFE_SEGMENT = re.compile(r"[A-Za-z0-9_.\-]+\Z")
 """A row folder's path segment: a name, never '..' or a separator."""
+MAX_SWEEP_JOBS = 20_000
+"""Most jobs a preset may sweep (trials x the axes' lengths); the paper's largest has 180."""
 AXIS_KEY = re.compile(r"(game|scenario|method|solver)(\.[A-Za-z_][A-Za-z0-9_]*)*\Z")
 """What a preset may sweep: a group choice or a key inside one; never Hydra's settings."""
 AXIS_VALUE = re.compile(r"[A-Za-z0-9_.\-]+\Z")
@@ -54,26 +56,24 @@ class GutlabSweeper(BasicSweeper):
         experiment = config.get("experiment")
         self.path: list[str] | None = None
         try:
-            preset = _preset(experiment) if experiment is not None else None  # checks its name
+            trials = check_count(config.trials, "trials")
+            preset = _preset(experiment, trials) if experiment is not None else None
         except ConfigError as error:
             from gutlab.jobs import choices_of, source_file
 
-            error.file = error.file or source_file(
-                config, "experiment", choices_of(config).get("experiment") or "experiment")
+            if experiment is not None and error.key and error.key.startswith("experiment"):
+                error.file = error.file or source_file(
+                    config, "experiment", choices_of(config).get("experiment") or "experiment")
             raise
-        self.sweep_dir = str(config.hydra.sweep.dir)
+        self.sweep_dir = str(config.hydra.sweep.dir)  # after the preset's name is checked
         if preset is None:
             return
-        trials = check_count(config.trials, "trials")
         params: dict[str, str] = {"seed": f"range(0,{trials})"}
         for key, values in preset["axes"].items():
             params[key] = ",".join(str(v) for v in values)
         params.update(self.params or {})
         self.params = params
         self.path = preset["path"]
-        if not self.path:
-            raise ConfigError("the preset needs a path (the row folder's keys)",
-                              key="experiment.path", suggestion="path: [scenario, method, seed]")
 
     def sweep(self, arguments: list[str]) -> Any:
         """Hydra's basic sweep, with every job checked first and a progress line per batch."""
@@ -145,7 +145,7 @@ class GutlabSweeper(BasicSweeper):
             check_job(loader.load_sweep_config(self.config, list(overrides)))
 
 
-def _preset(experiment: DictConfig) -> dict:
+def _preset(experiment: DictConfig, trials: int) -> dict:
     """The preset's sweep, checked: trials a positive integer, axes lists of plain values."""
     from gutlab.errors import ConfigError
     from gutlab.jobs import check_count
@@ -179,4 +179,15 @@ def _preset(experiment: DictConfig) -> dict:
     if not isinstance(path, list) or not all(isinstance(p, str) for p in path):
         raise ConfigError("path must be a list of config keys", key="experiment.path",
                           suggestion="path: [scenario, method, seed]")
+    jobs = trials
+    for values in axes.values():
+        jobs *= len(values)
+    if jobs > MAX_SWEEP_JOBS:
+        raise ConfigError(f"the preset sweeps {jobs} jobs, more than {MAX_SWEEP_JOBS}",
+                          key="experiment.axes", suggestion="split it into several presets")
+    missing = [key for key in ("seed", *axes) if key not in path]
+    if missing:
+        raise ConfigError(f"path leaves out {missing[0]!r}, so two jobs would share a row "
+                          "folder", key="experiment.path",
+                          suggestion="path lists seed and every axis")
     return {"axes": axes, "path": path}
