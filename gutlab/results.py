@@ -163,7 +163,7 @@ def _value_problem(key: str, value: Any) -> str | None:
     if key in COUNTS:
         if (isinstance(value, bool) or not isinstance(value, int) or value < 0
                 or value > MAX_COUNT):
-            return f"{key} is {_short(value)}, not a count (a whole number 0..{MAX_COUNT})"
+            return f"{key} is {_short(value)}, not a count (a whole number >= 0)"
     elif key in AMOUNTS or key in RATIOS:
         if value is None and key in RATIOS:
             return None
