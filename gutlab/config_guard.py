@@ -11,7 +11,8 @@ file, :func:`check_config_text` checks its text, without running or expanding an
 - only the plain YAML types (mappings, lists, strings, numbers, booleans, null): no tags such
   as ``!!python/object/apply``, no complex keys, no duplicate keys;
 - no Hydra header directive (``# @package ...``), no ``hydra:`` key, no key spelt like an
-  OmegaConf/Hydra instruction (``_target_``, ``_args_``, ``_partial_``, any ``_name_``);
+  OmegaConf/Hydra instruction (``_target_``, ``_args_``, ``_partial_``, any ``_name_``), no
+  YAML merge key (``<<``, which would bring such keys in unseen);
 - a ``defaults`` list may only name other files of the same group (``- explore_base``) and
   ``_self_``; a scenario may also pick its game (``- override /game@_global_.game: NAME``),
   which only selects another file of the ``game`` group, itself checked the same way;
@@ -224,6 +225,7 @@ def _check_defaults(node, file: str, group: str | None) -> None:
     if not isinstance(node, yaml.SequenceNode):
         raise ConfigError("defaults must be a list", file=file, key="defaults",
                           suggestion=allowed)
+    game_choices = 0
     for index, item in enumerate(node.value):
         key = f"defaults[{index}]"
         if isinstance(item, yaml.ScalarNode) and (item.value == "_self_"
@@ -234,6 +236,10 @@ def _check_defaults(node, file: str, group: str | None) -> None:
                 and isinstance(item.value[0][1], yaml.ScalarNode)
                 and _GAME_CHOICE.match(item.value[0][0].value.strip())
                 and NAME.match(item.value[0][1].value)):
+            game_choices += 1
+            if game_choices > 1:
+                raise ConfigError("a scenario picks its game once", file=file, key=key,
+                                  suggestion="keep one override /game@_global_.game entry")
             continue
         shown = item.value if isinstance(item, yaml.ScalarNode) else "a mapping"
         raise ConfigError(f"entry {str(shown)[:60]!r} is not allowed", file=file, key=key,

@@ -241,3 +241,10 @@ def test_presets_that_would_blow_up_or_collide_are_refused(mine, tmp_path, prese
                     f"hydra.sweep.dir={tmp_path / 'sweep'}", cwd=tmp_path, timeout=30)
     refused(result, "bad.yaml", needle)
     assert time.perf_counter() - start < 20
+
+
+def test_a_scenario_picks_its_game_once():
+    text = ("defaults:\n  - override /game@_global_.game: explore\n"
+            "  - override /game@_global_.game: robotarium_single\n")
+    with pytest.raises(ConfigError, match="picks its game once"):
+        check_config_text(text, file="s.yaml", group="scenario")
