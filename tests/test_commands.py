@@ -284,3 +284,19 @@ def test_paper_never_imports_code_from_the_current_folder(tmp_path):
                             text=True, cwd=tmp_path, timeout=300)
     assert not (tmp_path / "MARKER").exists()
     assert result.returncode == 0, result.stderr
+
+
+@pytest.mark.parametrize("preset", ["interaction", "prediction", "robotarium"])
+def test_every_built_in_preset_validates_as_a_sweep(tmp_path, preset):
+    result = gutlab("validate", "-m", f"experiment={preset}", "trials=2",
+                    f"hydra.sweep.dir={tmp_path / 'sweep'}", cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert files_under(tmp_path) == []
+
+
+def test_a_command_line_sweep_that_would_share_row_folders_is_refused(tmp_path):
+    result = gutlab("validate", "-m", "experiment=prediction", "trials=1",
+                    "method=gut_fc,gut_pc", f"hydra.sweep.dir={tmp_path / 'sweep'}",
+                    cwd=tmp_path)
+    assert result.returncode == 2
+    assert "would share the row folder" in result.stderr

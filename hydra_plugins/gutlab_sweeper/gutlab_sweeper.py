@@ -107,10 +107,21 @@ class GutlabSweeper(BasicSweeper):
         return returns
 
     def get_job_batch(self) -> Sequence[Sequence[str]]:
+        from gutlab.errors import ConfigError
+
         batch = super().get_job_batch()
-        return [[*job, f"hydra.sweep.dir={self.sweep_dir}",
-                 f"hydra.sweep.subdir={self._subdir(job, index)}"]
-                for index, job in enumerate(batch)]
+        folders: dict[str, Sequence[str]] = {}
+        jobs = []
+        for index, job in enumerate(batch):
+            subdir = self._subdir(job, index)
+            if subdir in folders:  # e.g. a command-line sweep of a key the path leaves out
+                raise ConfigError(f"jobs {' '.join(folders[subdir])} and {' '.join(job)} would "
+                                  f"share the row folder {subdir}", key="experiment.path",
+                                  suggestion="add the swept key to the preset's path")
+            folders[subdir] = job
+            jobs.append([*job, f"hydra.sweep.dir={self.sweep_dir}",
+                         f"hydra.sweep.subdir={subdir}"])
+        return jobs
 
     def _subdir(self, job: Sequence[str], index: int) -> str:
         from gutlab.errors import ConfigError
@@ -185,7 +196,8 @@ def _preset(experiment: DictConfig, trials: int) -> dict:
     if jobs > MAX_SWEEP_JOBS:
         raise ConfigError(f"the preset sweeps {jobs} jobs, more than {MAX_SWEEP_JOBS}",
                           key="experiment.axes", suggestion="split it into several presets")
-    missing = [key for key in ("seed", *axes) if key not in path]
+    missing = [key for key in ("seed", *(k for k, v in axes.items() if len(v) > 1))
+               if key not in path]
     if missing:
         raise ConfigError(f"path leaves out {missing[0]!r}, so two jobs would share a row "
                           "folder", key="experiment.path",
