@@ -639,7 +639,8 @@ class RowSet:
 def load_rows(root: Path, presets: Mapping[str, Preset] | None = None) -> RowSet:
     """Every trusted ``result*.json`` under ``root`` that a table can use, and the rest.
 
-    Kept for the CLI until it calls :func:`write_outputs`; for one's own analysis use
+    The rows as plain dicts, after the tables' own checks (:func:`table_problem`); the CLI
+    goes through :func:`gutlab.outputs.write_outputs`, and one's own analysis through
     :func:`gutlab.results.load_rows`, which gives a DataFrame.
     """
     root = Path(root)
