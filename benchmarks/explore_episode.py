@@ -16,29 +16,29 @@ import time
 
 import numpy as np
 
+from gutlab.explore.domain import ExploreDomain
 from gutlab.explore.episode import run_episode, scripted_aliens, scripted_decider
 from gutlab.explore.scenario import load_scenario
 
 
-def _deciders(method: str):
+def _episode(sc, method: str, seed: int) -> dict:
+    """One 25v25 episode: a method against the E1 random aliens, or the scripted sides."""
+    rng = np.random.default_rng(seed)
     if method == "scripted":
-        return scripted_decider("attack", 2), scripted_aliens("attack")
-    from gutlab.explore.episode import alien_policy_decider, method_decider
-
-    sc = load_scenario("explore_25v25")
-    return method_decider(method), alien_policy_decider("random", sc.raw)
+        return run_episode(sc, scripted_decider("attack", 2), scripted_aliens("attack"),
+                           rng=rng)
+    return ExploreDomain().run(sc.raw, {"name": method}, game=None, rng=rng)
 
 
 def episodes(n: int, method: str) -> None:
     """Whole 25v25 episodes (to their outcome), the figure users wait for."""
     sc = load_scenario("explore_25v25")
-    decider, aliens = _deciders(method)
     agents = sc.explorers.count + sc.aliens.count
     print(f"25v25 episodes, {method}" + (" + random aliens" if method != "scripted" else ""))
     walls = []
     for seed in range(n):
         t0 = time.perf_counter()
-        row = run_episode(sc, decider, aliens, rng=np.random.default_rng(seed))
+        row = _episode(sc, method, seed)
         wall = time.perf_counter() - t0
         walls.append(wall)
         print(

@@ -294,7 +294,7 @@ def _run(cfg: Any) -> None:
             name = "result.json" if episodes == 1 else f"result_seed{seed}.json"
             label = f"{job.choices.get('scenario')} {job.choices.get('method')} seed {seed}"
             start = time.perf_counter()
-            row = job.profile(job.scenario, job.method, game=job.tree,
+            row = job.domain.run(job.scenario, job.method, game=job.tree,
                               rng=np.random.default_rng(seed),
                               progress=None if sweep else _progress(label))
             if sys.stderr.isatty() and not sweep:
@@ -409,20 +409,18 @@ class _JobLock:
 
 
 def _render(cfg: Any) -> None:
-    import importlib
-
     import numpy as np
     from hydra.core.hydra_config import HydraConfig
 
     out = Path(HydraConfig.get().runtime.output_dir)
     job = _prepared(cfg, out, sweep=False)
-    module = importlib.import_module(job.profile.__module__)
-    draw = getattr(module, "render", None)
-    if draw is None:
-        raise GutlabError(f"the {job.scenario['profile']!r} profile cannot render yet")
     png, gif = out / "episode.png", out / "episode.gif"
-    draw(job.scenario, job.method, game=job.tree, rng=np.random.default_rng(job.seed),
-         png=str(png), gif=str(gif), frames=int(cfg.frames))
+    try:
+        job.domain.render(job.scenario, job.method, game=job.tree,
+                          rng=np.random.default_rng(job.seed), png=str(png), gif=str(gif),
+                          frames=int(cfg.frames))
+    except NotImplementedError as error:
+        raise GutlabError(str(error), suggestion="gutlab run plays it without drawing") from None
     print(f"wrote {png} and {gif}")
 
 
@@ -574,10 +572,40 @@ def _list(args: Sequence[str]) -> None:
         if kind == "method":
             _list_methods(REGISTRIES[kind], names)
             continue
+        if kind == "domain" and args:
+            _list_domains(names)
+            continue
         for name in names:
             print(f"  {name:<24} {_about(REGISTRIES[kind], name)}")
         if not names:
             print("  (none)")
+
+
+def _list_domains(names: Sequence[str]) -> None:
+    """Each domain with what a game may use: observables, per-strategy features, actions."""
+    from gutlab.domain import domain
+
+    for name in names:
+        try:
+            found = domain(name)
+        except GutlabError as error:
+            print(f"  {name:<24} (not loadable: {error.message})")
+            continue
+        print(f"  {name:<24} {found.summary or _about_text(found)}")
+        for title, entries in (("state variables", found.observables),
+                               ("features (observe, target scores)", found.features),
+                               ("actions (a strategy's action:)", found.actions)):
+            if entries:
+                print(f"    {title}:")
+                for key, text in entries.items():
+                    print(f"      {key:<20} {text}")
+    if not names:
+        print("  (none)")
+
+
+def _about_text(obj: Any) -> str:
+    doc = (getattr(obj, "__doc__", None) or "").strip().splitlines()
+    return doc[0] if doc else ""
 
 
 def _about(registry: Any, name: str) -> str:
@@ -655,6 +683,8 @@ def run_hydra(command: str, args: Sequence[str], task: Callable[[Any], None],
             task(cfg)
         except GutlabError as error:
             _fail(error)
+        except BrokenPipeError:  # inside Hydra's job, which would report it as an error
+            _end_quietly()
 
     flags, overrides = _split_flags(args)
     _check_flags(flags, command)
@@ -889,10 +919,14 @@ def main(argv: Sequence[str] | None = None) -> None:
     try:
         _main(args)
     except BrokenPipeError:
-        # the reader went away (gutlab solve | head): end quietly, as a pipeline expects
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, sys.stdout.fileno())
-        raise SystemExit(0) from None
+        _end_quietly()
+
+
+def _end_quietly() -> None:
+    """The reader went away (gutlab solve | head): end quietly, as a pipeline expects."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
+    raise SystemExit(0) from None
 
 
 def _main(args: list[str]) -> None:

@@ -2,10 +2,10 @@
 sweep checks for every configuration before its first job starts (one code path for all).
 
 A job is the composed config (game, scenario, method, seed, trials, rule, solver). Checking
-it means: every top-level key known, seed and trials integers in range, the scenario's profile
-registered, the method made for that profile, the game loaded (every formula compiled, every
-limit checked), the rule registered, and the profile's own check of the scenario and method
-mappings, all without running an episode.
+it means: every top-level key known, seed and trials integers in range, the scenario's domain
+(its ``profile`` key) registered, the method made for that domain, the game loaded (every
+formula compiled, every limit checked), the rule registered, and the domain's own check of
+the scenario and method mappings, all without running an episode.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from gutlab.errors import ConfigError, did_you_mean
+from gutlab.errors import ConfigError, GutlabError, did_you_mean
 
 ROOT_KEYS = ("game", "scenario", "method", "experiment", "seed", "trials", "rule", "solver",
              "frames", "experiment_name")
@@ -58,11 +58,11 @@ def _shown(value: Any) -> str:
 
 @dataclass
 class Job:
-    """A checked job: the mappings the profile runs, the profile, the game, seeds."""
+    """A checked job: the mappings the domain runs, the domain, the game, seeds."""
 
     scenario: dict[str, Any]
     method: dict[str, Any]
-    profile: Any          # the profile module's ``run`` function
+    domain: Any           # the scenario's gutlab.domain.Domain
     tree: Any
     seed: int
     trials: int
@@ -137,7 +137,7 @@ NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.\-]*\Z")
 
 def prepare_job(cfg: Any) -> Job:
     """Check a composed job config (see the module docstring) and return its inputs."""
-    from gutlab.registry import registry
+    from gutlab.domain import domain
 
     choices = choices_of(cfg)
     seed, trials = check_root(cfg)
@@ -152,16 +152,18 @@ def prepare_job(cfg: Any) -> Job:
     method_profile = method.get("profile", "explore")
     if method_profile != profile_name:
         raise ConfigError(f"method {choices.get('method')!r} is for the {method_profile!r} "
-                          f"profile but scenario {choices.get('scenario')!r} is "
+                          f"domain but scenario {choices.get('scenario')!r} is "
                           f"{profile_name!r}", file=method_file, key="profile",
-                          suggestion="pick a method of that profile (gutlab list method)")
-    profiles = registry("profile")
-    run = profiles.get(str(profile_name))
+                          suggestion="pick a method of that domain (gutlab list method)")
+    try:
+        world = domain(str(profile_name))
+    except GutlabError as error:
+        raise ConfigError(error.message, file=scenario_file, key="profile",
+                          suggestion=error.suggestion) from None
     tree = load_tree(cfg)
-    check = getattr(sys.modules[run.__module__], "check", None)
-    if check is not None:
-        check(scenario, method, game=tree, scenario_file=scenario_file, method_file=method_file)
-    return Job(scenario, method, run, tree, seed, trials, choices)
+    world.check(scenario, method, game=tree, scenario_file=scenario_file,
+                method_file=method_file)
+    return Job(scenario, method, world, tree, seed, trials, choices)
 
 
 def _plugin(kind: str, name: Any) -> None:

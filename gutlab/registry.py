@@ -18,7 +18,7 @@ from typing import Any
 
 from gutlab.errors import GutlabError, did_you_mean
 
-KINDS = ("helper", "solver", "rule", "method", "alien_policy", "predictor", "profile")
+KINDS = ("helper", "solver", "rule", "method", "alien_policy", "predictor", "domain")
 """The kinds of plugin; each has the entry-point group ``gutlab.<kind>``."""
 
 _NAME = re.compile(r"^[a-z][a-z0-9_]*(\.v[0-9]+)?$")

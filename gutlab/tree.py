@@ -35,7 +35,13 @@ from gutlab.registry import registry
 from gutlab.solve import PROBABILITY_FLOOR, Solution, SolutionCache
 
 GAME_KEYS = ("name", "description", "params", "state", "derived", "levels")
-LEVEL_KEYS = ("question", "needs", "objective", "ally", "adversary", "payoff")
+LEVEL_KEYS = ("question", "needs", "objective", "ally", "adversary", "observe", "payoff")
+ACTION_KEY = "action"
+"""The key of a strategy's mapping that holds its actions: what the domain does when the
+strategy is chosen, in the domain's action vocabulary (see the domain's ``actions``). The
+engine stores actions and never reads them; every other key of the mapping is a binding."""
+MAX_ACTION_TEXT = 200
+"""Longest text value of an action (a target score formula; the paper's: one word)."""
 OBJECTIVES = ("max", "min")
 RESERVED = frozenset(BUILTIN_FUNCTIONS) | {"pi", "e"}
 
@@ -75,6 +81,7 @@ class Side:
 
     strategies: tuple[str, ...]
     bindings: dict[str, tuple[Formula, ...]]  # binding name -> one formula per strategy
+    actions: tuple[Mapping[str, Any], ...] = ()  # per strategy: the domain's actions
 
 
 @dataclass(frozen=True)
@@ -88,6 +95,24 @@ class Level:
     ally: Side
     adversary: Side
     payoff: Formula | tuple[tuple[Formula, ...], ...]  # one formula, or one per cell
+    observe: Mapping[str, str] = field(default_factory=dict)  # binding -> domain feature
+
+    def observed_key(self, strategy: str, binding: str) -> str:
+        """The state key under which a domain hands over the measured value of an observed
+        ``binding`` for ``strategy`` (see :meth:`GameTree.environment`)."""
+        return f"{self.name}.{strategy}.{binding}"
+
+    def binding_values(self, side: Side, name: str, env: Mapping[str, Any]) -> list[float]:
+        """One value per strategy of ``side`` for binding ``name``: the domain's measured
+        value where it handed one over (an observed binding), else the declared formula."""
+        formulas = side.bindings[name]
+        if name not in self.observe:
+            return [float(f(env)) for f in formulas]
+        values = []
+        for strategy, formula in zip(side.strategies, formulas, strict=True):
+            measured = env.get(self.observed_key(strategy, name))
+            values.append(float(formula(env)) if measured is None else measured)
+        return values
 
 
 @dataclass(frozen=True)
@@ -160,16 +185,23 @@ class GameTree:
     solver: str = "gambit"
     cache: SolutionCache = field(init=False)
     _memo: dict[tuple, tuple] = field(init=False, default_factory=dict)
+    observed_keys: frozenset[str] = field(init=False, default=frozenset())
 
     def __post_init__(self) -> None:
         self.cache = SolutionCache(self.solver)
+        self.observed_keys = frozenset(
+            level.observed_key(strategy, binding)
+            for level in self.levels
+            for side in (level.ally, level.adversary)
+            for binding in side.bindings if binding in level.observe
+            for strategy in side.strategies)
 
     # -- evaluation -------------------------------------------------------------------------
     def environment(self, state: Mapping[str, float] | None = None) -> dict[str, float]:
         """Params, the state (defaults overridden by ``state``) and the derived values."""
         values = dict(self.state)
         if state:
-            unknown = set(state) - set(values)
+            unknown = set(state) - set(values) - self.observed_keys
             if unknown:
                 name = sorted(unknown)[0]
                 raise ConfigError(f"unknown state variable {name!r}", file=self.source,
@@ -196,7 +228,7 @@ class GameTree:
         for side, shape in ((level.ally, (rows, 1)), (level.adversary, (1, cols))):
             for name, formulas in side.bindings.items():
                 try:
-                    values = np.array([float(f(env)) for f in formulas]).reshape(shape)
+                    values = np.array(level.binding_values(side, name, env)).reshape(shape)
                 except (TypeError, ValueError):
                     raise _not_one_number(formulas, env) from None
                 values.flags.writeable = False  # a helper cannot write into a binding
@@ -259,8 +291,11 @@ class GameTree:
                     continue
                 child = dict(scope)
                 for binding, formulas in level.ally.bindings.items():
+                    measured = (scope.get(level.observed_key(name, binding))
+                                if binding in level.observe else None)
                     try:
-                        child[binding] = float(formulas[g](scope))
+                        child[binding] = (float(formulas[g](scope)) if measured is None
+                                          else measured)
                     except (TypeError, ValueError):
                         raise _not_one_number(formulas[g:g + 1], scope) from None
                 visit(depth + 1, child, (*path, name), p * weight)
@@ -437,8 +472,11 @@ def _side(value: Any, *, file: str, key: str, visible: set[str], functions) -> S
                           key=key, suggestion="split the decision into levels")
     strategies = tuple(_check_label(s, file=file, key=_path(key, s), what="strategy")
                        for s in value)
-    per_strategy = {s: _mapping(value[s], file=file, key=f"{key}.{s}", what="a mapping of "
-                                "binding names to numbers or expressions") for s in strategies}
+    per_strategy = {s: dict(_mapping(value[s], file=file, key=f"{key}.{s}", what="a mapping "
+                                     "of binding names to numbers or expressions"))
+                    for s in strategies}
+    actions = tuple(_actions(per_strategy[s].pop(ACTION_KEY, None), file=file,
+                             key=f"{key}.{s}.{ACTION_KEY}") for s in strategies)
     for s in strategies:
         for binding in per_strategy[s]:
             _check_name(binding, file=file, key=_path(f"{key}.{s}", binding))
@@ -457,7 +495,40 @@ def _side(value: Any, *, file: str, key: str, visible: set[str], functions) -> S
         )
         for name in names
     }
-    return Side(strategies, bindings)
+    return Side(strategies, bindings, actions)
+
+
+def _actions(value: Any, *, file: str, key: str) -> Mapping[str, Any]:
+    """A strategy's actions: names to plain values (numbers, booleans, short text). What they
+    mean is the domain's to check (its action vocabulary); the engine only keeps them."""
+    value = _mapping(value, file=file, key=key, what="a mapping of action names to values")
+    for name, item in value.items():
+        _check_name(name, file=file, key=_path(key, name))
+        where = f"{key}.{name}"
+        if isinstance(item, str):
+            if len(item) > MAX_ACTION_TEXT or not item.isascii() or not item.isprintable():
+                raise ConfigError(f"action value {excerpt(item)} is not usable", file=file,
+                                  key=where, suggestion=f"printable ASCII text, at most "
+                                  f"{MAX_ACTION_TEXT} characters")
+        elif not (isinstance(item, bool) or _is_number(item)):
+            raise ConfigError(f"an action value is a number, a boolean or text, got "
+                              f"{short_repr(item)}", file=file, key=where,
+                              suggestion="see the domain's actions: gutlab list domain")
+    return dict(value)
+
+
+def _observe(value: Any, level: Level, *, file: str, key: str) -> dict[str, str]:
+    """A level's observed bindings: binding name -> the domain feature measured for it."""
+    value = _mapping(value, file=file, key=key, what="a mapping of binding names to features")
+    own = {**{b: "ally" for b in level.ally.bindings},
+           **{b: "adversary" for b in level.adversary.bindings}}
+    for binding, feature in value.items():
+        if binding not in own:
+            raise ConfigError(f"{short_repr(binding)} is not a binding of this level", file=file,
+                              key=_path(key, binding), suggestion=did_you_mean(str(binding), own)
+                              or "observe names a binding every strategy of a side declares")
+        _check_label(feature, file=file, key=_path(key, binding), what="feature")
+    return dict(value)
 
 
 class _Size:
@@ -584,7 +655,10 @@ def load_game(config: Mapping[str, Any], *, source: str, solver: str = "gambit")
             payoff = compile_formula(payoff, payoff_scope, functions=functions, file=file,
                                      key=f"{key}.payoff")
         inherited |= set(ally.bindings)
-        levels.append(Level(level_name, question, needs, objective, ally, adversary, payoff))
+        level = Level(level_name, question, needs, objective, ally, adversary, payoff)
+        observe = _observe(raw.get("observe"), level, file=file, key=f"{key}.observe")
+        levels.append(Level(level_name, question, needs, objective, ally, adversary, payoff,
+                            observe))
 
     tree = GameTree(_text(config.get("name"), file=file, key="name") or source,
                     _text(config.get("description"), file=file, key="description"),

@@ -107,9 +107,9 @@ def test_a_robotarium_scenario_brings_its_own_game(tmp_path):
         assert f"ok: game {game!r}" in result.stdout
 
 
-def test_a_method_of_another_profile_is_refused(tmp_path):
+def test_a_method_of_another_domain_is_refused(tmp_path):
     result = gutlab("run", "scenario=robotarium_1v1", "method=gut_fc",
                     f"hydra.run.dir={tmp_path}", cwd=tmp_path)
     assert result.returncode == 2
-    assert "is for the 'explore' profile but scenario 'robotarium_1v1' is 'robotarium'" in (
+    assert "is for the 'explore' domain but scenario 'robotarium_1v1' is 'robotarium'" in (
         result.stderr)

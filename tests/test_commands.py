@@ -102,8 +102,8 @@ BAD = [
     (["rule=mapp"],
      "rule: unknown rule 'mapp'; available: first_nonzero, map, sample (did you mean 'map'?)"),
     (["scenario=robotarium_1v1", "method=gut_fc"],
-     "<conf>/method/gut_fc.yaml: profile: method 'gut_fc' is for the 'explore' profile but "
-     "scenario 'robotarium_1v1' is 'robotarium' (pick a method of that profile "
+     "<conf>/method/gut_fc.yaml: profile: method 'gut_fc' is for the 'explore' domain but "
+     "scenario 'robotarium_1v1' is 'robotarium' (pick a method of that domain "
      "(gutlab list method))"),
     (["scenario.explorers.count=abc"],
      "<conf>/scenario/explore_25v25.yaml: explorers.count: expected a non-negative integer, "
@@ -152,7 +152,7 @@ def test_validate_checks_a_whole_sweep_and_runs_nothing(tmp_path):
     bad = gutlab("validate", "-m", "experiment=robotarium", "method=random,gut_fc",
                  f"hydra.sweep.dir={tmp_path / 'sweep'}", cwd=tmp_path)
     assert bad.returncode == 2
-    assert "is for the 'explore' profile" in bad.stderr
+    assert "is for the 'explore' domain" in bad.stderr
 
 
 def test_a_sweep_checks_every_configuration_before_the_first_job(tmp_path):

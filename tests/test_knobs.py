@@ -4,7 +4,7 @@ something.
 For each int/float key a file writes itself (a scenario file's own body; ``explore_base``'s
 keys through ``explore_base`` itself), one seeded episode is played with the key perturbed and
 one without, through the code path of ``gutlab run``: the Hydra-composed mappings, the game
-loaded from the composed config, the profile's ``run`` from the registry. The rows must differ.
+loaded from the composed config, the domain's ``run`` from the registry. The rows must differ.
 The perturbation is method-neutral: x2 (0 becomes 1) unless :data:`VALUES` gives another
 value inside the key's valid range; :data:`EPISODES` points a key at an episode that reaches
 the states it acts in. :data:`EXEMPT` lists the keys that cannot change a row, with the reason.
@@ -23,7 +23,6 @@ import yaml
 from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
-from gutlab.registry import registry
 from gutlab.tree import load_game
 
 CONF = Path(__file__).resolve().parents[1] / "conf"
@@ -180,8 +179,10 @@ def _get(mapping: dict[str, Any], key: str) -> Any:
 
 
 def _row(scenario: dict, method: dict, game: Any) -> dict[str, Any]:
-    run = registry("profile").get(str(scenario["profile"]))
-    row = run(scenario, method, game=game, rng=np.random.default_rng(SEED))
+    from gutlab.domain import domain
+
+    row = domain(str(scenario["profile"])).run(scenario, method, game=game,
+                                               rng=np.random.default_rng(SEED))
     row.pop("timing", None)
     return row
 

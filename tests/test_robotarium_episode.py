@@ -14,12 +14,16 @@ import numpy as np
 import pytest
 from omegaconf import OmegaConf
 
+from gutlab.domain import Episode
 from gutlab.errors import ConfigError
-from gutlab.robotarium.episode import _Episode, _load_default_game, render, run
+from gutlab.robotarium.domain import RobotariumDomain
+from gutlab.robotarium.episode import _Episode, _load_default_game
 from gutlab.robotarium.kinematics import ROBOT_DIAMETER
 from gutlab.robotarium.methods import MethodSpec, composite_strategies
 from gutlab.robotarium.scenario import scenario_config, scenario_mapping
 
+run = RobotariumDomain().run
+render = RobotariumDomain().render
 CONF = Path(__file__).resolve().parent.parent / "conf"
 SCENARIOS = ("1v1", "1v2", "4v3")
 METHODS = ("random", "greedy", "gut")
@@ -116,7 +120,7 @@ def test_four_composite_strategies_give_four_trajectories(name, steps, games) ->
     for strategy in composite_strategies(game):
         spec = MethodSpec("fixed", _Fixed(strategy), {})
         episode = _Episode(sc, spec, game, np.random.default_rng(7), record=True)
-        episode.run(None)
+        Episode(RobotariumDomain(), episode, rng=episode.rng).run()
         assert episode.decisions == {"+".join(strategy): sum(episode.decisions.values())}
         paths.append(np.array(episode.record.poses)[:, :2, : sc.n_explorers])
     steps = min(len(p) for p in paths)

@@ -30,6 +30,11 @@ POSTURE = {"attack": (4 / 3, 2 / 3), "defend": (2 / 3, 4 / 3)}  # (attack x, def
 F_SCALE = {"attack": 5 / 6, "defend": 7 / 6}
 RULES = ("nearest", "lowest", "highest")
 
+# Where each target rule's alien (xa, ya) and each alien rule's explorer (xe, ye) are: the
+# defaults explore.yaml gives its observed bindings, written out again here.
+POSITIONS = {"xa_nearest": -8.0, "ya_nearest": -4.0, "xa_lowest": 20.0, "ya_lowest": 4.0,
+             "xa_highest": 15.0, "ya_highest": 5.0, "xe_nearest": 7.0, "ye_nearest": 3.0,
+             "xe_lowest": -8.0, "ye_lowest": -1.0, "xe_highest": 0.0, "ye_highest": 7.0}
 STATES = [
     {},  # the YAML's default encounter
     {"n": 3, "m": 7, "e_e": 55.0, "e_a": 130.0, "phi_e": 12.5, "phi_a": 50.0, "f": 0.02,
@@ -38,10 +43,21 @@ STATES = [
      "ye_nearest": 1.0, "xe_lowest": 6.0, "ye_lowest": -7.0, "xe_highest": -2.0,
      "ye_highest": 3.0},
 ]
+BINDING = {"xa": "ax", "ya": "ay", "xe": "bx", "ye": "by"}
+
+
+def tree_state(overrides: dict) -> dict:
+    """The overrides as the tree takes them: positions as measured observed bindings."""
+    state = {}
+    for name, value in overrides.items():
+        prefix, _, rule = name.partition("_")
+        state[f"who.{rule}.{BINDING[prefix]}" if prefix in BINDING else name] = value
+    return state
 
 
 def hand_state(overrides: dict) -> dict:
     state = dict(explore_config()["state"])
+    state.update(POSITIONS)
     state.update(overrides)
     return state
 
@@ -79,7 +95,7 @@ def hand_h(s: dict) -> np.ndarray:
 @pytest.mark.parametrize("overrides", STATES, ids=["default", "outnumbered"])
 def test_explore_matrices_match_the_brief_by_hand(explore, overrides):
     s = hand_state(overrides)
-    subgames, _ = explore.expand(overrides)
+    subgames, _ = explore.expand(tree_state(overrides))
     assert subgames[0].level == "what"
     np.testing.assert_allclose(subgames[0].matrix, hand_w(s), rtol=1e-12)
     seen = {"who": 0, "how": 0}
@@ -94,7 +110,7 @@ def test_explore_matrices_match_the_brief_by_hand(explore, overrides):
 
 def test_every_solved_subgame_is_an_equilibrium(explore):
     for overrides in STATES:
-        for sub in explore.expand(overrides)[0]:
+        for sub in explore.expand(tree_state(overrides))[0]:
             # in the ally-maximises convention: costs are negated, and so is the value
             sign = 1.0 if sub.objective == "max" else -1.0
             a, x, y = sign * sub.matrix, sub.solution.ally, sub.solution.adversary

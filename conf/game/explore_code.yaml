@@ -26,8 +26,8 @@ params:
   b12_a: 3.0       # [code] alien
   b13: 5.0         # [code]
 
-# The decision's inputs, with a default encounter (5 explorers meet 4 aliens). A simulator
-# fills these from a group's perception; on the command line: game.state.n=7.
+# The decision's inputs, with a default encounter (5 explorers meet 4 aliens). The Explore
+# domain fills these from a group's perception; on the command line: game.state.n=7.
 state:
   n: 5             # explorers deciding together
   m: 4             # aliens perceived
@@ -38,27 +38,6 @@ state:
   f: 0.01          # explorer unit attack energy cost, percent (§5)
   q: 0.03          # alien unit attack energy cost, percent (§5)
   v: 10.0          # explorer speed (Unity)
-  # the alien each explorer target rule picks: position relative to the group, and energy
-  # (the energies are not read by these forms; a game weighing targets by energy can)
-  xa_nearest: -8.0
-  ya_nearest: -4.0
-  ea_nearest: 80.0
-  xa_lowest: 20.0
-  ya_lowest: 4.0
-  ea_lowest: 60.0
-  xa_highest: 15.0
-  ya_highest: 5.0
-  ea_highest: 100.0
-  # the explorer each alien target rule picks: position in the same frame, energy
-  xe_nearest: 7.0
-  ye_nearest: 3.0
-  ee_nearest: 90.0
-  xe_lowest: -8.0
-  ye_lowest: -1.0
-  ee_lowest: 70.0
-  xe_highest: 0.0
-  ye_highest: 7.0
-  ee_highest: 100.0
 
 derived:
   # [code] a2..a5 by alien/explorer ratio: <=1/5, <=1/3, <=4/9, otherwise
@@ -76,9 +55,9 @@ levels:
     question: attack or defend
     needs: teaming
     objective: max
-    ally:        # posture multipliers on the explorers' abilities [code]
-      attack: {x_att: 4/3, x_def: 2/3, f_scale: 5/6}
-      defend: {x_att: 2/3, x_def: 4/3, f_scale: 7/6}
+    ally:        # posture multipliers on the explorers' abilities [code]; action: how to move
+      attack: {x_att: 4/3, x_def: 2/3, f_scale: 5/6, action: {mode: attack}}
+      defend: {x_att: 2/3, x_def: 4/3, f_scale: 7/6, action: {mode: defend}}
     adversary:   # the same multipliers on the aliens' abilities
       attack: {y_att: 4/3, y_def: 2/3}
       defend: {y_att: 2/3, y_def: 4/3}
@@ -88,14 +67,19 @@ levels:
     question: which alien to engage
     needs: basic
     objective: min
-    ally:        # the alien the explorers engage (where it is, relative to the group)
-      nearest: {ax: xa_nearest, ay: ya_nearest}
-      lowest: {ax: xa_lowest, ay: ya_lowest}
-      highest: {ax: xa_highest, ay: ya_highest}
-    adversary:   # the explorer the aliens go for
-      nearest: {bx: xe_nearest, by: ye_nearest}
-      lowest: {bx: xe_lowest, by: ye_lowest}
-      highest: {bx: xe_highest, by: ye_highest}
+    # action target: a score over each perceived alien (distance, energy, hp, attack_cost,
+    # x, y); the lowest is engaged. ax, ay: where that alien is relative to the group; bx,
+    # by: where the explorer the aliens' strategy goes for is. The domain measures them
+    # (observe); the numbers here are the defaults `gutlab solve` uses.
+    ally:
+      nearest: {action: {target: distance}, ax: -8.0, ay: -4.0}
+      lowest: {action: {target: energy}, ax: 20.0, ay: 4.0}
+      highest: {action: {target: -energy}, ax: 15.0, ay: 5.0}
+    adversary:
+      nearest: {action: {target: distance}, bx: 7.0, by: 3.0}
+      lowest: {action: {target: energy}, bx: -8.0, by: -1.0}
+      highest: {action: {target: -energy}, bx: 0.0, by: 7.0}
+    observe: {ax: x, ay: y, bx: x, by: y}
     # [code] d = half the distance between the engaged opponents; communication rounds are a
     # Poisson count with mean d/v, summed to 99 terms; f after the parent's posture (f_scale)
     payoff: >-
@@ -108,9 +92,9 @@ levels:
     needs: safety
     objective: min
     ally:        # [code] area coefficient of the aliens' targets by m/n: <=1/5, <=1/3, otherwise
-      one: {k: 1, coef: "piecewise(m / n, 1/5, 0.3, 1/3, 1.3, 1)"}
-      two: {k: 2, coef: "piecewise(m / n, 1/5, 0.5, 1/3, 0.5, 1)"}
-      three: {k: 3, coef: "piecewise(m / n, 1/5, 1.0, 1/3, 0.8, 1)"}
+      one: {k: 1, action: {groups: 1}, coef: "piecewise(m / n, 1/5, 0.3, 1/3, 1.3, 1)"}
+      two: {k: 2, action: {groups: 2}, coef: "piecewise(m / n, 1/5, 0.5, 1/3, 0.5, 1)"}
+      three: {k: 3, action: {groups: 3}, coef: "piecewise(m / n, 1/5, 1.0, 1/3, 0.8, 1)"}
     adversary:   # independent aliens all attack; dependent ones follow one leader
       independent: {g: m}
       dependent: {g: 1}

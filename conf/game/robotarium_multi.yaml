@@ -70,7 +70,9 @@ levels:
     question: attack or defend
     needs: teaming
     objective: max
-    ally: [attack, defend]
+    ally:        # action: where the leader heads, and whether it keeps away from the aliens
+      attack: {action: {heading: weakest}}
+      defend: {action: {heading: treasure, avoid: true}}
     adversary: [attack, defend]
     payoff:
       table:
@@ -82,8 +84,8 @@ levels:
     needs: safety
     objective: max
     ally:
-      triangle: {k: n, v_f: v}
-      diamond: {k: (n + 1) / 2, v_f: v_diamond}
+      triangle: {k: n, v_f: v, action: {formation: triangle}}
+      diamond: {k: (n + 1) / 2, v_f: v_diamond, action: {formation: diamond, speed: pace}}
     adversary:
       follow: {sigma: -1}
       retreat: {sigma: 1}

@@ -73,7 +73,9 @@ levels:
     question: attack or defend
     needs: teaming
     objective: max
-    ally: [attack, defend]
+    ally:        # action: where the leader heads, and whether it keeps away from the aliens
+      attack: {action: {heading: weakest}}
+      defend: {action: {heading: treasure, avoid: true}}
     adversary: [attack, defend]
     payoff:
       table:
@@ -85,8 +87,8 @@ levels:
     needs: safety
     objective: max
     ally:
-      change_speed: {v_f: v_fast}
-      change_direction: {v_f: 2 / pi * v}
+      change_speed: {v_f: v_fast, action: {speed: boost}}
+      change_direction: {v_f: 2 / pi * v, action: {wander: true}}
     adversary:
       follow: {sigma: -1}
       retreat: {sigma: 1}

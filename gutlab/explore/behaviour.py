@@ -233,9 +233,11 @@ def explorer_goals(world: WorldState) -> tuple[np.ndarray, np.ndarray]:
             for sub in state.subgroups:
                 heading = _rotate(base, (sub.index - (k - 1) / 2.0) * forms.group_angle)
                 frames.append((target - heading * forms.attack_standoff, heading))
-            name, spacing = "triangle", forms.attack_spacing
+            name = order.formation or "triangle"
+            spacing = forms.attack_spacing if order.spacing is None else order.spacing
         else:
-            frac = 1.0 if mode == _PATROL else forms.defend_advance
+            frac = (1.0 if mode == _PATROL else forms.defend_advance if order.advance is None
+                    else order.advance)
             waypoint = _anchor_waypoint(world, state)
             to_wp = waypoint - state.anchor
             dist = float(np.hypot(to_wp[0], to_wp[1]))
@@ -256,7 +258,8 @@ def explorer_goals(world: WorldState) -> tuple[np.ndarray, np.ndarray]:
             if mode == _PATROL:
                 name, spacing = "patrol", forms.patrol_spacing
             else:
-                name, spacing = forms.defend, forms.defend_spacing
+                name = order.formation or forms.defend
+                spacing = forms.defend_spacing if order.spacing is None else order.spacing
         for sub, (anchor_g, heading_g) in zip(state.subgroups, frames, strict=True):
             ids = sub.members[active[sub.members]]
             if len(ids) == 0:

@@ -7,12 +7,9 @@ and turns that knowledge into the explore tree's state variables. A method plugi
 (:mod:`gutlab.explore.methods`) then maps one group's knowledge to a
 :class:`~gutlab.explore.types.GroupOrder`.
 
-:class:`Planner` is what the world calls every step. As in the Unity scene (brief §5) a group
-re-decides only when the set of aliens it perceives changes, and at most once every
-``replan_every`` steps: in a melee the perceived sets change almost every step, and the throttle
-bounds the number of tree solves. A new group (new members) decides at once, and switching to
-or from patrol (nothing perceived) is never delayed, since patrol costs no solve.
-:func:`decide` is the one-shot form without caching.
+When a group decides is not decided here but by the engine's one episode loop
+(:class:`gutlab.domain.Episode`, see :mod:`gutlab.explore.domain` for the Explore knobs);
+:func:`decide` is the one-shot form for one view.
 
 Everything here is Explore vocabulary on purpose: the engine (:mod:`gutlab.tree`) stays
 domain-free and only sees a mapping of state variables.
@@ -21,7 +18,6 @@ domain-free and only sees a mapping of state variables.
 from __future__ import annotations
 
 import functools
-import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol
@@ -32,29 +28,16 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from gutlab.errors import ConfigError, GutlabError, did_you_mean
-from gutlab.explore.schedule import Schedule
-from gutlab.explore.types import POSTURES, GroupOrder, WorldView
+from gutlab.explore import actions
+from gutlab.explore.types import GroupOrder, WorldView
 from gutlab.registry import registry
 
 COMMUNICATIONS = ("none", "partial", "full")
 """Brief §6: none = each explorer alone, partial = sensing-graph components, full = one team."""
 DECISIONS = ("gut", "greedy")
 """How a group turns its knowledge into an order: the GUT tree, or QMIX's greedy rule."""
-TARGET_RULES = ("nearest", "lowest", "highest")
-"""The level-2 strategies of the explore tree, in declared order (the order of picking)."""
-GROUP_COUNTS = {"one": 1, "two": 2, "three": 3}
-"""Level-3 strategy names and the number of sub-groups each means."""
 METHOD_KEYS = ("name", "communication", "decision", "game", "rule", "replan_every")
 """The keys of a ``conf/method/*.yaml`` file."""
-BASE_STATE = ("n", "m", "e_e", "e_a", "phi_e", "phi_a", "f", "q", "v")
-STATE_KEYS = BASE_STATE + tuple(
-    f"{prefix}_{rule}" for rule in TARGET_RULES
-    for prefix in ("xa", "ya", "ea", "xe", "ye", "ee")
-)
-"""Every state variable :func:`game_state` fills; an explore tree must declare all of them."""
-ENERGY_FLOOR = 1e-3
-"""Energies are floored here: the tree divides by mean energies, and a side drained to zero
-may still be in view for a step before the world removes it."""
 PATROL_POSTURE = "defend"
 """The posture written on a patrol order (target -1): the non-aggressive one; the world reads
 target -1 as 'patrol toward the treasure' whatever the posture says."""
@@ -76,19 +59,19 @@ class AlienEstimates:
     energy: np.ndarray  # (k,) percent
 
 
-class GameState(dict):
-    """The explore tree's state variables, plus the agents behind each target rule.
+@dataclass(frozen=True)
+class Observation:
+    """What one deciding side knows at an encounter, as the tree reads it.
 
-    A plain ``dict`` (so :meth:`GameTree.solve` takes it as is) that also remembers which alien
-    id each explorer rule picked (``targets``) and which explorer id each alien rule picked
-    (``threats``): the level-2 choice names a rule, the order needs the id.
+    ``state`` holds the tree's state variables (the :data:`~gutlab.explore.actions.OBSERVABLES`
+    it declares) and the measured values of its observed bindings; ``opponents`` are the
+    candidates its target scores chose from, ``picked`` the candidate index each ally target
+    strategy picked.
     """
 
-    def __init__(self, values: Mapping[str, float], targets: Mapping[str, int],
-                 threats: Mapping[str, int]) -> None:
-        super().__init__(values)
-        self.targets = dict(targets)
-        self.threats = dict(threats)
+    state: dict[str, float]
+    opponents: actions.Side
+    picked: dict[str, int]
 
 
 def perceived(view: WorldView) -> np.ndarray:
@@ -147,89 +130,63 @@ def communication_groups(communication: str, view: WorldView) -> list[tuple[int,
                       or f"one of {', '.join(COMMUNICATIONS)}")
 
 
-def _pick_distinct(scores: Sequence[np.ndarray]) -> list[int]:
-    """For each score vector in turn, the lowest-scoring index not yet picked.
-
-    Rules are served in order, so an earlier rule keeps its best agent and a later one takes
-    its next best; when there are fewer agents than rules, a rule falls back to its own best.
-    Ties go to the lowest index (stable sort), so the result is deterministic.
-    """
-    chosen: list[int] = []
-    for score in scores:
-        order = np.argsort(score, kind="stable")
-        free = order[~np.isin(order, chosen)]
-        chosen.append(int(free[0] if free.size else order[0]))
-    return chosen
-
-
-def encounter_state(
-    own_pos: np.ndarray,
-    own_energy: np.ndarray,
-    opp_pos: np.ndarray,
-    opp_energy: np.ndarray,
-    opp_unit_cost: np.ndarray,
+def encounter(
+    tree: Any,
+    game: actions.GameActions,
+    own: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    opp: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray],
     *,
     own_radius: float,
     opp_radius: float,
     own_unit_cost: float,
     speed: float,
-) -> tuple[dict[str, float], dict[str, int], dict[str, int]]:
-    """The explore state seen from one side (the deciding group) against the other.
+) -> Observation:
+    """One side's observation of an encounter: ``own`` = (ids, positions, energies, HP) of
+    the deciding group, ``opp`` = (ids, positions, energies, HP, unit attack costs) of the
+    opponents it perceives (estimates where the information model gives them).
 
-    Returns (state values, opponent index per own target rule, own index per opponent rule),
-    indices local to the given arrays. Side-neutral so that aliens can run the same tree with
-    the roles swapped. Own target rules: ``nearest`` = opponent closest to the group centroid
-    (the group moves as a formation anchored there), ``lowest`` / ``highest`` = lowest /
-    highest energy (abilities are linear in energy, brief §4). Opponent rules, picking group
-    members: ``nearest`` = the member closest to any opponent (each opponent goes for whoever
-    is closest to it), ``lowest`` / ``highest`` by energy. Distinct agents where possible.
+    Side-neutral, so that aliens run the same tree with the roles swapped. Positions are
+    relative to the group centroid (the group moves as a formation anchored there); an
+    opponent's ``distance`` is to that centroid, a member's to its nearest opponent.
     """
+    own_ids, own_pos, own_energy, own_hp = own
+    opp_ids, opp_pos, opp_energy, opp_hp, opp_cost = opp
     own_pos = np.asarray(own_pos, dtype=float).reshape(-1, 2)
     opp_pos = np.asarray(opp_pos, dtype=float).reshape(-1, 2)
-    own_energy = np.maximum(np.asarray(own_energy, dtype=float), ENERGY_FLOOR)
-    opp_energy = np.maximum(np.asarray(opp_energy, dtype=float), ENERGY_FLOOR)
-    opp_unit_cost = np.asarray(opp_unit_cost, dtype=float)
     if len(own_pos) == 0 or len(opp_pos) == 0:
         raise ValueError("an encounter needs at least one agent on each side")
     centroid = own_pos.mean(axis=0)
-    to_centroid = np.linalg.norm(opp_pos - centroid, axis=1)
-    gaps = np.linalg.norm(own_pos[:, None, :] - opp_pos[None, :, :], axis=2).min(axis=1)
-    targets = dict(zip(TARGET_RULES, _pick_distinct((to_centroid, opp_energy, -opp_energy)),
-                       strict=True))
-    threats = dict(zip(TARGET_RULES, _pick_distinct((gaps, own_energy, -own_energy)),
-                       strict=True))
-    values = {
-        "n": float(len(own_pos)),
-        "m": float(len(opp_pos)),
-        "e_e": float(own_energy.mean()),
-        "e_a": float(opp_energy.mean()),
-        "phi_e": math.pi * own_radius ** 2,
-        "phi_a": math.pi * opp_radius ** 2,
-        "f": float(own_unit_cost),
-        "q": float(opp_unit_cost.mean()),
-        "v": float(speed),
-    }
-    for rule in TARGET_RULES:
-        a, e = targets[rule], threats[rule]
-        values[f"xa_{rule}"], values[f"ya_{rule}"] = (float(c) for c in opp_pos[a] - centroid)
-        values[f"ea_{rule}"] = float(opp_energy[a])
-        values[f"xe_{rule}"], values[f"ye_{rule}"] = (float(c) for c in own_pos[e] - centroid)
-        values[f"ee_{rule}"] = float(own_energy[e])
-    return values, targets, threats
+    opponents = actions.candidates(opp_ids, opp_pos, opp_energy, opp_hp, opp_cost,
+                                   np.linalg.norm(opp_pos - centroid, axis=1), centroid)
+    base = actions.base_state(len(own_pos), len(opp_pos), own_energy, opp_energy,
+                              own_radius=own_radius, opp_radius=opp_radius,
+                              own_unit_cost=own_unit_cost, opp_unit_cost=opp_cost, speed=speed)
+    state = {k: v for k, v in base.items() if k in tree.state}
+    picked = actions.pick(game.ally_scores, opponents, file=tree.source)
+    state.update(actions.observed_state(game.ally_scores, picked, opponents))
+    if game.adversary_scores is not None:
+        gaps = np.linalg.norm(own_pos[:, None, :] - opp_pos[None, :, :], axis=2).min(axis=1)
+        members = actions.candidates(own_ids, own_pos, own_energy, own_hp,
+                                     np.full(len(own_pos), float(own_unit_cost)), gaps,
+                                     centroid)
+        threats = actions.pick(game.adversary_scores, members, file=tree.source)
+        state.update(actions.observed_state(game.adversary_scores, threats, members))
+    return Observation(state, opponents, picked)
 
 
-def game_state(
+def observe(
+    tree: Any,
+    game: actions.GameActions,
     members: Sequence[int],
     view: WorldView,
     aliens_seen: Sequence[int],
     alien_estimates: AlienEstimates | None = None,
-) -> GameState:
-    """A deciding group's knowledge as the explore tree's state variables (``STATE_KEYS``).
+) -> Observation:
+    """A deciding group's knowledge as the tree's state (see :func:`encounter`).
 
-    Means are over the group's members and the aliens it sees; positions are relative to the
-    group centroid. Alien energy and unit attack cost come from ``alien_estimates`` (an
-    information model's output, aligned with ``aliens_seen``); ``None`` means the true values
-    (complete information). ``targets`` / ``threats`` of the result hold agent ids.
+    Alien energy and unit attack cost come from ``alien_estimates`` (an information model's
+    output, aligned with ``aliens_seen``); ``None`` means the true values (complete
+    information).
     """
     members = np.asarray(members, dtype=int).reshape(-1)
     seen = np.asarray(aliens_seen, dtype=int).reshape(-1)
@@ -243,50 +200,37 @@ def game_state(
         if not np.array_equal(np.asarray(alien_estimates.aliens), seen):
             raise ValueError("alien_estimates are not aligned with aliens_seen")
         cost, energy = alien_estimates.unit_attack_cost, alien_estimates.energy
-    values, targets, threats = encounter_state(
-        view.explorer_pos[members], view.explorer_energy[members], view.alien_pos[seen],
-        energy, cost, own_radius=view.explorer_radius, opp_radius=view.alien_radius,
+    return encounter(
+        tree, game,
+        (members, view.explorer_pos[members], view.explorer_energy[members],
+         view.explorer_hp[members]),
+        (seen, view.alien_pos[seen], energy, view.alien_hp[seen], cost),
+        own_radius=view.explorer_radius, opp_radius=view.alien_radius,
         own_unit_cost=view.explorer_unit_attack_cost, speed=view.explorer_speed)
-    return GameState(values, {r: int(seen[i]) for r, i in targets.items()},
-                     {r: int(members[i]) for r, i in threats.items()})
+
+
+def order(tree: Any, game: actions.GameActions, members: tuple[int, ...],
+          observation: Observation, decision: Any) -> GroupOrder:
+    """The order a solved tree's chosen path gives (its strategies' actions)."""
+    levels = tuple(level.name for level in tree.levels)
+    chosen = actions.path_actions(game, levels, decision.path)
+    target = actions.engaged(game, chosen, levels, decision.path, observation.picked,
+                             observation.opponents)
+    return actions.order_from_path(members, target, chosen, decision)
 
 
 # -- reading a solved tree ------------------------------------------------------------------
 
 
-def check_tree(tree: Any) -> None:
-    """Refuse, at load, a tree whose levels or state the explore decision cannot read.
+def check_tree(tree: Any) -> actions.GameActions:
+    """Refuse, at load, a tree the Explore domain cannot execute (see
+    :func:`gutlab.explore.actions.check_game`); its compiled actions, cached on the tree."""
+    compiled = getattr(tree, "_explore_actions", None)
+    if compiled is None:
+        compiled = actions.check_game(tree)
+        tree._explore_actions = compiled
+    return compiled
 
-    Level 1's ally strategies must be postures, level 2's target rules, level 3's (if any)
-    group counts; every variable :func:`game_state` fills must be a declared state variable.
-    """
-    source = getattr(tree, "source", None)
-    levels = getattr(tree, "levels", ())
-    if len(levels) < 2:
-        raise ConfigError(f"the explore decision reads two or three levels, the tree has "
-                          f"{len(levels)}", file=source, key="levels",
-                          suggestion="level 1 = posture, level 2 = target rule, level 3 = groups")
-    expected = [("posture", POSTURES), ("target rule", TARGET_RULES),
-                ("group count", tuple(GROUP_COUNTS))]
-    for level, (what, allowed) in zip(levels, expected, strict=False):
-        for name in level.ally.strategies:
-            if name not in allowed:
-                raise ConfigError(f"ally strategy {name!r} is not a {what}", file=source,
-                                  key=f"levels.{level.name}.ally.{name}",
-                                  suggestion=did_you_mean(name, allowed)
-                                  or f"one of {', '.join(allowed)}")
-    missing = [k for k in STATE_KEYS if k not in tree.state]
-    if missing:
-        raise ConfigError(f"the tree does not declare state variable {missing[0]!r} "
-                          f"({len(missing)} missing)", file=source, key="state",
-                          suggestion=f"declare {', '.join(missing)}")
-
-
-def read_decision(path: Sequence[str]) -> tuple[str, str, int]:
-    """(posture, target rule, number of groups) from a chosen root-to-leaf path."""
-    posture, rule = path[0], path[1]
-    groups = GROUP_COUNTS[path[2]] if len(path) > 2 else 1
-    return posture, rule, groups
 
 
 def patrol(members: Sequence[int]) -> GroupOrder:
@@ -444,79 +388,6 @@ def resolve_predictor(predictor: str | Predictor) -> Predictor:
     return predictor
 
 
-class Planner:
-    """Per-episode decision maker: the world calls it once per step for the current orders.
-
-    Orders are kept per group (its members) and remade by the explorers'
-    :class:`~gutlab.explore.schedule.Schedule`: a group decides when it is new; when the
-    aliens it perceives differ from those its order was made for *and* the order is at least
-    ``replan_every`` steps old (0 or 1: at once); and when an order on perceived aliens is
-    ``redecide_every`` steps old (the scenario's ``decisions.redecide_every``; 0: never; a
-    patrol order has nothing to refresh). A group that perceives nothing patrols at once, and
-    a patrolling group decides at once on first contact. ``decisions`` counts the method's
-    decisions (tree solves or greedy rules; patrol orders are free), for metrics.
-    """
-
-    def __init__(
-        self,
-        config: MethodConfig | Mapping[str, Any],
-        *,
-        tree: Any = None,
-        predictor: str | Predictor = "complete",
-        source: str | None = None,
-        redecide_every: int = 0,
-    ) -> None:
-        self.config = (config if isinstance(config, MethodConfig)
-                       else load_method_config(config, source=source))
-        self.schedule = Schedule(every=int(redecide_every), throttle=self.config.replan_every)
-        try:
-            self.method: MethodPlugin = registry("method").get(self.config.name)
-        except GutlabError as error:
-            raise _config_error(error, file=source, key="name") from None
-        if getattr(self.method, "uses_tree", False):
-            if tree is None:
-                tree = load_named_game(self.config.game)
-            check_tree(tree)
-        self.context = DecisionContext(self.config, tree, resolve_predictor(predictor))
-        self._orders: dict[tuple[int, ...], tuple[int, tuple[int, ...], GroupOrder]] = {}
-        self.decisions = 0
-
-    def reset(self) -> None:
-        """Forget every kept order (a new episode)."""
-        self._orders.clear()
-        self.decisions = 0
-
-    def __call__(self, view: WorldView, *, rng: np.random.Generator) -> list[GroupOrder]:
-        """The orders for this step: kept ones where allowed, fresh ones elsewhere."""
-        sensed = perceived(view)
-        kept: dict[tuple[int, ...], tuple[int, tuple[int, ...], GroupOrder]] = {}
-        orders = []
-        for members in self.method.groups(view):
-            aliens = tuple(int(j) for j in np.flatnonzero(sensed[list(members)].any(axis=0)))
-            entry = self._orders.get(members)
-            if entry is None or self._due(entry, aliens, view):
-                if aliens:
-                    order = self.method.order(members, aliens, view, rng=rng,
-                                              context=self.context)
-                    self.decisions += 1
-                else:
-                    order = patrol(members)
-                entry = (view.step, aliens, order)
-            kept[members] = entry
-            orders.append(entry[2])
-        self._orders = kept
-        return orders
-
-    def _due(self, entry: tuple[int, tuple[int, ...], GroupOrder], aliens: tuple[int, ...],
-             view: WorldView) -> bool:
-        """Whether a kept order is remade now (see :class:`Planner`)."""
-        changed = entry[1] != aliens
-        if not (changed or aliens):
-            return False  # an unchanged patrol order: nothing to refresh
-        urgent = changed and (not aliens or not entry[1])  # to or from patrol: no solve to save
-        return bool(self.schedule.due(view.step - entry[0], changed, urgent))
-
-
 def decide(
     method: str,
     view: WorldView,
@@ -526,7 +397,8 @@ def decide(
     tree: Any = None,
     predictor: str | Predictor = "complete",
 ) -> list[GroupOrder]:
-    """Every deciding group's order for one view, with no caching (a fresh :class:`Planner`).
+    """Every deciding group's order for one view, decided afresh (an episode keeps orders:
+    see :class:`gutlab.domain.Episode`).
 
     ``config`` is the method's YAML (or a :class:`MethodConfig`); without it the plugin's own
     communication and decision and the defaults are used. ``tree`` is the loaded explore tree
@@ -545,4 +417,15 @@ def decide(
     if config.name != method:
         raise ConfigError(f"decide() was asked for method {method!r} with the config of "
                           f"{config.name!r}", key="name", suggestion="pass matching names")
-    return Planner(config, tree=tree, predictor=predictor)(view, rng=rng)
+    plugin: MethodPlugin = registry("method").get(config.name)
+    if getattr(plugin, "uses_tree", False):
+        tree = tree if tree is not None else load_named_game(config.game)
+        check_tree(tree)
+    context = DecisionContext(config, tree, resolve_predictor(predictor))
+    sensed = perceived(view)
+    orders = []
+    for members in plugin.groups(view):
+        aliens = tuple(int(j) for j in np.flatnonzero(sensed[list(members)].any(axis=0)))
+        orders.append(plugin.order(members, aliens, view, rng=rng, context=context)
+                      if aliens else patrol(members))
+    return orders

@@ -32,13 +32,13 @@ from gutlab.explore.decide import (
     DecisionContext,
     check_tree,
     communication_groups,
-    encounter_state,
-    game_state,
+    encounter,
     load_named_game,
-    read_decision,
+    observe,
+    order,
 )
-from gutlab.explore.schedule import NEVER, Schedule
 from gutlab.explore.types import GroupOrder, WorldView
+from gutlab.schedule import NEVER, Schedule
 
 WIN_THRESHOLD = 0.5
 """The greedy (QMIX-style) rule attacks when its win rate from head counts reaches this."""
@@ -57,18 +57,18 @@ def win_rate(own: int | np.ndarray, opponents: int | np.ndarray) -> float | np.n
 
 def gut_order(members: tuple[int, ...], aliens: tuple[int, ...], view: WorldView, *,
               rng: np.random.Generator, context: DecisionContext) -> GroupOrder:
-    """Solve the explore tree on the group's knowledge; posture, target and groups from the path.
+    """Solve the explore tree on the group's knowledge; the chosen path's actions are the order.
 
     The information model estimates the seen aliens (each deciding group draws its own
-    noise), :func:`game_state` turns the group's knowledge into the tree's state, and the
-    method's rule (MAP by default) picks the executed path.
+    noise), :func:`~gutlab.explore.decide.observe` turns the group's knowledge into the tree's
+    state, and the method's rule (MAP by default) picks the executed path.
     """
     seen = np.asarray(aliens, dtype=int)
     estimates = context.predictor(view, seen, rng=rng)
-    state = game_state(members, view, seen, estimates)
-    decision = context.tree.solve(state, rule=context.config.rule, rng=rng)
-    posture, rule, groups = read_decision(decision.path)
-    return GroupOrder(members, posture, state.targets[rule], groups, decision)
+    game = check_tree(context.tree)
+    observation = observe(context.tree, game, members, view, seen, estimates)
+    decision = context.tree.solve(observation.state, rule=context.config.rule, rng=rng)
+    return order(context.tree, game, members, observation, decision)
 
 
 def greedy_order(members: tuple[int, ...], aliens: tuple[int, ...], view: WorldView, *,
@@ -336,8 +336,9 @@ class GutAlienPolicy:
     Each alien alone (aliens do not communicate) is the row player with n = 1 against the
     explorers it senses; its own energy, unit attack cost, size and speed fill the 'explorer'
     state variables, the sensed explorers the 'alien' ones (aliens know explorers' true
-    state). Level 1 gives its mode, level 2 its target explorer; level 3 (groups) has no
-    meaning for a single alien and is ignored. The default tree is ``conf/game/explore.yaml``
+    state). The chosen path's ally actions give its mode and target explorer (``mode`` and
+    ``target``); the others (groups, formation) have no meaning for a single alien and are
+    ignored. The default tree is ``conf/game/explore.yaml``
     through :func:`swap_sides`, so the abilities are the aliens'; any explore tree can be
     passed (an unswapped one runs too, with the explorers' abilities).
     A decision is kept until the sensed set changes or it is ``redecide_every`` steps old
@@ -363,6 +364,7 @@ class GutAlienPolicy:
                  ) -> AlienOrders:
         mode, target, free = _base_orders(view, self.flee_hp)
         senses = alien_senses(view, self.perception)
+        game = check_tree(self.tree)
         kept = {}
         for j in np.flatnonzero(free & senses.any(axis=1)):
             seen = np.flatnonzero(senses[j])
@@ -370,15 +372,17 @@ class GutAlienPolicy:
             entry = self._kept.get(key)
             if entry is None or Schedule(every=self.redecide_every).due(
                     view.step - entry[0], changed=False):
-                values, targets, _ = encounter_state(
-                    view.alien_pos[[j]], view.alien_energy[[j]], view.explorer_pos[seen],
-                    view.explorer_energy[seen],
-                    np.full(seen.size, view.explorer_unit_attack_cost),
+                observation = encounter(
+                    self.tree, game,
+                    (np.array([j]), view.alien_pos[[j]], view.alien_energy[[j]],
+                     view.alien_hp[[j]]),
+                    (seen, view.explorer_pos[seen], view.explorer_energy[seen],
+                     view.explorer_hp[seen], np.full(seen.size, view.explorer_unit_attack_cost)),
                     own_radius=view.alien_radius, opp_radius=view.explorer_radius,
                     own_unit_cost=float(view.alien_unit_attack_cost[j]), speed=self.speed)
-                posture, rule, _ = read_decision(
-                    self.tree.solve(values, rule=self.rule, rng=rng).path)
-                entry = (view.step, posture, int(seen[targets[rule]]))
+                decision = self.tree.solve(observation.state, rule=self.rule, rng=rng)
+                chosen = order(self.tree, game, (int(j),), observation, decision)
+                entry = (view.step, chosen.posture, chosen.target)
             kept[key] = entry
             mode[j], target[j] = entry[1], entry[2]
         self._kept = kept

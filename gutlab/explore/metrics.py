@@ -64,6 +64,7 @@ def episode_row(world: ExploreWorld, **extra: Any) -> dict[str, Any]:
         hp_cost_per_alien_killed=_ratio(hp_cost, killed),
         energy_cost_per_alien_killed=_ratio(energy_cost, killed),
         decisions=int(world.decisions),
+        decision_mix=dict(sorted(world.decision_mix.items())),
         communication_rounds=int(np.sum(e.comms)),
         explorer_attacks=int(np.sum(e.attacks)),
         alien_attacks=int(np.sum(a.attacks)),

@@ -2,8 +2,8 @@
 
 Why it looks like this:
 
-- The episode is played by :func:`gutlab.explore.episode.run_configured`, as ``gutlab run``
-  plays it (:func:`gutlab.explore.profile.run`), with an ``on_step``
+- The episode is played by :meth:`gutlab.explore.domain.ExploreDomain.run`, exactly as
+  ``gutlab run`` plays it, with an ``on_step``
   hook that copies the world into plain :class:`Snapshot` s. There is one place that builds
   the deciders, so a picture always shows the episode ``gutlab run`` scores with that seed,
   and recording cannot change the row (the hook only reads).
@@ -33,7 +33,6 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Polygon, Rectangle
 
-from gutlab.explore.episode import run_configured
 from gutlab.explore.world import ExploreWorld
 
 EXPLORER_SHADES = ("#1f77b4", "#08306b", "#74b9ff", "#17becf", "#6a51a3", "#4a6fa5")
@@ -135,8 +134,9 @@ def record(
     game: Any = None,
     rng: np.random.Generator,
 ) -> Recording:
-    """Play one episode exactly as ``gutlab run`` does (:func:`run_configured`), keeping
-    snapshots."""
+    """Play one episode exactly as ``gutlab run`` does, keeping snapshots."""
+    from gutlab.explore.domain import ExploreDomain
+
     scene: dict[str, Any] = {}
     shots: list[Snapshot] = []
 
@@ -145,7 +145,7 @@ def record(
             scene["scenario"] = world.scenario
         shots.append(snapshot(world))
 
-    row = run_configured(scenario, method, game=game, rng=rng, on_step=keep)
+    row = ExploreDomain().run(scenario, method, game=game, rng=rng, on_step=keep)
     sc = scene["scenario"]
     return Recording(
         name=str(sc.name),

@@ -47,11 +47,16 @@ class GroupOrder:
 
     ``members`` are explorer ids; ``target`` is an alien id (or -1 when no alien is engaged,
     which means patrol toward the treasure); ``groups`` is how many sub-groups to split into.
-    ``decision`` carries the solved tree (if any) for logging and rendering.
+    ``decision`` carries the solved tree (if any) for logging and rendering. ``formation``,
+    ``spacing`` and ``advance`` are a strategy's actions (see :mod:`gutlab.explore.actions`);
+    None means the scenario's ``formations`` value for the posture.
     """
 
     members: tuple[int, ...]
-    posture: str  # one of POSTURES
+    posture: str  # one of POSTURES: the mode
     target: int
     groups: int = 1
     decision: object | None = field(default=None, compare=False)
+    formation: str | None = None
+    spacing: float | None = None
+    advance: float | None = None

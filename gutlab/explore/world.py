@@ -47,6 +47,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -83,6 +84,8 @@ class ExploreWorld:
         self.step_count = 0
         self.outcome: str | None = None
         self.decisions = 0
+        self.decision_mix: dict[str, int] = {}  # executed paths of fresh tree decisions
+        self.sides: Any = None  # the deciders bound to this world (gutlab.explore.domain)
         self.space = pymunk.Space()
         self.space.gravity = (0.0, 0.0)
         self.space.iterations = scenario.physics_iterations
@@ -212,9 +215,8 @@ class ExploreWorld:
             members = tuple(i for i in members if i not in seen)
             seen.update(members)
             if members:
-                clean.append(
-                    GroupOrder(members, order.posture, int(order.target), max(1, int(order.groups)))
-                )
+                clean.append(replace(order, members=members, target=int(order.target),
+                                     groups=max(1, int(order.groups)), decision=None))
         rest = tuple(int(i) for i in np.flatnonzero(active) if int(i) not in seen)
         if rest:
             clean.append(GroupOrder(rest, "defend", -1, 1))

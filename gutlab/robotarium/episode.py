@@ -43,14 +43,12 @@ Not modelled: real robot noise and delays; the [code] Laplacian formation contro
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from gutlab.errors import ConfigError
+from gutlab.errors import ConfigError, did_you_mean
 from gutlab.robotarium.control import (
     BARRIER_GAIN,
     limit_norms,
@@ -60,25 +58,21 @@ from gutlab.robotarium.control import (
     uni_to_si_states,
 )
 from gutlab.robotarium.kinematics import DT, _advance
-from gutlab.robotarium.methods import MethodSpec, Strategy, composite_strategies, method_spec
+from gutlab.robotarium.methods import MethodSpec, Strategy, composite_strategies
 from gutlab.robotarium.obstacles import Router, barrier_rows, min_distance
-from gutlab.robotarium.render import Recording, draw_episode
+from gutlab.robotarium.render import Recording
 from gutlab.robotarium.scenario import (
     Scenario,
     formation_offsets,
-    scenario_config,
     start_positions,
 )
+from gutlab.schedule import Schedule
 from gutlab.tree import GameTree
 
-POSTURES = ("attack", "defend")
-MANOEUVRES = ("change_speed", "change_direction")
-FORMATIONS = ("triangle", "diamond")
 OBSERVABLES = ("n", "m", "e_e", "e_a", "hp_e", "hp_a", "v", "v_fast", "v_diamond", "v_a", "s",
                "u_e", "u_a", "d_goal")
 """What the episode observes at a decision: the state variables a game may declare (see
 :func:`observables` for the ones a scenario defines)."""
-PROGRESS_EVERY = 100
 DIRECTION_REACH = 0.4  # * change_direction's random point: this far from the leader
 ROUTE_EVERY = 10  # steps between route refreshes of a robot whose straight path is blocked
 ROUTE_BOUNDS = (-1.45, 1.45, -0.85, 0.85)  # routing points stay inside the walls' margin
@@ -96,7 +90,6 @@ class _State:
     follow: np.ndarray  # per alien: True = follow, False = retreat
     strategy: Strategy | None = None
     sensed: frozenset[int] = frozenset()
-    last_decision: int = -(10**9)
     waypoint: np.ndarray = field(default_factory=lambda: np.zeros(2))
     leader_target: np.ndarray = field(default_factory=lambda: np.zeros(2))
     routes: dict[int, tuple[int, np.ndarray, np.ndarray]] = field(default_factory=dict)
@@ -117,20 +110,71 @@ def _load_default_game(name: str) -> GameTree:
     return load_game_file(config_file("game", name))
 
 
-def _check_game(game: GameTree, sc: Scenario) -> tuple[Strategy, ...]:
-    """The game's composite strategies, refused unless the episode can execute them all."""
+ACTIONS = {
+    "heading": "where the leader goes: weakest (the lowest-HP sensed alien) or treasure",
+    "avoid": "true: bend the way away from the sensed aliens (scenario avoid_gain)",
+    "speed": "normal; boost (one explorer: x explorers.speed_boost); pace (a team: the "
+             "leader at explorers.diamond_pace)",
+    "wander": "true: head for a random point toward the heading, redrawn every "
+              "waypoint_period steps (one explorer)",
+    "formation": "a team's follower slots: line, triangle or diamond",
+}
+"""The Robotarium action vocabulary: what a strategy's ``action:`` may set (either level; a
+deeper level's value wins). Unset: heading treasure, no avoiding, normal speed, no wandering,
+a line."""
+CHOICES = {"heading": ("weakest", "treasure"), "speed": ("normal", "boost", "pace"),
+           "formation": ("line", "triangle", "diamond"), "avoid": (True, False),
+           "wander": (True, False)}
+
+
+@dataclass(frozen=True)
+class Move:
+    """A composite strategy's actions, checked against the scenario."""
+
+    heading: str = "treasure"
+    avoid: bool = False
+    speed: str = "normal"
+    wander: bool = False
+    formation: str = "line"
+
+
+PATROL = Move()
+"""What the explorers do with no alien sensed: head for the treasure in a line."""
+
+
+def _check_game(game: GameTree, sc: Scenario) -> dict[Strategy, Move]:
+    """Every composite strategy's :class:`Move`, refused unless the episode can execute it."""
     strategies = composite_strategies(game)
-    second = FORMATIONS if sc.multi else MANOEUVRES
-    for index, (names, allowed) in enumerate(((game.levels[0].ally.strategies, POSTURES),
-                                              (game.levels[1].ally.strategies, second))):
-        bad = [s for s in names if s not in allowed]
-        if bad:
-            level = game.levels[index].name
-            raise ConfigError(f"the episode cannot execute strategy {bad[0]!r} with "
-                              f"{sc.n_explorers} explorer(s)", file=game.source,
-                              key=f"levels.{level}.ally",
-                              suggestion=f"level {index + 1} strategies: {', '.join(allowed)}"
-                              + ("" if index == 0 else f" (scenario game: {sc.game})"))
+    first, second = game.levels
+    moves = {}
+    for strategy in strategies:
+        merged: dict[str, Any] = {}
+        for level, name in zip((first, second), strategy, strict=True):
+            actions = level.ally.actions[level.ally.strategies.index(name)] if \
+                level.ally.actions else {}
+            key = f"levels.{level.name}.ally.{name}.action"
+            for action, value in actions.items():
+                if action not in ACTIONS:
+                    raise ConfigError(f"unknown action {action!r}", file=game.source,
+                                      key=f"{key}.{action}",
+                                      suggestion=did_you_mean(action, ACTIONS)
+                                      or f"actions: {', '.join(ACTIONS)}")
+                if value not in CHOICES[action] or isinstance(value, bool) != isinstance(
+                        CHOICES[action][0], bool):
+                    raise ConfigError(f"{action} {value!r} is not one of "
+                                      f"{', '.join(map(str, CHOICES[action]))}",
+                                      file=game.source, key=f"{key}.{action}")
+                unusable = ((action == "speed" and value == "boost" and sc.multi)
+                            or (action == "speed" and value == "pace" and not sc.multi)
+                            or (action == "wander" and value and sc.multi))
+                if unusable:
+                    raise ConfigError(f"the episode cannot execute {action}: {value} with "
+                                      f"{sc.n_explorers} explorer(s)", file=game.source,
+                                      key=f"{key}.{action}",
+                                      suggestion=f"see {ACTIONS[action]!r} "
+                                      f"(scenario game: {sc.game})")
+                merged[action] = value
+        moves[strategy] = Move(**merged)
     observed = observables(sc)
     unknown_state = sorted(set(game.state) - set(observed))
     if unknown_state:
@@ -138,11 +182,12 @@ def _check_game(game: GameTree, sc: Scenario) -> tuple[Strategy, ...]:
                           f"Robotarium episode with {sc.n_explorers} explorer(s)",
                           file=game.source, key="state",
                           suggestion=f"observed: {', '.join(observed)}")
-    return strategies
+    return moves
 
 
 class _Episode:
-    """One episode: the world, the decision loop and the bookkeeping of its row."""
+    """One episode's world: robots, the adopted decision and the bookkeeping of its row
+    (stepped by :class:`gutlab.robotarium.domain.RobotariumDomain`)."""
 
     def __init__(self, sc: Scenario, spec: MethodSpec, game: GameTree | None,
                  rng: np.random.Generator, record: bool = False) -> None:
@@ -153,7 +198,8 @@ class _Episode:
                                   suggestion=f"load conf/game/{sc.game}.yaml and pass game=")
             game = _load_default_game(sc.game)
         self.sc, self.spec, self.game, self.rng = sc, spec, game, rng
-        self.strategies = _check_game(game, sc)
+        self.moves = _check_game(game, sc)
+        self.strategies = tuple(self.moves)
         self.n_e, self.n_a = sc.n_explorers, sc.n_aliens
         n = self.n_e + self.n_a
         self.full_energy = np.concatenate((np.full(self.n_e, sc.explorers.energy),
@@ -181,6 +227,8 @@ class _Episode:
         self.min_clearance = math.inf
         self.outcome = "timeout"
         self.steps = 0
+        self.ended = False
+        self.schedule = Schedule(every=sc.replan_every)  # the team's, for the engine's loop
         self.record = Recording() if record else None
 
     # -- perception and decision -------------------------------------------------------
@@ -196,11 +244,11 @@ class _Episode:
         seen &= self.state.alive[: self.n_e, None] & self.state.alive[None, self.n_e :]
         return frozenset(int(a) + self.n_e for a in np.flatnonzero(seen.any(axis=0)))
 
-    def observe(self) -> dict[str, float]:
-        """The decision's inputs (:data:`OBSERVABLES`)."""
+    def observe(self, sensed: frozenset[int]) -> dict[str, float]:
+        """The decision's inputs (:data:`OBSERVABLES`) when the team senses ``sensed``."""
         st, sc = self.state, self.sc
         team = np.flatnonzero(st.alive[: self.n_e])
-        aliens = sorted(st.sensed)
+        aliens = sorted(sensed)
         leader = self.leader()
         speeds = ({"v_fast": min(sc.explorers.speed * sc.speed_boost, sc.velocity_limit)}
                   if sc.diamond_pace is None else {"v_diamond": self.v * sc.diamond_pace})
@@ -220,38 +268,42 @@ class _Episode:
             "d_goal": float(np.hypot(*(st.poses[:2, leader] - sc.treasure))),
         }
 
-    def decide(self, t: int) -> None:
-        st = self.state
-        sensed = self.sense()
-        changed = sensed != st.sensed
-        due = bool(sensed) and t - st.last_decision >= self.sc.replan_every
-        if not (changed or due):
+    def adopt(self, strategy: Strategy | None, sensed: frozenset[int], fresh: bool) -> None:
+        """Take the loop's decision (None: patrol, nothing sensed) made on ``sensed``."""
+        if not fresh:
             return
+        st = self.state
         st.sensed = sensed
         old = st.strategy
-        if not sensed:
-            st.strategy = None
-        else:
-            st.strategy = self.spec.plugin.choose(self.observe(), self.strategies,
-                                                  game=self.game, params=self.spec.params,
-                                                  rng=self.rng)
-            key = "+".join(st.strategy)
+        st.strategy = strategy
+        if strategy is not None:
+            key = "+".join(strategy)
             self.decisions[key] = self.decisions.get(key, 0) + 1
-            st.last_decision = t
         if st.strategy != old:
             self.new_waypoint()
 
+    def choose(self, sensed: frozenset[int]) -> Strategy:
+        """A fresh decision by the method on what the team observes, sensing ``sensed``."""
+        return self.spec.plugin.choose(self.observe(sensed), self.strategies, game=self.game,
+                                       params=self.spec.params, rng=self.rng)
+
     # -- explorers' targets ----------------------------------------------------------------
+    @property
+    def move(self) -> Move:
+        """The adopted strategy's actions (patrol when nothing is sensed)."""
+        strategy = self.state.strategy
+        return PATROL if strategy is None else self.moves[strategy]
+
     def anchor(self) -> np.ndarray:
-        """Where the posture points the leader: the weakest sensed alien, or the treasure."""
+        """Where the heading points the leader: the weakest sensed alien, or the treasure."""
         st = self.state
-        if st.strategy is None or st.strategy[0] == "defend" or not st.sensed:
+        if self.move.heading == "treasure" or not st.sensed:
             return self.sc.treasure
         weakest = min(st.sensed, key=lambda a: (st.hp[a], a))
         return st.poses[:2, weakest].copy()
 
     def new_waypoint(self) -> None:
-        """change_direction's random point: in the half-plane toward the anchor."""
+        """wander's random point: in the half-plane toward the anchor."""
         leader = self.state.poses[:2, self.leader()]
         toward = self.anchor() - leader
         angle = math.atan2(toward[1], toward[0]) + self.rng.uniform(-math.pi / 2, math.pi / 2)
@@ -259,7 +311,7 @@ class _Episode:
         self.state.waypoint = np.clip(point, [-1.35, -0.75], [1.35, 0.75])
 
     def avoid(self, position: np.ndarray, target: np.ndarray) -> np.ndarray:
-        """Defend: bend the way to ``target`` away from the sensed aliens."""
+        """avoid: bend the way to ``target`` away from the sensed aliens."""
         st = self.state
         heading = target - position
         norm = float(np.hypot(*heading))
@@ -282,23 +334,18 @@ class _Episode:
         leader = self.leader()
         speed = self.v
         target = self.anchor()
-        shape = "line"
-        strategy = st.strategy
-        if strategy is not None:
-            manoeuvre = strategy[1]
-            if manoeuvre == "change_speed":
-                speed = min(sc.explorers.speed * sc.speed_boost, sc.velocity_limit)
-            elif manoeuvre == "change_direction":
-                if t % sc.waypoint_period == 0:
-                    self.new_waypoint()
-                target = st.waypoint
-            elif manoeuvre == "triangle":
-                shape = "triangle"
-            elif manoeuvre == "diamond":
-                shape = "diamond"
-                speed = self.v * sc.diamond_pace
-            if strategy[0] == "defend":
-                target = self.avoid(points[:, leader], target)
+        move = self.move
+        shape = move.formation
+        if move.speed == "boost":
+            speed = min(sc.explorers.speed * sc.speed_boost, sc.velocity_limit)
+        elif move.speed == "pace":
+            speed = self.v * sc.diamond_pace
+        if move.wander:
+            if t % sc.waypoint_period == 0:
+                self.new_waypoint()
+            target = st.waypoint
+        if move.avoid:
+            target = self.avoid(points[:, leader], target)
         st.leader_target = np.asarray(target, dtype=float).copy()
         targets = np.tile(points[:, [leader]], (1, self.n_e))
         speeds = np.zeros(self.n_e)
@@ -353,12 +400,9 @@ class _Episode:
 
     # -- one step --------------------------------------------------------------------------
     def step(self, t: int) -> bool:
-        """Advance one iteration; True when the episode has ended."""
+        """Advance one iteration (the decision is already adopted); True when it has ended."""
         st, sc = self.state, self.sc
         n_e = self.n_e
-        if t % sc.mode_period == 0 and t > 0:
-            st.follow = self.rng.random(self.n_a) < 0.5
-        self.decide(t)
         points = uni_to_si_states(st.poses)
         targets = np.empty((2, n_e + self.n_a))
         speeds = np.empty(n_e + self.n_a)
@@ -395,7 +439,10 @@ class _Episode:
             self.record.alive.append(st.alive.copy())
             self.record.targets.append(st.leader_target.copy())
             self.record.strategies.append(st.strategy)
-        return self.finished()
+        if self.steps % sc.mode_period == 0:  # the aliens' next mode, before the next decision
+            st.follow = self.rng.random(self.n_a) < 0.5
+        self.ended = self.finished()
+        return self.ended
 
     def fight(self) -> None:
         """One step of attacks: every pair within the sensing distance hits each other once."""
@@ -421,16 +468,6 @@ class _Episode:
             return True
         return False
 
-    def run(self, progress: Callable[[int, int], None] | None) -> dict[str, Any]:
-        total = self.sc.max_steps
-        for t in range(total):
-            done = self.step(t)
-            if progress is not None and (self.steps % PROGRESS_EVERY == 0 or done):
-                progress(self.steps, total)
-            if done:
-                break
-        return self.row()
-
     def row(self) -> dict[str, Any]:
         st, sc, n_e = self.state, self.sc, self.n_e
         errors = dict(self.errors)
@@ -454,81 +491,3 @@ class _Episode:
             "min_obstacle_distance": (None if not sc.obstacles
                                       else round(self.min_clearance, 6)),
         }
-
-
-def _prepare(scenario: Mapping[str, Any], method: Mapping[str, Any], game: GameTree | None,
-             rng: np.random.Generator, record: bool) -> _Episode:
-    if not isinstance(rng, np.random.Generator):
-        raise ConfigError("rng must be a numpy.random.Generator (seeds are explicit)",
-                          key="rng", suggestion="numpy.random.default_rng(seed)")
-    sc = scenario_config(scenario, source=_source(scenario, "scenario"))
-    spec = method_spec(method, source=_source(method, "method"))
-    return _Episode(sc, spec, game, rng, record=record)
-
-
-def _source(mapping: Mapping[str, Any], group: str) -> str:
-    name = mapping.get("name") if isinstance(mapping, Mapping) else None
-    return f"{group}/{name}.yaml" if name else group
-
-
-def run(
-    scenario: Mapping[str, Any],
-    method: Mapping[str, Any],
-    *,
-    game: GameTree | None,
-    rng: np.random.Generator,
-    progress: Callable[[int, int], None] | None = None,
-) -> dict[str, Any]:
-    """Run one Robotarium episode and return its result row.
-
-    ``scenario`` and ``method`` are the composed mappings of ``conf/scenario/robotarium_*``
-    and ``conf/method/{random,greedy,gut}``; ``game`` the loaded tree of the scenario's
-    ``game`` (required for ``gut``; random and greedy load ``conf/game/<game>.yaml`` when it
-    is None); ``rng`` the job's only source of randomness; ``progress(step, max_steps)`` is
-    called every 100 steps and at the end. The row holds no wall-clock value, so the same
-    inputs and seed give an identical row.
-    """
-    return _prepare(scenario, method, game, rng, record=False).run(progress)
-
-
-def render(
-    scenario: Mapping[str, Any],
-    method: Mapping[str, Any],
-    *,
-    game: GameTree | None,
-    rng: np.random.Generator,
-    png: str,
-    gif: str | None,
-    frames: int = 6,
-) -> None:
-    """Run the episode and draw it to scale: a PNG grid of ``frames`` evenly spaced frames
-    and, if ``gif`` is given, an animated GIF of the whole episode."""
-    if frames < 1:
-        raise ConfigError(f"frames must be at least 1, got {frames}", key="frames")
-    episode = _prepare(scenario, method, game, rng, record=True)
-    row = episode.run(None)
-    for path in (png, gif):
-        if path:
-            Path(path).parent.mkdir(parents=True, exist_ok=True)
-    draw_episode(episode.sc, episode.record, row, png=png, gif=gif, frames=frames)
-
-
-__all__ = ["OBSERVABLES", "render", "run"]
-
-
-def check(
-    scenario: Mapping[str, Any],
-    method: Mapping[str, Any],
-    *,
-    game: GameTree | None,
-    scenario_file: str | None = None,
-    method_file: str | None = None,
-) -> None:
-    """Everything :func:`run` checks before its first step, without running (``gutlab
-    validate`` and a sweep's check of each configuration call it)."""
-    sc = scenario_config(scenario, source=scenario_file or _source(scenario, "scenario"))
-    spec = method_spec(method, source=method_file or _source(method, "method"))
-    if game is None and spec.plugin.needs_game:
-        raise ConfigError("the gut method needs the scenario's game tree, got none",
-                          key="game", suggestion=f"game={sc.game}")
-    _check_game(game if game is not None else _load_default_game(sc.game), sc)

@@ -10,22 +10,25 @@ import numpy as np
 import pytest
 import yaml
 
+from gutlab.domain import Episode
 from gutlab.errors import ConfigError
 from gutlab.explore import methods
 from gutlab.explore.decide import (
-    STATE_KEYS,
     AlienEstimates,
-    Planner,
+    DecisionContext,
     check_tree,
     communication_groups,
     decide,
-    game_state,
     load_method_config,
+    observe,
+    resolve_predictor,
     subgroups,
     swap_sides,
 )
+from gutlab.explore.domain import ExploreDomain, Sides
 from gutlab.explore.types import POSTURES, WorldView
 from gutlab.registry import registry
+from gutlab.schedule import Schedule
 from gutlab.tree import load_game
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -169,24 +172,20 @@ HAND_STATE = {
     "f": 0.01,
     "q": 0.03,
     "v": 10.0,
-    "xa_nearest": 12.0,
-    "ya_nearest": 0.0,
-    "ea_nearest": 80.0,
-    "xa_lowest": 0.0,
-    "ya_lowest": 14.0,
-    "ea_lowest": 60.0,
-    "xa_highest": -13.0,
-    "ya_highest": 3.0,
-    "ea_highest": 100.0,
-    "xe_nearest": 6.0,
-    "ye_nearest": 0.0,
-    "ee_nearest": 90.0,
-    "xe_lowest": 0.0,
-    "ye_lowest": -6.0,
-    "ee_lowest": 60.0,
-    "xe_highest": 0.0,
-    "ye_highest": 0.0,
-    "ee_highest": 100.0,
+    # explore.yaml's observed bindings: the picked alien's (ax, ay), the picked explorer's
+    # (bx, by), relative to the centroid
+    "who.nearest.ax": 12.0,
+    "who.nearest.ay": 0.0,
+    "who.lowest.ax": 0.0,
+    "who.lowest.ay": 14.0,
+    "who.highest.ax": -13.0,
+    "who.highest.ay": 3.0,
+    "who.nearest.bx": 6.0,
+    "who.nearest.by": 0.0,
+    "who.lowest.bx": 0.0,
+    "who.lowest.by": -6.0,
+    "who.highest.bx": 0.0,
+    "who.highest.by": 0.0,
 }
 HAND_TARGETS = {"nearest": 0, "lowest": 1, "highest": 2}
 HAND_THREATS = {"nearest": 1, "lowest": 4, "highest": 0}
@@ -198,40 +197,46 @@ def hand_view(**kwargs) -> WorldView:
     )
 
 
-def test_game_state_matches_hand_computation():
-    state = game_state((0, 1, 2, 3, 4), hand_view(), (0, 1, 2))
-    assert set(state) == set(STATE_KEYS) == set(HAND_STATE)
+def game_state(tree, members, view, seen, estimates=None):
+    """The tree's state for a group, and the alien id each ally target strategy picks."""
+    observation = observe(tree, check_tree(tree), members, view, seen, estimates)
+    picked = {s: int(observation.opponents.ids[i]) for s, i in observation.picked.items()}
+    return observation.state, picked
+
+
+def test_game_state_matches_hand_computation(tree):
+    state, targets = game_state(tree, (0, 1, 2, 3, 4), hand_view(), (0, 1, 2))
+    assert set(state) == set(HAND_STATE)
     for key, value in HAND_STATE.items():
         assert state[key] == pytest.approx(value, abs=1e-12), key
-    assert state.targets == HAND_TARGETS
-    assert state.threats == HAND_THREATS
+    assert targets == HAND_TARGETS
 
 
-def test_target_rules_pick_distinct_aliens():
+def test_target_rules_pick_distinct_aliens(tree):
     # the nearest alien is also the weakest: 'lowest' must take the next weakest, not alias it
     view = make_view([[0, 0]], [[5, 0], [20, 0], [0, 25], [0, -28]], alien_energy=[40, 70, 55, 90])
-    state = game_state((0,), view, (0, 1, 2, 3))
-    assert state.targets == {"nearest": 0, "lowest": 2, "highest": 3}
-    assert (state["ea_nearest"], state["ea_lowest"], state["ea_highest"]) == (40, 55, 90)
+    state, targets = game_state(tree, (0,), view, (0, 1, 2, 3))
+    assert targets == {"nearest": 0, "lowest": 2, "highest": 3}
+    assert (state["who.lowest.ax"], state["who.highest.ay"]) == (0.0, -28.0)
     # two aliens for three rules: distinct where possible, then the rule's own best
-    two = game_state((0,), view, (0, 1))
-    assert two.targets == {"nearest": 0, "lowest": 1, "highest": 1}
-    one = game_state((0,), view, (2,))
-    assert set(one.targets.values()) == {2} and set(one.threats.values()) == {0}
+    _, two = game_state(tree, (0,), view, (0, 1))
+    assert two == {"nearest": 0, "lowest": 1, "highest": 1}
+    _, one = game_state(tree, (0,), view, (2,))
+    assert set(one.values()) == {2}
 
 
-def test_game_state_reads_the_estimates_not_the_truth():
+def test_game_state_reads_the_estimates_not_the_truth(tree):
     estimates = AlienEstimates(
         np.array([0, 1, 2]), np.array([0.5, 1.0, 1.5]), np.array([90.0, 95.0, 10.0])
     )
-    state = game_state((0, 1, 2, 3, 4), hand_view(), (0, 1, 2), estimates)
+    state, targets = game_state(tree, (0, 1, 2, 3, 4), hand_view(), (0, 1, 2), estimates)
     assert state["q"] == pytest.approx(1.0)
     assert state["e_a"] == pytest.approx(65.0)
-    assert state.targets["lowest"] == 2 and state.targets["highest"] == 1
+    assert targets["lowest"] == 2 and targets["highest"] == 1
     with pytest.raises(ValueError, match="aligned"):
-        game_state((0,), hand_view(), (0, 1), estimates)
+        game_state(tree, (0,), hand_view(), (0, 1), estimates)
     with pytest.raises(ValueError, match="patrols"):
-        game_state((0,), hand_view(), ())
+        game_state(tree, (0,), hand_view(), ())
 
 
 def test_gut_fc_order_matches_solving_the_tree_directly(tree):
@@ -283,30 +288,69 @@ def test_qmix_pc_win_rate_and_lowest_hp_target():
     ]
 
 
-def test_planner_redecides_on_a_changed_set_at_most_every_k_steps(tree):
-    planner = Planner(
-        {"name": "gut_pc", "communication": "partial", "decision": "gut", "replan_every": 5},
-        tree=tree,
-    )
-    rng = np.random.default_rng(0)
-    first = planner(hand_view(step=0), rng=rng)
-    assert planner.decisions == 1
-    assert planner(hand_view(step=9), rng=rng) == first  # nothing changed: kept, any age
+class Feed:
+    """A stand-in Explore world for the decision loop: hands out the given views and records
+    what the domain applies."""
+
+    def __init__(self, sides) -> None:
+        self.sides, self.decision_mix, self.orders, self.alien_actions = sides, {}, [], []
+        self.current = None
+
+    def view(self):
+        return self.current
+
+    def set_orders(self, orders):
+        self.orders = list(orders)
+
+    def set_alien_actions(self, actions):
+        self.alien_actions.append(actions)
+
+
+class Counting(ExploreDomain):
+    """The Explore domain, counting fresh decisions (tree solves or alien consults)."""
+
+    def __init__(self) -> None:
+        self.count = 0
+
+    def decide(self, world, decider, rng):
+        self.count += 1
+        return super().decide(world, decider, rng)
+
+
+def explorer_loop(tree, method="gut_pc", *, replan_every=10, redecide_every=0):
+    config = load_method_config({"name": method, "replan_every": replan_every})
+    sides = Sides(method=registry("method").get(method),
+                  context=DecisionContext(config, tree, resolve_predictor("complete")),
+                  explorer_schedule=Schedule(every=redecide_every, throttle=replan_every))
+    domain = Counting()
+    loop = Episode(domain, Feed(sides), rng=np.random.default_rng(0))
+
+    def consult(view):
+        loop.world.current, loop.steps = view, view.step
+        loop.decide()
+        return loop.world.orders
+
+    return domain, consult
+
+
+def test_groups_redecide_on_a_changed_set_at_most_every_k_steps(tree):
+    domain, consult = explorer_loop(tree, replan_every=5)
+    first = consult(hand_view(step=0))
+    assert domain.count == 1
+    assert consult(hand_view(step=9)) == first  # nothing changed: kept, any age
     one_dead = [True, False, True, True]
-    planner(hand_view(step=10, alien_alive=one_dead), rng=rng)
-    assert planner.decisions == 2  # alien 1 died: the perceived set changed
-    planner(hand_view(step=12, alien_alive=[True, False, False, True]), rng=rng)
-    assert planner.decisions == 2  # changed again, but only 2 steps later: throttled
-    planner(hand_view(step=15, alien_alive=[True, False, False, True]), rng=rng)
-    assert planner.decisions == 3  # 5 steps on, the change is acted on
-    blind = planner(hand_view(step=16, alien_alive=[False] * 4), rng=rng)
-    assert [o.target for o in blind] == [-1] and planner.decisions == 3  # patrol at once, free
-    planner(hand_view(step=17), rng=rng)
-    assert planner.decisions == 4  # first contact after patrol: at once
-    planner(hand_view(step=18, explorer_alive=[True, True, True, True, False]), rng=rng)
-    assert planner.decisions == 5  # a new group (members changed) decides at once
-    planner.reset()
-    assert planner.decisions == 0
+    consult(hand_view(step=10, alien_alive=one_dead))
+    assert domain.count == 2  # alien 1 died: the perceived set changed
+    consult(hand_view(step=12, alien_alive=[True, False, False, True]))
+    assert domain.count == 2  # changed again, but only 2 steps later: throttled
+    consult(hand_view(step=15, alien_alive=[True, False, False, True]))
+    assert domain.count == 3  # 5 steps on, the change is acted on
+    blind = consult(hand_view(step=16, alien_alive=[False] * 4))
+    assert [o.target for o in blind] == [-1] and domain.count == 3  # patrol at once, free
+    consult(hand_view(step=17))
+    assert domain.count == 4  # first contact after patrol: at once
+    consult(hand_view(step=18, explorer_alive=[True, True, True, True, False]))
+    assert domain.count == 5  # a new group (members changed) decides at once
 
 
 def test_every_method_file_loads_and_bad_files_fail_at_load():
@@ -331,17 +375,46 @@ def test_every_method_file_loads_and_bad_files_fail_at_load():
         load_method_config({**good, "rule": "mapp"})
     assert load_method_config({"name": "qmix_pc"}).communication == "partial"
     with pytest.raises(ConfigError, match="explore"):
-        Planner({**good, "game": "explor"})
+        decide("gut_pc", hand_view(), rng=np.random.default_rng(0),
+               config={k: v for k, v in {**good, "game": "explor"}.items() if k != "name"})
 
 
-def test_a_tree_the_decision_cannot_read_is_refused(tree):
-    mapping = yaml.safe_load(GAME.read_text())
-    mapping["levels"]["who"]["ally"]["weakest"] = mapping["levels"]["who"]["ally"].pop("lowest")
-    other = load_game(mapping, source="odd.yaml")
-    with pytest.raises(ConfigError, match="weakest") as error:
-        check_tree(other)
-    assert error.value.file == "odd.yaml"
+def test_a_tree_the_decision_cannot_execute_is_refused(tree):
+    def refused(edit, match):
+        mapping = yaml.safe_load(GAME.read_text())
+        edit(mapping["levels"])
+        other = load_game(mapping, source="odd.yaml")
+        with pytest.raises(ConfigError, match=match) as error:
+            check_tree(other)
+        assert error.value.file == "odd.yaml"
+        return error.value
+
+    def action(level, side, strategy, **values):
+        return lambda levels: levels[level][side][strategy]["action"].update(values)
+
+    assert refused(action("what", "ally", "attack", mode="charge"), "mode").key == \
+        "levels.what.ally.attack.action.mode"
+    refused(action("what", "ally", "attack", formaton="circle"), "formation")
+    refused(action("what", "ally", "attack", formation="square"), "formation")
+    refused(action("what", "ally", "attack", advance=0.5), "defend")
+    refused(action("how", "ally", "two", groups=2.5), "whole number")
+    refused(action("how", "ally", "two", groups=0), "whole number")
+    refused(action("who", "ally", "lowest", target="energie"), "energie")
+    refused(action("who", "adversary", "lowest", mode="attack"), "adversary action")
+    refused(lambda levels: levels["who"]["ally"]["lowest"].pop("action"), "picks no target")
+    refused(lambda levels: levels["who"]["observe"].update(ax="speed"), "feature")
+    refused(lambda levels: levels["what"]["ally"]["attack"]["action"].update(target="hp")
+            or levels["what"]["ally"]["defend"]["action"].update(target="hp"),
+            "two levels pick ally targets")
     check_tree(tree)
+
+
+def test_a_tree_naming_a_state_the_domain_does_not_observe_is_refused():
+    mapping = yaml.safe_load(GAME.read_text())
+    mapping["state"]["xa_nearest"] = 3.0
+    with pytest.raises(ConfigError, match="xa_nearest.*not observed") as error:
+        check_tree(load_game(mapping, source="odd.yaml"))
+    assert error.value.key == "state.xa_nearest"
 
 
 # -- alien policies -------------------------------------------------------------------------
@@ -391,23 +464,41 @@ def test_gut_aliens_run_the_swapped_tree(tree):
         methods.AlienOrders(np.array(["charge"]), np.array([0]))
 
 
-def test_planner_redecides_an_unchanged_order_every_redecide_every_steps(tree):
-    config = {"name": "gut_fc", "communication": "full", "decision": "gut", "replan_every": 0}
-    rng = np.random.default_rng(0)
-    periodic, on_change = Planner(config, tree=tree, redecide_every=4), Planner(config, tree=tree)
+def test_an_unchanged_order_is_redecided_every_redecide_every_steps(tree):
+    periodic, consult_periodic = explorer_loop(tree, "gut_fc", replan_every=0,
+                                               redecide_every=4)
+    on_change, consult_on_change = explorer_loop(tree, "gut_fc", replan_every=0)
     for step in range(9):  # the same aliens in view throughout
-        periodic(hand_view(step=step), rng=rng)
-        on_change(hand_view(step=step), rng=rng)
-    assert on_change.decisions == 1  # brief §5: only when the perceived set changes
-    assert periodic.decisions == 3  # steps 0, 4 and 8
-    blind = Planner(config, tree=tree, redecide_every=4)
-    orders = [blind(hand_view(step=s, alien_alive=[False] * 4), rng=rng)[0] for s in range(9)]
+        consult_periodic(hand_view(step=step))
+        consult_on_change(hand_view(step=step))
+    assert on_change.count == 1  # brief §5: only when the perceived set changes
+    assert periodic.count == 3  # steps 0, 4 and 8
+    _, consult_blind = explorer_loop(tree, "gut_fc", replan_every=0, redecide_every=4)
+    orders = [consult_blind(hand_view(step=s, alien_alive=[False] * 4))[0] for s in range(9)]
     assert all(o is orders[0] for o in orders)  # a patrol order has nothing to refresh
 
 
-def test_an_episode_builds_one_random_alien_policy_that_keeps_its_draws():
-    from gutlab.explore.episode import alien_policy_decider
+def alien_loop(config):
+    """The alien side of an Explore episode as the domain binds it, on fed views."""
+    raw = {"aliens": config["aliens"], "decisions": config["decisions"]}
+    sides = Sides(alien_policy=methods.alien_policy("random", raw)(),
+                  alien_schedule=Schedule(every=config["decisions"]["alien_redecide_every"]),
+                  alien_perception=float(config["aliens"]["perception"]),
+                  team=lambda view, rng: [])
+    loop = Episode(ExploreDomain(), Feed(sides), rng=np.random.default_rng(0))
 
+    def consult(view, rng):
+        loop.rng = rng
+        loop.world.current, loop.steps = view, view.step
+        before = len(loop.world.alien_actions)
+        loop.decide()
+        fresh = loop.world.alien_actions[before:]
+        return fresh[0] if fresh else None
+
+    return consult
+
+
+def test_an_episode_builds_one_random_alien_policy_that_keeps_its_draws():
     config = {"aliens": {"perception": 30, "retreat_hp": 10},
               "decisions": {"alien_redecide_every": 0}}
     base = alien_view()
@@ -416,7 +507,7 @@ def test_an_episode_builds_one_random_alien_policy_that_keeps_its_draws():
     moved = replace(base, step=1, explorer_pos=base.explorer_pos + [[0, 0], [0, 0], [-790, -500]])
     kept, third = [], []
     for seed in range(20):
-        decider, rng = alien_policy_decider("random", config), np.random.default_rng(seed)
+        decider, rng = alien_loop(config), np.random.default_rng(seed)
         first, second = decider(base, rng), decider(moved, rng)
         assert second.mode[1] in ("attack", "defend")
         kept.append(first.mode[0] == second.mode[0])
@@ -426,12 +517,10 @@ def test_an_episode_builds_one_random_alien_policy_that_keeps_its_draws():
 
 
 def test_alien_redecide_every_reaches_the_random_aliens():
-    from gutlab.explore.episode import alien_policy_decider
-
     def draws(every: int, seed: int) -> list[str]:
         config = {"aliens": {"perception": 30, "retreat_hp": 10},
                   "decisions": {"alien_redecide_every": every}}
-        decider, rng = alien_policy_decider("random", config), np.random.default_rng(seed)
+        decider, rng = alien_loop(config), np.random.default_rng(seed)
         picks = [decider(alien_view(step=s), rng) for s in range(0, 40, 10)]
         return [str(p.mode[0]) for p in picks if p is not None]
 

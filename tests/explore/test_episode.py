@@ -92,7 +92,7 @@ def test_redecide_every_changes_a_gutlab_run_episode():
     """decisions.redecide_every=0 and =3 once gave identical rows (the Planner ignored it)."""
     import yaml
 
-    from gutlab.explore.profile import run
+    from gutlab.explore.domain import ExploreDomain
     from gutlab.explore.scenario import load_scenario
     from gutlab.paths import config_file
 
@@ -101,6 +101,7 @@ def test_redecide_every_changes_a_gutlab_run_episode():
     for every in (0, 3):
         mapping = dict(load_scenario("explore_25v25").raw)
         mapping["decisions"] = {**mapping["decisions"], "redecide_every": every}
-        rows[every] = run(mapping, method, rng=np.random.default_rng(0))
+        rows[every] = ExploreDomain().run(mapping, method, game=None,
+                                          rng=np.random.default_rng(0))
     assert rows[3]["decisions"] > rows[0]["decisions"]
     assert rows[3]["communication_rounds"] > rows[0]["communication_rounds"]

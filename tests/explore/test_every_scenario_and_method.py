@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import yaml
 
-from gutlab.explore.profile import run
+from gutlab.explore.domain import ExploreDomain
 from gutlab.explore.scenario import load_scenario
 from gutlab.tree import load_game
 
@@ -41,7 +41,7 @@ def test_runs(tree, scenario, method, information):
     mapping["max_steps"] = 40
     mapping["information"] = information
     method_config = yaml.safe_load((CONF / "method" / f"{method}.yaml").read_text())
-    row = run(mapping, method_config, game=tree, rng=np.random.default_rng(0))
+    row = ExploreDomain().run(mapping, method_config, game=tree, rng=np.random.default_rng(0))
     assert row["outcome"] in ("win", "loss", "timeout")
     assert 1 <= row["steps"] <= 40
     assert row["information"] == information and row["method"] == method

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from gutlab.explore import methods
-from gutlab.explore.decide import game_state
+from gutlab.explore.decide import check_tree, load_named_game, observe
 from gutlab.explore.types import WorldView
 
 HP_UC = np.array([0.05, 0.15, 2.0, 10.0])
@@ -100,8 +100,9 @@ def test_incomplete_models_need_the_generator_and_select_aliens():
 def test_estimates_feed_the_game_state():
     w = view()
     est = methods.LINEAR(w, np.array([1, 2]), rng=np.random.default_rng(3))
-    state = game_state((0,), w, (1, 2), est)
-    assert state["q"] == pytest.approx(est.unit_attack_cost.mean())
-    assert state["e_a"] == pytest.approx(est.energy.mean())
+    tree = load_named_game("explore")
+    observation = observe(tree, check_tree(tree), (0,), w, (1, 2), est)
+    assert observation.state["q"] == pytest.approx(est.unit_attack_cost.mean())
+    assert observation.state["e_a"] == pytest.approx(est.energy.mean())
     lowest = 1 if est.energy[0] < est.energy[1] else 2
-    assert state.targets["lowest"] == lowest
+    assert observation.opponents.ids[observation.picked["lowest"]] == lowest

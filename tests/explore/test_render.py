@@ -13,7 +13,8 @@ import pytest
 import yaml
 from PIL import Image
 
-from gutlab.explore import profile, render
+from gutlab.explore import render
+from gutlab.explore.domain import ExploreDomain
 from gutlab.explore.scenario import SCENARIO_DIR, compose_file
 from gutlab.explore.world import ExploreWorld
 from gutlab.tree import load_game
@@ -50,7 +51,7 @@ def recording(scenario, method, game) -> render.Recording:
 
 def test_render_writes_png_and_gif(tmp_path, scenario, method, game):
     png, gif = tmp_path / "episode.png", tmp_path / "episode.gif"
-    profile.render(
+    ExploreDomain().render(
         scenario,
         method,
         game=game,
@@ -77,8 +78,10 @@ def test_gif_is_optional(tmp_path, scenario, method, game):
     assert list(tmp_path.iterdir()) == [png]
 
 
-def test_the_cli_finds_render_beside_run():
-    assert callable(getattr(profile, "render", None))
+def test_the_registered_domain_renders():
+    from gutlab.domain import domain
+
+    assert "render" in vars(type(domain("explore")))  # its own, not the base class's refusal
 
 
 def test_frame_selection_is_even_and_includes_both_ends():
@@ -117,7 +120,7 @@ def test_snapshots_are_the_worlds_state_at_each_step(recording, scenario, method
             e.retreated.copy(),
         )
 
-    profile.run(scenario, method, game=game, rng=np.random.default_rng(SEED), on_step=keep)
+    ExploreDomain().run(scenario, method, game=game, rng=np.random.default_rng(SEED), on_step=keep)
     assert [s.step for s in recording.snapshots] == sorted(seen)
     for shot in recording.snapshots:
         e_pos, a_pos, e_hp, a_hp, e_dead, a_dead, e_ret = seen[shot.step]
@@ -140,7 +143,7 @@ def test_orders_are_recorded(recording):
 
 
 def test_recording_does_not_change_the_row(recording, scenario, method, game):
-    row = profile.run(scenario, method, game=game, rng=np.random.default_rng(SEED))
+    row = ExploreDomain().run(scenario, method, game=game, rng=np.random.default_rng(SEED))
     assert recording.row == row
 
 

@@ -1,19 +1,21 @@
-"""When Explore deciders decide: the one rule both sides follow.
+"""When deciders decide: the one rule every domain's deciders follow.
 
-A *decider* is an explorer group (the :class:`~gutlab.explore.decide.Planner` keeps one
-order per group) or the alien side (the aliens' policy, see
-:func:`gutlab.explore.episode.alien_policy_decider`), and inside a random or GUT alien policy
-every single alien. The episode consults the deciders on every step; each keeps its last
-decision and decides afresh only when :meth:`Schedule.due` says so:
+A *decider* is whoever decides together at a step (an Explore explorer group, the Explore
+alien side, the Robotarium team; see :class:`gutlab.domain.Decider`), and inside a random or
+GUT alien policy every single alien. The engine's episode loop (:class:`gutlab.domain.Episode`)
+consults the deciders on every step; each keeps its last decision and decides afresh only when
+:meth:`Schedule.due` says so:
 
 - it has never decided;
 - what it perceives changed, once its decision is ``throttle`` steps old (0 or 1: at once),
-  or at once when the change is ``urgent`` (to or from patrol, which costs no solve);
+  or at once when the change is ``urgent`` (to or from idle, which costs no solve);
 - its decision is ``every`` steps old (0: never), even though nothing changed.
 
 Brief §5 [code]: decisions are "recomputed when the set of perceived aliens changes". The
-knobs: ``method.replan_every`` is the explorers' throttle, ``scenario.decisions.redecide_every``
-their ``every``, ``scenario.decisions.alien_redecide_every`` the aliens' ``every``.
+Explore knobs: ``method.replan_every`` is the explorers' throttle,
+``scenario.decisions.redecide_every`` their ``every``,
+``scenario.decisions.alien_redecide_every`` the aliens' ``every``; the Robotarium's
+``replan_every`` is the team's ``every``.
 """
 
 from __future__ import annotations

@@ -1,0 +1,214 @@
+"""The Explore domain (brief §2-§7): explorers reach a treasure while aliens try to stop them.
+
+The :class:`ExploreDomain` registered as ``explore`` (entry-point group ``gutlab.domain``).
+Each step its deciders are, in this order, the alien side (one decider: the aliens' policy,
+consulted when any alien's perception of explorers changes or an agent is lost, and every
+``decisions.alien_redecide_every`` steps; a random or GUT alien keeps its own pick while what it
+senses is unchanged) and the explorers' deciding groups (the method's communication mode: who
+decides together; a group re-decides when the set of aliens it perceives changes, throttled by
+``method.replan_every``, and every ``decisions.redecide_every`` steps if that is non-zero; a
+group that perceives nothing patrols). The engine's loop (:class:`gutlab.domain.Episode`) keeps
+the decisions. Each fresh explorer order is one communication round for its group if it has
+several members (see the world's rules).
+
+Actions: see :mod:`gutlab.explore.actions` (a GUT strategy's ``action:`` values). The row
+counts the executed paths of fresh tree decisions (``decision_mix``, e.g.
+``attack>nearest>one``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from gutlab.domain import Decider, Domain, Episode, Fresh
+from gutlab.explore import actions as vocabulary
+from gutlab.explore.metrics import episode_row
+from gutlab.explore.scenario import Scenario, scenario_from_mapping
+from gutlab.explore.types import GroupOrder, WorldView
+from gutlab.explore.world import ExploreWorld
+from gutlab.schedule import Schedule
+
+METHOD_META_KEYS = ("name", "profile")
+"""Keys of a composed method mapping that name it rather than configure it."""
+EVERY_STEP = Schedule(every=1)
+"""The schedule of a scripted decider: consulted on every step (it keeps what it likes)."""
+
+ScriptedTeam = Callable[[WorldView, np.random.Generator], Sequence[GroupOrder]]
+"""A scripted explorer side (tests, benchmarks): called every step, returns the team's orders;
+it keeps an order by handing back the same object (a new object is a communication round)."""
+ScriptedAliens = Callable[[WorldView, np.random.Generator], Any]
+"""A scripted alien side: per-alien actions in any shape the world accepts, or None to keep."""
+
+
+@dataclass
+class Sides:
+    """The deciders bound to one episode's world (kept on it as ``world.sides``)."""
+
+    method: Any = None  # a method plugin (gutlab.explore.methods.Method), or None if scripted
+    context: Any = None  # its DecisionContext
+    explorer_schedule: Schedule = EVERY_STEP
+    alien_policy: Any = None  # a per-episode alien policy object, or None
+    alien_schedule: Schedule = EVERY_STEP
+    alien_perception: float = 0.0
+    team: ScriptedTeam | None = None
+    aliens: ScriptedAliens | None = None
+    row_extra: dict[str, Any] = field(default_factory=dict)
+    view: WorldView | None = None  # this step's view, shared by its deciders
+
+
+def _aliens_sense(view: WorldView, perception: float) -> np.ndarray:
+    """(m, n) bool: alien j senses explorer i (both in action, centres within perception)."""
+    diff = view.explorer_pos[:, None, :] - view.alien_pos[None, :, :]
+    d = np.sqrt(np.einsum("ijk,ijk->ij", diff, diff))
+    both = view.explorer_alive[:, None] & view.alien_alive[None, :]
+    return ((d <= perception) & both).T
+
+
+class ExploreDomain(Domain):
+    """Explorers vs aliens in a pymunk arena (see the module docstring)."""
+
+    name = "explore"
+    summary = "Explore (brief §2-§7): explorers reach a treasure past aliens, pymunk physics"
+    observables = vocabulary.OBSERVABLES
+    features = vocabulary.FEATURES
+    actions = {**vocabulary.ALLY_ACTIONS,
+               **{f"adversary {k}": v for k, v in vocabulary.ADVERSARY_ACTIONS.items()}}
+
+    # -- configuration ----------------------------------------------------------------------
+    def check(self, scenario: Mapping[str, Any], method: Mapping[str, Any], *, game: Any,
+              scenario_file: str | None = None, method_file: str | None = None) -> None:
+        self._bind(scenario_from_mapping(scenario, file=scenario_file), method, game)
+
+    def _bind(self, sc: Scenario, method: Mapping[str, Any], game: Any) -> dict[str, Any]:
+        """The method plugin, its context, the alien policy and schedules for a scenario."""
+        from gutlab.explore.decide import (
+            DecisionContext,
+            check_tree,
+            load_method_config,
+            load_named_game,
+            resolve_predictor,
+        )
+        from gutlab.explore.methods import alien_policy
+        from gutlab.registry import registry
+
+        settings = {k: v for k, v in method.items() if k not in METHOD_META_KEYS}
+        config = load_method_config({"name": str(method["name"]), **settings})
+        plugin = registry("method").get(config.name)
+        if getattr(plugin, "uses_tree", False):
+            game = game if game is not None else load_named_game(config.game)
+            check_tree(game)
+        context = DecisionContext(config, game, resolve_predictor(sc.information))
+        raw = sc.raw
+        return {
+            "method": plugin, "context": context,
+            "explorer_schedule": Schedule(every=sc.redecide_every,
+                                          throttle=config.replan_every),
+            "alien_policy": alien_policy(sc.alien_policy, raw)(),
+            "alien_schedule": Schedule(every=int((raw.get("decisions") or {})
+                                                 .get("alien_redecide_every", 0))),
+            "alien_perception": float((raw.get("aliens") or {}).get("perception", 0.0)),
+            "row_extra": {"method": config.name, "alien_policy": sc.alien_policy,
+                          "information": sc.information},
+        }
+
+    def make_world(self, scenario: Mapping[str, Any], method: Mapping[str, Any], *,
+                   game: Any, rng: np.random.Generator, record: bool = False,
+                   source: str | None = None) -> ExploreWorld:
+        sc = scenario_from_mapping(scenario, file=source)
+        bound = self._bind(sc, method, game)
+        world = ExploreWorld(sc, rng)
+        world.sides = Sides(**bound)
+        return world
+
+    # -- the decision loop ------------------------------------------------------------------
+    def groups(self, world: ExploreWorld) -> list[Decider]:
+        from gutlab.explore.decide import perceived
+
+        view = world.view()
+        world.sides.view = view
+        out = []
+        if world.sides.aliens is not None:
+            out.append(Decider("aliens", None, EVERY_STEP))
+        elif world.sides.alien_policy is not None:
+            seen = _aliens_sense(view, world.sides.alien_perception)
+            lost = (int(np.sum(~view.explorer_alive)), int(np.sum(~view.alien_alive)))
+            out.append(Decider("aliens", (lost, seen.shape, seen.tobytes()),
+                               world.sides.alien_schedule))
+        if world.sides.team is not None:
+            out.append(Decider("team", None, EVERY_STEP))
+            return out
+        sensed = perceived(view)
+        for members in world.sides.method.groups(view):
+            aliens = tuple(int(j) for j in np.flatnonzero(sensed[list(members)].any(axis=0)))
+            out.append(Decider(members, aliens, world.sides.explorer_schedule, idle=not aliens))
+        return out
+
+    def decide(self, world: ExploreWorld, decider: Decider, rng: np.random.Generator) -> Any:
+        view = world.sides.view
+        if decider.key == "aliens":
+            if world.sides.aliens is not None:
+                return world.sides.aliens(view, rng)
+            return world.sides.alien_policy(view, rng=rng)
+        if world.sides.team is not None:
+            return list(world.sides.team(view, rng))
+        return world.sides.method.order(decider.key, decider.perceives, view, rng=rng,
+                                context=world.sides.context)
+
+    def idle(self, world: ExploreWorld, decider: Decider) -> GroupOrder:
+        from gutlab.explore.decide import patrol
+
+        return patrol(decider.key)
+
+    def apply(self, world: ExploreWorld, decisions: Sequence[Fresh]) -> None:
+        orders: list[GroupOrder] = []
+        for decider, decision, fresh in decisions:
+            if decider.key == "aliens":
+                if fresh:
+                    world.set_alien_actions(decision)
+            elif decider.key == "team":
+                orders.extend(decision)
+            else:
+                orders.append(decision)
+                if fresh and not decider.idle:
+                    path = getattr(decision.decision, "path", None)
+                    if path is not None:
+                        label = ">".join(path)
+                        world.decision_mix[label] = world.decision_mix.get(label, 0) + 1
+        world.set_orders(orders)
+
+    def step(self, world: ExploreWorld) -> None:
+        world.step()
+
+    def done(self, world: ExploreWorld) -> bool:
+        return world.done
+
+    def clock(self, world: ExploreWorld) -> tuple[int, int]:
+        return world.step_count, world.scenario.max_steps
+
+    # -- results ----------------------------------------------------------------------------
+    def row(self, world: ExploreWorld) -> dict[str, Any]:
+        return episode_row(world, **world.sides.row_extra)
+
+    def snapshot(self, world: ExploreWorld) -> Any:
+        from gutlab.explore.render import snapshot
+
+        return snapshot(world)
+
+    def render(self, scenario: Mapping[str, Any], method: Mapping[str, Any], *, game: Any,
+               rng: np.random.Generator, png: str, gif: str | None, frames: int) -> None:
+        from gutlab.explore.render import render as draw
+
+        draw(scenario, method, game=game, rng=rng, png=png, gif=gif, frames=frames)
+
+    def run(self, scenario: Mapping[str, Any], method: Mapping[str, Any], *, game: Any,
+            rng: np.random.Generator, progress: Callable[[int, int], None] | None = None,
+            on_step: Callable[[ExploreWorld], None] | None = None,
+            source: str | None = None) -> dict[str, Any]:
+        """One episode from composed config mappings; ``on_step(world)`` sees the world after
+        every step (the renderer records it), ``source`` names the scenario file in errors."""
+        world = self.make_world(scenario, method, game=game, rng=rng, source=source)
+        return Episode(self, world, rng=rng).run(progress=progress, on_step=on_step)
