@@ -1,21 +1,17 @@
-"""The paper's figure panels (brief §7–8) as PNG, from the same episode rows as the tables.
+"""The figures the experiment presets declare (``figures:``, schema in :mod:`gutlab.tables`)
+as PNG, from the same episode rows as the tables.
 
-Three figures, one PNG each, every panel a grouped bar chart of a mean with its 95 % interval;
-a figure with no row to show is not drawn, so an existing file of it is left as it was:
-
-- ``interaction_costs.png`` (E1): per ratio and method, explorer average HP cost, explorers
-  lost per alien killed, HP cost per alien killed;
-- ``prediction_obstacles.png`` (E2, obstacle scenario): per information model, explorer
-  average energy cost, explorer average HP cost, explorers lost per winning round;
-- ``robotarium_costs.png``: per scenario and method, explorer average energy cost, explorer
-  average HP cost and time to finish.
+Each figure is one PNG, every panel a grouped bar chart of a mean with its 95 % interval; a
+figure with no row to show is not drawn, so an existing file of it is left as it was. The
+paper's three (``interaction_costs``, ``prediction_obstacles``, ``robotarium_costs``) are
+declarations in ``conf/experiment/`` like any other.
 
 Every interval is the tables' seeded percentile bootstrap over trials (so whiskers of
 non-negative costs never dip below zero); "per winning round" is the tables' ratio (mean over
-trials / win rate). A value a row cannot define
-(no alien killed, no win) is skipped, never plotted as zero, and the panel says how many were
-skipped where. Rows are grouped exactly as :mod:`gutlab.tables` groups them (by
-``experiment``, deduplicated, seeds ``0 .. trials-1``), so figures and tables agree.
+trials / win rate). A value a row cannot define (no alien killed, no win) is skipped, never
+plotted as zero, and the panel says how many were skipped where. Rows are grouped exactly as
+:mod:`gutlab.tables` groups them (by ``experiment``, deduplicated, seeds ``0 .. trials-1``),
+and a figure shows only cells its preset's tables show, so figures and tables agree.
 
 Output is byte-identical across runs: the object-oriented Agg API (no pyplot state), fixed
 rcParams (``svg.hashsalt`` included), and PNG metadata without the software version.
@@ -24,8 +20,7 @@ rcParams (``svg.hashsalt`` included), and PNG metadata without the software vers
 from __future__ import annotations
 
 import math
-import re
-from collections.abc import Callable, Collection, Iterable, Mapping, Sequence
+from collections.abc import Collection, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from io import BytesIO
 from pathlib import Path
@@ -61,50 +56,22 @@ class Stats:
     resamples: int
     seed: int
 
-    def mean(self, rows: Sequence[Mapping[str, Any]],
-             value: Callable[[Mapping[str, Any]], float | None], *name: object) -> Bar:
-        """Mean of the rows' defined values with a bootstrap interval; the rest are skipped."""
-        kept = [v for v in (value(r) for r in rows) if v is not None and not math.isnan(v)]
-        m, lo, hi = tb.bootstrap_mean(kept, resamples=self.resamples,
-                                      seed=tb.cell_seed(self.seed, "figure", *name))
-        return Bar(m, lo, hi, len(kept), len(rows) - len(kept))
-
-    def per_win(self, rows: Sequence[Mapping[str, Any]], keys: tuple[str, ...],
-                *name: object) -> Bar:
-        """The tables' per-won-round ratio; every row is skipped when there is no win."""
-        pairs = [(tb.metric(r, *keys), tb.is_win(r)) for r in rows]
-        kept = [(c, w) for c, w in pairs if c is not None]
-        costs, wins = [c for c, _ in kept], [w for _, w in kept]
-        value = tb.per_win(costs, wins)
+    def bar(self, panel: tb.Panel, rows: Sequence[Mapping[str, Any]],
+            divisor: int | float | None, *name: object) -> Bar:
+        """The panel's mean (or per-won-round ratio) over ``rows`` with a bootstrap interval;
+        rows without a value are skipped (every row when a per-win panel has no win)."""
+        seed = tb.cell_seed(self.seed, "figure", *name)
+        pairs = [(tb.metric(r, *panel.keys), tb.is_win(r)) for r in rows]
+        kept = [(v if divisor is None else v / divisor, w) for v, w in pairs if v is not None]
+        values, wins = [v for v, _ in kept], [w for _, w in kept]
+        if not panel.per_win:
+            m, lo, hi = tb.bootstrap_mean(values, resamples=self.resamples, seed=seed)
+            return Bar(m, lo, hi, len(kept), len(rows) - len(kept))
+        value = tb.per_win(values, wins)
         if value is None:
             return Bar(math.nan, math.nan, math.nan, 0, len(rows))
-        lo, hi = tb.bootstrap_per_win(costs, wins, resamples=self.resamples,
-                                      seed=tb.cell_seed(self.seed, "figure", *name))
+        lo, hi = tb.bootstrap_per_win(values, wins, resamples=self.resamples, seed=seed)
         return Bar(value, lo, hi, len(kept), len(rows) - len(kept))
-
-
-def _key(*keys: str) -> Callable[[Mapping[str, Any]], float | None]:
-    return lambda row: tb.metric(row, *keys)
-
-
-def _explorers(row: Mapping[str, Any]) -> int | None:
-    """Explorer count: the row's ``n_explorers``, else the ``<n>v<m>`` of its scenario name."""
-    n = tb.metric(row, "n_explorers")
-    if n:
-        return int(n)
-    found = re.search(r"(\d+)v(\d+)$", str(row.get("scenario", "")))
-    return int(found.group(1)) if found else None
-
-
-def _average(avg_key: str, total: tuple[str, ...]) -> Callable[[Mapping[str, Any]], float | None]:
-    """A per-explorer average: the row's own, else its system total over the explorers."""
-    def value(row: Mapping[str, Any]) -> float | None:
-        own = tb.metric(row, avg_key)
-        if own is not None:
-            return own
-        cost, n = tb.metric(row, *total), _explorers(row)
-        return cost / n if cost is not None and n else None
-    return value
 
 
 def _panel(ax: Any, title: str, groups: Sequence[str], series: Sequence[str],
@@ -164,84 +131,25 @@ def _legend(fig: Figure, ax: Any, count: int) -> None:
         fig.legend(handles, labels, loc="outside lower center", ncols=count, frameon=False)
 
 
-def _layout(preset: tb.Preset) -> tuple[tb.TableSpec, list[tuple[str, str]],
-                                         list[tuple[str, str]]] | None:
-    """The preset's first table with its (value, label) rows and columns, or None without
-    columns: a figure's groups and series are its table's rows and columns."""
-    if not preset.tables or preset.tables[0].columns is None:
-        return None
-    spec = preset.tables[0]
-    return (spec, [(v, label) for v, label, _ in spec.rows.values],
-            [(v, label) for v, label in spec.column_values()])
-
-
-def _bars_figure(preset: tb.Preset, cells: Mapping[tb.Cell, Sequence[Mapping[str, Any]]],
-                 st: Stats, specs: Sequence[tuple[str, Callable, str]], title: str) -> Figure:
-    """One panel per spec: groups = the table's rows, series = its columns."""
-    spec, groups, series = _layout(preset)
-    fig, axes = _figure(len(specs))
-    for ax, (panel, value, why) in zip(axes, specs, strict=True):
-        bars = [[st.mean(cells[preset.cell(spec.fixed(s, m))], value, s, m, panel)
-                 for m, _ in series] for s, _ in groups]
-        _panel(ax, panel, [label for _, label in groups], [label for _, label in series],
-               bars, why)
-    _legend(fig, axes[0], len(series))
-    fig.suptitle(title)
+def draw_figure(spec: tb.FigureSpec, preset: tb.Preset,
+                cells: Mapping[tb.Cell, Sequence[Mapping[str, Any]]], st: Stats) -> Figure:
+    """One panel per declared panel: the groups along x, a bar (colour) per value of bars."""
+    groups, bars = spec.groups[1], spec.bar_values()
+    fig, axes = _figure(len(spec.panels))
+    for ax, panel in zip(axes, spec.panels, strict=True):
+        drawn = []
+        for group, _ in groups:
+            drawn.append([])
+            for bar, _ in bars:
+                fixed = spec.fixed(group, bar)
+                name = (group, panel.name) if bar is None else (group, bar, panel.name)
+                drawn[-1].append(st.bar(panel, cells[preset.cell(fixed)], panel.divisor(fixed),
+                                        *name))
+        _panel(ax, panel.label, [label for _, label in groups], [label for _, label in bars],
+               drawn, panel.undefined)
+    _legend(fig, axes[0], len(bars))
+    fig.suptitle(spec.title)
     return fig
-
-
-def _interaction(preset: tb.Preset, cells: Mapping[tb.Cell, Sequence[Mapping[str, Any]]],
-                 st: Stats) -> Figure:
-    specs = (
-        ("explorer average HP cost", _average("explorer_avg_hp_cost", tb.HP), "no explorers"),
-        ("explorers lost per alien killed", _key("explorers_lost_per_alien_killed"),
-         "no alien killed"),
-        ("HP cost per alien killed", _key("hp_cost_per_alien_killed"), "no alien killed"),
-    )
-    return _bars_figure(preset, cells, st, specs,
-                        "E1 interaction (mean over trials, 95 % bootstrap CI)")
-
-
-OBSTACLE_SCENARIO = "explore_obstacles"
-"""The scenario E2's figure shows (the paper's obstacle panel), one bar per information model."""
-
-
-def _prediction(preset: tb.Preset, cells: Mapping[tb.Cell, Sequence[Mapping[str, Any]]],
-                st: Stats) -> Figure:
-    spec, groups, series = _layout(preset)
-    ratio = dict(groups).get(OBSTACLE_SCENARIO, OBSTACLE_SCENARIO)
-    group = {info: cells[preset.cell(spec.fixed(OBSTACLE_SCENARIO, info))]
-             for info, _ in series}
-    models = [info for info, _ in series]
-    panels = (
-        ("explorer average energy cost", "no explorers",
-         [[st.mean(group[i], _average("explorer_avg_energy_cost", tb.ENERGY), i, "energy")]
-          for i in models]),
-        ("explorer average HP cost", "no explorers",
-         [[st.mean(group[i], _average("explorer_avg_hp_cost", tb.HP), i, "hp")]
-          for i in models]),
-        ("explorers lost per winning round", "no win",
-         [[st.per_win(group[i], tb.LOST, i, "lost")] for i in models]),
-    )
-    fig, axes = _figure(len(panels))
-    for ax, (title, why, bars) in zip(axes, panels, strict=True):
-        _panel(ax, title, [label for _, label in series], [""], bars, why)
-    fig.suptitle(f"E2 with obstacles ({ratio}, GUT (FC)) per information model "
-                 "(mean over trials, 95 % bootstrap CI)")
-    return fig
-
-
-def _robotarium(preset: tb.Preset, cells: Mapping[tb.Cell, Sequence[Mapping[str, Any]]],
-                st: Stats) -> Figure:
-    specs = (
-        ("explorer average energy cost", _average("explorer_avg_energy_cost", tb.ENERGY),
-         "explorer count unknown"),
-        ("explorer average HP cost", _average("explorer_avg_hp_cost", tb.HP),
-         "explorer count unknown"),
-        ("time to finish (s)", _key("time", "seconds"), "no time"),
-    )
-    return _bars_figure(preset, cells, st, specs,
-                        "Robotarium (mean over trials, 95 % bootstrap CI)")
 
 
 def _save(fig: Figure, path: Path) -> None:
@@ -250,31 +158,17 @@ def _save(fig: Figure, path: Path) -> None:
     tb.write_atomic(path, buffer.getvalue())
 
 
-def _obstacle_cell(cell: tb.Cell) -> bool:
-    return cell.scenario == OBSTACLE_SCENARIO
-
-
-FIGURES = {"interaction": ("interaction_costs.png", _interaction, lambda cell: True),
-           "prediction": ("prediction_obstacles.png", _prediction, _obstacle_cell),
-           "robotarium": ("robotarium_costs.png", _robotarium, lambda cell: True)}
-"""Each paper experiment's figure: its file name, how it is drawn from the cells of its
-preset's first table (whose rows and columns give the bars' groups and series, with their
-labels) and which of the experiment's cells it shows (E2's figure only the obstacle
-scenario). Figures are not declared in presets: their panels' quantities (per-explorer
-averages derived from system totals) are the paper's own."""
-
-
 def build_figures(rows: Iterable[Mapping[str, Any]], *, trials: int | None = None,
                   bootstrap: int = tb.BOOTSTRAP, seed: int = tb.BOOTSTRAP_SEED,
-                  experiments: Collection[str] = tb.EXPERIMENTS,
+                  experiments: Collection[str] | None = None,
                   presets: Mapping[str, tb.Preset] | None = None) -> dict[str, Figure]:
-    """The figures of ``experiments`` with rows to show, by file name, drawn from the cells
-    :func:`gutlab.tables.group_cells` makes of ``rows``: figures and tables agree.
+    """The figures the presets of ``experiments`` (None: all) declare, by PNG file name,
+    drawn from the cells :func:`gutlab.tables.group_cells` makes of ``rows``: figures and
+    tables agree. A figure none of whose bars has a row is left out.
 
     ``trials`` bounds the seeds used as in :func:`gutlab.tables.build_tables`; None takes
     every seed present (figures do not need to know the sweep size). ``presets`` default to
-    gutlab's own; an experiment without a figure in :data:`FIGURES`, or whose preset's first
-    table has no columns, gets none.
+    gutlab's own.
     """
     rows = list(rows)
     presets = tb.builtin_presets() if presets is None else presets
@@ -285,21 +179,23 @@ def build_figures(rows: Iterable[Mapping[str, Any]], *, trials: int | None = Non
     st = Stats(bootstrap, seed)
     figures = {}
     with matplotlib.rc_context(RC):
-        for experiment, (name, draw, shows) in FIGURES.items():
-            preset = presets.get(experiment)
-            if experiment in experiments and preset is not None and _layout(preset) and any(
-                    cells[c] for c in cells if c.experiment == experiment and shows(c)):
-                figures[name] = draw(preset, cells, st)
+        for experiment, preset in presets.items():
+            if experiments is not None and experiment not in experiments:
+                continue
+            for spec in preset.figures:
+                if any(cells[preset.cell(spec.fixed(group, bar))] for group, _ in spec.groups[1]
+                       for bar, _ in spec.bar_values()):
+                    figures[f"{spec.file}.png"] = draw_figure(spec, preset, cells, st)
     return figures
 
 
 def draw_figures(rows: Iterable[Mapping[str, Any]], out_dir: Path, *, trials: int | None = None,
                  bootstrap: int = tb.BOOTSTRAP, seed: int = tb.BOOTSTRAP_SEED,
-                 experiments: Collection[str] = tb.EXPERIMENTS,
+                 experiments: Collection[str] | None = None,
                  presets: Mapping[str, tb.Preset] | None = None) -> list[Path]:
     """Write the figures of :func:`build_figures` into ``out_dir``; the paths, in order.
 
-    An experiment without rows gets no figure, so its existing file is left as it was.
+    A figure without rows is not drawn, so its existing file is left as it was.
     """
     out_dir = Path(out_dir)
     written = []
@@ -311,4 +207,4 @@ def draw_figures(rows: Iterable[Mapping[str, Any]], out_dir: Path, *, trials: in
     return written
 
 
-__all__ = ["build_figures", "draw_figures"]
+__all__ = ["build_figures", "draw_figure", "draw_figures"]

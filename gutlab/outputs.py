@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from gutlab.errors import ConfigError, GutlabError, did_you_mean
-from gutlab.figures import FIGURES, draw_figures
+from gutlab.figures import draw_figures
 from gutlab.results import PATH_COLUMN, experiment_of, scan_rows
 from gutlab.tables import (
     NOT_RERUN,
@@ -143,15 +143,14 @@ def write_outputs(runs: Path, out: Path, *, trials: int,
     if figures and present:
         paths = draw_figures(rows, out, trials=trials, experiments=present, presets=presets)
         for name in present:
-            if name not in FIGURES:
-                line = f"warning: {name}: gutlab draws figures of the paper's experiments only"
-            elif out / FIGURES[name][0] not in paths:
-                line = (f"warning: {name}: no rows its figure shows; {FIGURES[name][0]} is left "
-                        "as it was")
-            else:
-                continue
-            warn(line)
-            lines.append(line)
+            files = [f"{spec.file}.png" for spec in presets[name].figures]
+            said = ([f"warning: {name}: declares no figures (add figures: to "
+                     f"{presets[name].source})"] if not files else
+                    [f"warning: {name}: no rows its figure shows; {file} is left as it was"
+                     for file in files if out / file not in paths])
+            for line in said:
+                warn(line)
+                lines.append(line)
         if paths:
             echo("figures -> " + ", ".join(str(p) for p in paths))
         written += paths

@@ -38,12 +38,29 @@ list; each table is a mapping:
   label (with ``columns.field``), the table's keys, ``trials``, ``n``, ``wins``,
   ``timeouts`` and each metric's columns.
 
+A preset may also hold a ``figures:`` list, drawn by :mod:`gutlab.figures` from the same
+cells (so a figure shows only cells its preset's tables show, and fixes every key they group
+by); each figure is a mapping:
+
+- ``file``: the PNG stem; ``title``: the figure's title;
+- ``groups``: ``key`` and ``values`` (value -> label, in order): the groups along the x axis;
+- ``bars`` (optional): ``key`` and ``values`` as for groups: the bars of a group, one colour
+  each, named in the legend; without it a group is one bar;
+- ``where`` (optional): keys every bar holds fixed, as in a table;
+- ``panels``: a list, each a bar chart of a mean with its percentile bootstrap interval (the
+  tables' ``aggregate: mean`` with ``interval: bootstrap``, the only ones a figure draws):
+  ``label`` (the panel's title), ``keys`` (the row keys, first present wins), ``per_win``
+  (divided by the win rate, as in a table), ``name`` (what seeds the bootstrap with the
+  bar's values; default the label), ``divide_by`` (``key`` of the figure and a positive
+  number per value it shows: each row's value is divided by its cell's number, e.g. the
+  explorers of a scenario whose rows hold team totals) and ``undefined`` (why a row may have
+  no value, shown under a panel that skipped rows; default ``no <first key>``).
+
 A cell is the rows of one experiment sharing ``scenario``, ``method`` and every other key
 its tables group by (rows, columns, where; a row's value of such a key is a name or a whole
 number, dotted keys read nested values); every table of a preset must fix each of these
-keys, so no table silently pools rows another table tells apart. Figures are not declared:
-:mod:`gutlab.figures` draws the paper's three from its tables' rows and columns. Rows
-belong to a table by their ``experiment`` key, never by scenario: E1 and E2 share scenarios.
+keys, so no table silently pools rows another table tells apart. Rows belong to a table by
+their ``experiment`` key, never by scenario: E1 and E2 share scenarios.
 A cell should hold the seeds ``0 .. trials-1``; :func:`missing_report` lists the gaps,
 duplicates (the first row in a canonical order is kept) and seeds outside that range
 (ignored), and the tables show n wherever a metric asks for it.
@@ -119,6 +136,14 @@ MAX_KEYS = 10
 metrics read 2."""
 MAX_CSV_COLUMNS = 200
 """Most CSV columns a table declares; the paper's widest CSV has 18."""
+MAX_FIGURES = 20
+"""Most figures one preset declares; the paper's presets declare one each."""
+MAX_PANELS = 12
+"""Most panels of a figure (each 4 inches wide, so 12 make a 7200-pixel-wide PNG); the
+paper's figures have 3."""
+MAX_FIGURE_BARS = 120
+"""Most bars of one panel (groups times bars per group, each a bootstrap of its own); the
+paper's largest panel has 12."""
 METRIC_DEFAULTS = {"rate": (("outcome",), "win")}
 """What a rate counts unless told: trials whose ``outcome`` is ``win``."""
 
@@ -225,14 +250,63 @@ class TableSpec:
 
 
 @dataclass(frozen=True)
+class Panel:
+    """One panel of a figure: per bar, the mean of a row value with its bootstrap interval."""
+
+    name: str
+    label: str
+    keys: tuple[str, ...]
+    per_win: bool
+    divide_by: tuple[str, tuple[tuple[str, int | float], ...]] | None
+    undefined: str
+
+    def divisor(self, fixed: Mapping[str, str]) -> int | float | None:
+        """The number a cell's row values are divided by (None: no division)."""
+        if self.divide_by is None:
+            return None
+        key, numbers = self.divide_by
+        return dict(numbers)[fixed[key]]
+
+
+@dataclass(frozen=True)
+class FigureSpec:
+    """A figure as a preset declares it (see the module docstring)."""
+
+    file: str
+    title: str
+    groups: tuple[str, tuple[tuple[str, str], ...]]
+    bars: tuple[str, tuple[tuple[str, str], ...]] | None
+    where: tuple[tuple[str, str], ...]
+    panels: tuple[Panel, ...]
+
+    def keys(self) -> tuple[str, ...]:
+        """The row keys the figure fixes per bar."""
+        keys = [self.groups[0]] + ([self.bars[0]] if self.bars else [])
+        return tuple(keys + [k for k, _ in self.where])
+
+    def bar_values(self) -> tuple[tuple[str | None, str], ...]:
+        """(value, label) per bar of a group; one unnamed entry without bars."""
+        return ((None, ""),) if self.bars is None else self.bars[1]
+
+    def fixed(self, group: str, bar: str | None) -> dict[str, str]:
+        """The key values of the cell behind a bar."""
+        values = {self.groups[0]: group, **dict(self.where)}
+        if self.bars is not None and bar is not None:
+            values[self.bars[0]] = bar
+        return values
+
+
+@dataclass(frozen=True)
 class Preset:
-    """An experiment preset as tables read it: its name, file and declared tables."""
+    """An experiment preset as tables and figures read it: its name, file, declared tables
+    and figures."""
 
     name: str
     source: str
     tables: tuple[TableSpec, ...]
     cell_keys: tuple[str, ...]
     assume: tuple[tuple[str, str], ...] = ()
+    figures: tuple[FigureSpec, ...] = ()
 
     def cell(self, values: Mapping[str, str | None]) -> Cell:
         """The cell holding the given value of each of :attr:`cell_keys`."""
@@ -514,8 +588,144 @@ def _table(value: Any, at: _At) -> TableSpec:
                      notes=notes, csv=chosen, assume=tuple(assume))
 
 
-PRESET_KEYS = ("name", "trials", "axes", "path", "tables")
-"""A preset's keys (the sweeper reads name, trials, axes, path; the tables, tables)."""
+PANEL_KEYS = ("name", "label", "keys", "aggregate", "interval", "per_win", "divide_by",
+              "undefined")
+FIGURE_KEYS = ("file", "title", "groups", "bars", "where", "panels")
+
+
+def _figure_axis(value: Any, at: _At) -> tuple[str, tuple[tuple[str, str], ...]]:
+    """The groups or bars of a figure: a row key and its (value, label)s, in order."""
+    example = "{key: scenario, values: {explore_25v25: 25e vs 25a}}"
+    spec = _mapping(value, at, ("key", "values"), ("key", "values"), example)
+    key = _text(spec["key"], at["key"])
+    if not key:
+        raise at["key"].error("the key is empty", example)
+    values = _values(spec["values"], at["values"], "", set())
+    return key, tuple((name, label) for name, label, _ in values)
+
+
+def _divide_by(value: Any, at: _At, shown: Mapping[str, Sequence[str]]
+               ) -> tuple[str, tuple[tuple[str, int | float], ...]]:
+    """A key the figure fixes and a positive number for each value of it the figure shows."""
+    example = "{key: scenario, values: {robotarium_4v3: 4}}"
+    spec = _mapping(value, at, ("key", "values"), ("key", "values"), example)
+    key = _text(spec["key"], at["key"])
+    if key not in shown:
+        raise at["key"].error(f"{key!r} is not a key the figure fixes",
+                              did_you_mean(key, shown) or f"one of {', '.join(shown)}")
+    numbers = spec["values"]
+    if not isinstance(numbers, dict):
+        raise at["values"].error(f"expected a mapping of values to numbers, got "
+                                 f"{_shown(numbers)}", example)
+    out = {}
+    for raw, number in numbers.items():
+        name = _key_value(raw, at["values"])
+        if name not in shown[key]:
+            raise at["values"][name].error(f"the figure shows no {key} {name!r}",
+                                           did_you_mean(name, shown[key])
+                                           or f"one of {', '.join(shown[key])}")
+        if (isinstance(number, bool) or not isinstance(number, int | float)
+                or not math.isfinite(number) or number <= 0):
+            raise at["values"][name].error(f"{_shown(number)} is not a positive number")
+        out[name] = number
+    for name in shown[key]:
+        if name not in out:
+            raise at["values"].error(f"no number for {key} {name!r}", f"add {name}: <number>")
+    return key, tuple((name, out[name]) for name in shown[key])
+
+
+def _panel(value: Any, at: _At, shown: Mapping[str, Sequence[str]]) -> Panel:
+    spec = _mapping(value, at, PANEL_KEYS, ("keys",),
+                    "{label: HP cost, keys: [system_hp_cost, hp_cost]}")
+    raw_keys = [spec["keys"]] if isinstance(spec["keys"], str) else spec["keys"]
+    keys = tuple(_text(k, at["keys"][i]) for i, k in
+                 enumerate(_list(raw_keys, at["keys"], MAX_KEYS, "keys: [hp_cost]")))
+    _choice(spec.get("aggregate", "mean"), at["aggregate"], ("mean",), "aggregate of a figure")
+    _choice(spec.get("interval", "bootstrap"), at["interval"], ("bootstrap",),
+            "interval of a figure")
+    if "name" not in spec and "label" not in spec:
+        raise at.error("missing key 'label' (the panel's title)", "label: HP cost")
+    name = _name(spec["name"], at["name"]) if "name" in spec else None
+    label = _text(spec.get("label", name), at["label"])
+    per_win = spec.get("per_win", False)
+    if not isinstance(per_win, bool):
+        raise at["per_win"].error(f"{_shown(per_win)} is not true or false")
+    divide_by = (None if spec.get("divide_by") is None
+                 else _divide_by(spec["divide_by"], at["divide_by"], shown))
+    return Panel(name=label if name is None else name, label=label, keys=keys,
+                 per_win=per_win, divide_by=divide_by,
+                 undefined=_text(spec.get("undefined", f"no {keys[0]}"), at["undefined"]))
+
+
+def _figure(value: Any, at: _At) -> FigureSpec:
+    spec = _mapping(value, at, FIGURE_KEYS, ("file", "groups", "panels"),
+                    "{file: my_figure, groups: {...}, panels: [...]}")
+    groups = _figure_axis(spec["groups"], at["groups"])
+    bars = None if spec.get("bars") is None else _figure_axis(spec["bars"], at["bars"])
+    count = len(groups[1]) * (1 if bars is None else len(bars[1]))
+    if count > MAX_FIGURE_BARS:
+        raise at.error(f"{count} bars per panel (groups x bars), more than the limit of "
+                       f"{MAX_FIGURE_BARS}", "split it into several figures")
+    where = []
+    if spec.get("where") is not None:
+        if not isinstance(spec["where"], dict):
+            raise at["where"].error(f"expected a mapping of keys to values, got "
+                                    f"{_shown(spec['where'])}", "where: {method: gut_fc}")
+        where = [(_text(k, at["where"]), _key_value(v, at["where"][str(k)]))
+                 for k, v in spec["where"].items()]
+    shown = {groups[0]: [v for v, _ in groups[1]]}
+    if bars is not None:
+        if bars[0] in shown:
+            raise at.error(f"key {bars[0]!r} is used twice (groups, bars, where)",
+                           "each key has one role in a figure")
+        shown[bars[0]] = [v for v, _ in bars[1]]
+    for key, fixed in where:
+        if key in shown:
+            raise at.error(f"key {key!r} is used twice (groups, bars, where)",
+                           "each key has one role in a figure")
+        shown[key] = [fixed]
+    panels = tuple(_panel(p, at["panels"][i], shown) for i, p in
+                   enumerate(_list(spec["panels"], at["panels"], MAX_PANELS,
+                                   "panels: [{label: HP cost, keys: [hp_cost]}]")))
+    return FigureSpec(file=_name(spec["file"], at["file"]),
+                      title=_text(spec.get("title", spec["file"]), at["title"]),
+                      groups=groups, bars=bars, where=tuple(where), panels=panels)
+
+
+def _check_figures(preset: Preset, at: _At) -> None:
+    """Each figure shows cells of the tables only (it draws from their cells): it fixes
+    exactly the keys they group by, and each of its bars is a cell some table shows."""
+    if preset.figures and not preset.tables:
+        raise at["figures"].error("a figure draws from its preset's table cells, and this "
+                                  "preset declares no tables", "add a tables: list")
+    files = [f.file for f in preset.figures]
+    cells = set(preset.cells())
+    for i, figure in enumerate(preset.figures):
+        here = at["figures"][i]
+        if figure.file in files[:i]:
+            raise here["file"].error(f"file {figure.file!r} is used twice",
+                                     "give each figure its own file")
+        for key in figure.keys():
+            if key not in preset.cell_keys:
+                raise here.error(f"the tables do not group by {key!r}, so its values are "
+                                 "not told apart in their cells",
+                                 did_you_mean(key, preset.cell_keys)
+                                 or f"one of {', '.join(preset.cell_keys)}")
+        for key in preset.cell_keys:
+            if key not in figure.keys():
+                raise here.error(f"the figure does not fix {key!r} (the tables group by it)",
+                                 f"add it to groups, bars or where: {{{key}: ...}}")
+        for group, _ in figure.groups[1]:
+            for bar, _ in figure.bar_values():
+                cell = preset.cell(figure.fixed(group, bar))
+                if cell not in cells:
+                    raise here.error(f"no table shows the cell {cell.label()}",
+                                     "a figure shows cells its preset's tables show")
+
+
+PRESET_KEYS = ("name", "trials", "axes", "path", "tables", "figures")
+"""A preset's keys (the sweeper reads name, trials, axes, path; the tables, tables and
+figures)."""
 
 
 def parse_preset(data: Any, source: str) -> Preset:
@@ -552,8 +762,14 @@ def parse_preset(data: Any, source: str) -> Preset:
             if assumed.setdefault(key, value) != value:
                 raise at["tables"][i]["assume"][key].error(
                     f"another table assumes {assumed[key]!r}", "assume one value per key")
-    return Preset(name, source, tables, cell_keys if tables else CELL_KEYS,
-                  tuple(assumed.items()))
+    raw = spec.get("figures")
+    figures = () if raw is None else tuple(
+        _figure(f, at["figures"][i]) for i, f in enumerate(_list(raw, at["figures"], MAX_FIGURES,
+                                                                 "figures: [{file: ...}]")))
+    preset = Preset(name, source, tables, cell_keys if tables else CELL_KEYS,
+                    tuple(assumed.items()), figures)
+    _check_figures(preset, at)
+    return preset
 
 
 def load_presets(config_dirs: Sequence[Path] = ()) -> dict[str, Preset]:
@@ -595,6 +811,13 @@ def load_presets(config_dirs: Sequence[Path] = ()) -> dict[str, Preset]:
                                   key=f"tables[{i}].file",
                                   suggestion="give each table its own file")
             owner[table.file] = shown
+        for i, figure in enumerate(preset.figures):
+            if f"{figure.file}.png" in owner:
+                raise ConfigError(f"figure file {figure.file!r} is declared in "
+                                  f"{owner[f'{figure.file}.png']} too", file=shown,
+                                  key=f"figures[{i}].file",
+                                  suggestion="give each figure its own file")
+            owner[f"{figure.file}.png"] = shown
         presets[preset.name] = preset
     order = [n for n in EXPERIMENTS if n in presets] + sorted(set(presets) - set(EXPERIMENTS))
     return {name: presets[name] for name in order}
@@ -1234,7 +1457,7 @@ def write_tables(tables: Mapping[str, Table], out_dir: Path) -> list[Path]:
     return written
 
 
-__all__ = ["EXPERIMENTS", "Cell", "Preset", "RowSet", "Table", "TableRow",
+__all__ = ["EXPERIMENTS", "Cell", "FigureSpec", "Panel", "Preset", "RowSet", "Table", "TableRow",
            "TableSpec", "bootstrap_mean", "bootstrap_per_win", "build_table", "build_tables",
            "builtin_presets", "expected_cells", "group_cells", "known_experiments",
            "load_presets", "load_rows", "metric", "missing_report", "parse_preset", "per_win",

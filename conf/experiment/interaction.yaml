@@ -36,3 +36,20 @@ tables:
     notes:
       - "win rate over trials (a timeout is not a win) [Wilson 95 % interval] (n trials)"
     csv: [ratio, scenario, method, column, trials, n, wins, timeouts, wr, wr_lo, wr_hi]
+# The figure `gutlab figures` draws from the same cells: results/interaction_costs.png.
+figures:
+  - file: interaction_costs
+    title: "E1 interaction (mean over trials, 95 % bootstrap CI)"
+    groups:
+      key: scenario
+      values: {explore_20v30: 20e vs 30a, explore_25v25: 25e vs 25a, explore_30v20: 30e vs 20a}
+    bars:
+      key: method
+      values: {gut_nc: GUT (NC), qmix_pc: QMIX (PC), gut_pc: GUT (PC), gut_fc: GUT (FC)}
+    where: {information: complete}
+    panels:
+      - {label: explorer average HP cost, keys: [explorer_avg_hp_cost], undefined: no explorers}
+      - {label: explorers lost per alien killed, keys: [explorers_lost_per_alien_killed],
+         undefined: no alien killed}
+      - {label: HP cost per alien killed, keys: [hp_cost_per_alien_killed],
+         undefined: no alien killed}

@@ -39,3 +39,20 @@ tables:
         explorers) averaged over all trials, divided by WR [percentile bootstrap 95 % over
         trials, {resamples} resamples, seed {seed}; ∞ = some resamples have no win]; — = no win"
       - "(n=k) marks a cell with fewer trials than asked for"
+# The figure `gutlab figures` draws from the obstacle scenario's cells:
+# results/prediction_obstacles.png, one bar per information model.
+figures:
+  - file: prediction_obstacles
+    title: "E2 with obstacles (25:25, GUT (FC)) per information model (mean over trials,
+      95 % bootstrap CI)"
+    groups:
+      key: information
+      values: {complete: complete, linear: linear, polynomial: polynomial}
+    where: {scenario: explore_obstacles, method: gut_fc}
+    panels:
+      - {name: energy, label: explorer average energy cost, keys: [explorer_avg_energy_cost],
+         undefined: no explorers}
+      - {name: hp, label: explorer average HP cost, keys: [explorer_avg_hp_cost],
+         undefined: no explorers}
+      - {name: lost, label: explorers lost per winning round,
+         keys: [explorers_lost, lost_explorers], per_win: true, undefined: no win}

@@ -31,3 +31,26 @@ tables:
       - "win rate [Wilson 95 %]; lost explorers: mean per round (trial) [percentile bootstrap
         95 % over trials, {resamples} resamples, seed {seed}]"
       - "(n=k) marks a cell with fewer trials than asked for"
+# The figure `gutlab figures` draws from the same cells: results/robotarium_costs.png. The rows
+# hold team costs; divide_by gives each scenario's explorer count for the per-explorer average.
+figures:
+  - file: robotarium_costs
+    title: "Robotarium (mean over trials, 95 % bootstrap CI)"
+    groups:
+      key: scenario
+      values: {robotarium_1v1: 1e vs 1a, robotarium_1v2: 1e vs 2a, robotarium_4v3: 4e vs 3a}
+    bars:
+      key: method
+      values: {random: Random, greedy: Greedy, gut: GUT}
+    panels:
+      - label: explorer average energy cost
+        keys: [system_energy_cost, energy_cost]
+        divide_by: {key: scenario, values: {robotarium_1v1: 1, robotarium_1v2: 1,
+                                            robotarium_4v3: 4}}
+        undefined: no energy cost
+      - label: explorer average HP cost
+        keys: [system_hp_cost, hp_cost]
+        divide_by: {key: scenario, values: {robotarium_1v1: 1, robotarium_1v2: 1,
+                                            robotarium_4v3: 4}}
+        undefined: no HP cost
+      - {label: time to finish (s), keys: [time, seconds], undefined: no time}
