@@ -155,7 +155,8 @@ def write_outputs(runs: Path, out: Path, *, trials: int,
             echo("figures -> " + ", ".join(str(p) for p in paths))
         written += paths
     if not written:
-        last = f"nothing written: no trusted rows of {', '.join(wanted)} under {runs}"
+        last = (f"nothing written: no figure of {', '.join(present)} has rows to show" if present
+                else f"nothing written: no trusted rows of {', '.join(wanted)} under {runs}")
         warn(last)
         lines.append(last)
     return OutputReport(tuple(written), len(rows), len(problems), missing, tuple(lines))
