@@ -101,8 +101,10 @@ example:
     "figures": """usage: gutlab figures [--runs DIR] [--out DIR] [--trials N] [--only NAMES]
                       [--config-dir DIR]
 
-Draw the experiments' figure panels (.png) from the result rows; a figure with no rows is
-never drawn (an existing one is kept). Options as for gutlab tables.
+Draw the figures (.png) the experiment presets declare (figures:, next to tables:; schema
+in gutlab/tables.py) from the result rows, into --out; --config-dir DIR draws those of
+DIR/experiment/*.yaml too. A figure with no rows is never drawn (an existing one is kept).
+Options as for gutlab tables.
 
 example:
   gutlab figures --runs results/runs

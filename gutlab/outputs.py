@@ -76,17 +76,18 @@ def write_outputs(runs: Path, out: Path, *, trials: int,
     """Read the rows once and write the declared tables and/or figures of their experiments.
 
     ``presets`` (default: gutlab's own; the CLI passes :func:`load_presets` of its
-    ``--config-dir`` dirs) declare the tables. Rows of experiment ``e`` are read from
+    ``--config-dir`` dirs) declare the tables and figures. Rows of experiment ``e`` are read from
     ``runs/e/`` for each of ``experiments`` (None: every preset declaring tables, and a
     folder of rows no preset declares tables for is reported; one without rows is reported
     missing). For each experiment with at least one trusted row it writes, into ``out``, its
-    tables as ``.csv``, ``.md`` and ``.tex`` (when ``tables``) and its figure as ``.png``
-    (when ``figures``, the paper's experiments only), atomically, with the permissions the
-    umask gives. ``warn`` gets one line per row file left out (unreadable,
+    tables as ``.csv``, ``.md`` and ``.tex`` (when ``tables``) and its declared figures with
+    rows to show as ``.png`` (when ``figures``), atomically, with the permissions the umask
+    gives. ``warn`` gets one line per row file left out (unreadable,
     :func:`gutlab.results.row_problem`, a ``config_hash`` other than ``expected_hashes`` has
     for its path relative to ``runs``, a row under another experiment's folder), one per gap
-    in the cells (missing, duplicate or out-of-range seeds; only with ``tables``) and one
-    per experiment with no trusted row; ``echo`` gets the files written.
+    in the cells (missing, duplicate or out-of-range seeds; only with ``tables``), one
+    per experiment with no trusted row and, with ``figures``, one per experiment declaring no
+    figures and per figure left undrawn for want of rows; ``echo`` gets the files written.
 
     It never writes a table or figure without rows, so an experiment missing from ``runs``
     leaves its committed files as they were, and it never touches the files of an
