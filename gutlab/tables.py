@@ -254,6 +254,8 @@ class Panel:
     """One panel of a figure: per bar, the mean of a row value with its bootstrap interval."""
 
     name: str
+    """Seeds each bar's bootstrap with the bar's values, so a figure's whiskers stay put when
+    only its label is reworded (E2's panels keep the short names they were drawn with)."""
     label: str
     keys: tuple[str, ...]
     per_win: bool
