@@ -88,13 +88,12 @@ def test_same_seed_same_row_and_seeds_matter(games) -> None:
     assert any(first != second for first, second in rows.values())
 
 
-def test_progress_is_reported_every_hundred_steps(games) -> None:
+def test_progress_is_reported_after_every_step(games) -> None:
     calls = []
     scenario = _scenario("4v3", max_steps=250)
-    run(scenario, _method("greedy"), game=games["robotarium_multi"],
-        rng=np.random.default_rng(0), progress=lambda s, t: calls.append((s, t)))
-    assert calls[:2] == [(100, 250), (200, 250)]
-    assert calls[-1][0] == calls[-1][1] or calls[-1][0] < 250
+    row = run(scenario, _method("greedy"), game=games["robotarium_multi"],
+              rng=np.random.default_rng(0), progress=lambda s, t: calls.append((s, t)))
+    assert calls == [(step, 250) for step in range(1, row["steps"] + 1)]
 
 
 class _Fixed:
@@ -167,7 +166,7 @@ def test_bad_methods_and_missing_game_are_config_errors(games) -> None:
     assert caught.value.key == "c3"
     with pytest.raises(ConfigError, match="game"):
         run(scenario, _method("gut"), game=None, rng=np.random.default_rng(0))
-    with pytest.raises(ConfigError, match="triangle|change_speed"):  # the team game on 1v1
+    with pytest.raises(ConfigError, match="speed: pace with 1 explorer"):  # the team game on 1v1
         run(scenario, _method("gut"), game=games["robotarium_multi"],
             rng=np.random.default_rng(0))
 

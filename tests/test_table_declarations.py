@@ -93,7 +93,8 @@ def test_a_table_of_an_experiment_that_is_not_the_papers(tmp_path):
     assert sorted(p.name for p in (tmp_path / "out").iterdir()) == sorted(
         p.name for p in report.written)
     assert "missing: mine robotarium_1v1 random payload=2: 2/3 trials, missing seeds 2" in warned
-    assert "warning: mine: gutlab draws figures of the paper's experiments only" in warned
+    assert (f"warning: mine: declares no figures (add figures: to {presets['mine'].source})"
+            in warned)
 
     records = list(csv.DictReader(io.StringIO((tmp_path / "out" / "mine_reach.csv")
                                               .read_text())))

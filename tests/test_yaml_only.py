@@ -2,9 +2,9 @@
 
 Each case copies ``conf/game/explore.yaml`` into a temporary config folder, edits it as a user
 would (no Python), runs ``gutlab run`` on it and reads the row: the episode must run, and the
-row's ``decision_mix`` (the executed paths of its tree decisions) must show the new strategy. To make
-sure the new strategy is the one chosen, its payoff is made clearly best with a ``bonus``
-binding, itself plain YAML.
+row's ``decision_mix`` (the executed paths of its tree decisions) must show the new strategy.
+To make sure the new strategy is the one chosen, its payoff is made clearly best with a
+``bonus`` binding, itself plain YAML.
 """
 
 from __future__ import annotations

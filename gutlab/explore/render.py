@@ -135,7 +135,7 @@ def record(
     rng: np.random.Generator,
 ) -> Recording:
     """Play one episode exactly as ``gutlab run`` does, keeping snapshots."""
-    from gutlab.explore.domain import ExploreDomain
+    from gutlab.domain import domain
 
     scene: dict[str, Any] = {}
     shots: list[Snapshot] = []
@@ -145,7 +145,7 @@ def record(
             scene["scenario"] = world.scenario
         shots.append(snapshot(world))
 
-    row = ExploreDomain().run(scenario, method, game=game, rng=rng, on_step=keep)
+    row = domain("explore").run(scenario, method, game=game, rng=rng, on_step=keep)
     sc = scene["scenario"]
     return Recording(
         name=str(sc.name),

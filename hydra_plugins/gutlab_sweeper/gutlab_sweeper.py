@@ -160,12 +160,13 @@ def _preset(experiment: DictConfig, trials: int) -> dict:
     """The preset's sweep, checked: trials a positive integer, axes lists of plain values."""
     from gutlab.errors import ConfigError
     from gutlab.jobs import check_count
+    from gutlab.tables import PRESET_KEYS
 
     plain = OmegaConf.to_container(experiment, resolve=True)
-    unknown = sorted(set(plain) - {"name", "trials", "axes", "path", "tables"})
+    unknown = sorted(set(plain) - set(PRESET_KEYS))
     if unknown:
         raise ConfigError(f"unknown preset key {unknown[0]!r}", key=f"experiment.{unknown[0]}",
-                          suggestion="a preset has name, trials, axes, path, tables")
+                          suggestion=f"a preset has {', '.join(PRESET_KEYS)}")
     name = plain.get("name")
     if not isinstance(name, str) or not SAFE_SEGMENT.match(name) or name in (".", ".."):
         raise ConfigError(f"the preset's name must be a plain name, got {name!r}",
