@@ -150,7 +150,7 @@ def prepare_job(cfg: Any) -> Job:
         raise ConfigError("the scenario has no 'profile' key", file=scenario_file,
                           key="profile", suggestion="profile: explore or profile: robotarium")
     method_profile = method.get("profile", "explore")
-    if method_profile != profile_name:
+    if method_profile not in (profile_name, "any"):
         raise ConfigError(f"method {choices.get('method')!r} is for the {method_profile!r} "
                           f"domain but scenario {choices.get('scenario')!r} is "
                           f"{profile_name!r}", file=method_file, key="profile",

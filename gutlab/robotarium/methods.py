@@ -179,7 +179,8 @@ def resolve_method(name: str) -> RobotariumMethod:
                               suggestion=did_you_mean(name, BUILTIN)
                               or error.suggestion) from None
         plugin = BUILTIN[name]  # entry points not installed (e.g. a stale editable install)
-    if getattr(plugin, "profile", None) != "robotarium" or not hasattr(plugin, "choose"):
+    if getattr(plugin, "profile", None) not in ("robotarium", "any") or not hasattr(plugin,
+                                                                                  "choose"):
         raise ConfigError(f"method {name!r} is not a Robotarium method", key="name",
                           suggestion="one of " + ", ".join(BUILTIN))
     return plugin
@@ -197,7 +198,7 @@ def method_spec(mapping: Mapping[str, Any], *, source: str | None = None) -> Met
         raise ConfigError(error.message, file=source, key="name",
                           suggestion=error.suggestion) from None
     profile = mapping.get("profile", "robotarium")
-    if profile != "robotarium":
+    if profile not in ("robotarium", "any"):
         raise ConfigError(f"method file is for the {profile!r} profile", file=source,
                           key="profile", suggestion="profile: robotarium")
     allowed = (*COMMON_KEYS, *plugin.defaults)
