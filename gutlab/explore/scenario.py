@@ -13,340 +13,263 @@ work with ``hydra.compose`` and standalone.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from gutlab.errors import ConfigError, did_you_mean
+from gutlab import schema
+from gutlab.errors import ConfigError
 from gutlab.paths import config_dir, config_file
+from gutlab.schema import integer, number, point, section, text
 
 SCENARIO_DIR = config_dir() / "scenario"
 """Where named scenarios live (``conf/scenario`` of the source tree)."""
 
 DEFEND_LAYOUTS = ("polygon", "rows")
+"""How a defending group stands: the paper's regular polygon or the authors' code's rows."""
+MAX_AGENTS = 10_000
+"""Most explorers or aliens a scenario may ask for: the paper's worlds have 20-30 a side, the
+crowd benchmarks reach a few thousand; more would run for hours, not fail."""
+MISSING_HINT = "start the file with 'defaults: [explore_base, _self_]'"
+"""Every key is written in the YAML: a missing one means the shared base was not included."""
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Costs:
     """Per-event costs in percent of the full level (brief §5)."""
 
-    move: float  # energy per step moved
-    communicate: float  # energy per communication round (explorers only; aliens: 0)
-    attack: float  # energy per attack made
-    attacked: float  # HP per attack received
+    move: float = number(ge=0, doc="energy per step moved")
+    attack: float = number(ge=0, doc="energy per attack made")
+    attacked: float = number(ge=0, doc="HP per attack received")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
+class ExplorerCosts(Costs):
+    """Explorers also pay for talking; aliens do not communicate (brief §5)."""
+
+    communicate: float = number(ge=0, doc="energy per communication round")
+
+
+@dataclass(frozen=True, kw_only=True)
 class Side:
     """The shared physical description of every agent of one side."""
 
-    count: int
-    radius: float
-    speed: float
-    perception: float
-    attack_range: float
-    communication: float  # explorers only: aliens do not communicate (0)
-    energy: float
-    hp: float
-    retreat_hp: float
-    flee_factor: float
-    costs: Costs
+    count: int = integer(hi=MAX_AGENTS, doc="agents on this side")
+    radius: float = number(gt=0, doc="body radius")
+    speed: float = number(gt=0, doc="units per second, constant")
+    perception: float = number(gt=0, doc="sensing radius")
+    attack_range: float = number(gt=0, doc="how far an attack reaches")
+    energy: float = number(gt=0, doc="full energy level")
+    hp: float = number(gt=0, doc="full HP level")
+    retreat_hp: float = number(ge=0, doc="an agent with HP at or below this retreats")
+    flee_factor: float = number(gt=0, doc="speed multiplier while fleeing")
+    costs: Costs = section(doc="per-event costs")
 
 
-@dataclass(frozen=True)
-class AlienBehaviour:
-    """How aliens execute the actions their policy picks (brief §5 [code])."""
+@dataclass(frozen=True, kw_only=True)
+class Explorers(Side):
+    """The explorers: a side that communicates and starts in formation."""
 
-    spawn_center: np.ndarray
-    spawn_half_size: np.ndarray
-    patrol_amplitude: float
-    patrol_period: float
-    attack_distance: float
-    defend_min: float
-    defend_max: float
-    follow_distance: float
+    communication: float = number(ge=0, doc="communication radius")
+    costs: ExplorerCosts = section(doc="per-event costs, communication included")
+    start: np.ndarray = point(doc="centre of the starting patrol formation")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
+class Spawn:
+    """The box aliens start in, uniformly."""
+
+    center: np.ndarray = point(doc="the box's centre")
+    half_size: np.ndarray = point(expected="a pair [half width, half height]",
+                                  doc="half the box's width and height")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Patrol:
+    """Aliens patrol by oscillating (brief §5 [code])."""
+
+    amplitude: float = number(ge=0, doc="how far an alien swings")
+    period: float = number(gt=0, doc="seconds per oscillation")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Aliens(Side):
+    """The aliens, and how they execute the actions their policy picks (brief §5 [code])."""
+
+    spawn: Spawn = section(doc="where aliens start")
+    patrol: Patrol = section(doc="how aliens patrol")
+    attack_distance: float = number(gt=0, doc="attack = close in to within this")
+    defend_distance: np.ndarray = point(expected="a pair [min, max]",
+                                        doc="defend = keep between min and max away")
+    follow_distance: float = number(gt=0, doc="how far behind a dependent alien follows")
+
+    spawn_center = schema.alias("spawn.center")
+    spawn_half_size = schema.alias("spawn.half_size")
+    patrol_amplitude = schema.alias("patrol.amplitude")
+    patrol_period = schema.alias("patrol.period")
+    defend_min = property(lambda self: float(self.defend_distance[0]), doc="defend_distance[0]")
+    defend_max = property(lambda self: float(self.defend_distance[1]), doc="defend_distance[1]")
+
+
+@dataclass(frozen=True, kw_only=True)
 class Formations:
     """Formation geometry and group behaviour parameters."""
 
-    patrol_spacing: float
-    attack_spacing: float
-    defend: str
-    defend_spacing: float
-    attack_standoff: float
-    group_offset: float
-    group_angle: float
-    lead: float
-    defend_advance: float
+    patrol_spacing: float = number(gt=0, doc="rings of 3 at this radius step")
+    attack_spacing: float = number(gt=0, doc="attack triangle row spacing")
+    defend: str = text(choices=DEFEND_LAYOUTS, doc="the defend layout")
+    defend_spacing: float = number(gt=0, doc="polygon side / rows spacing")
+    attack_standoff: float = number(gt=0, doc="triangle apex distance from the target")
+    group_offset: float = number(ge=0, doc="sideways offset between sub-groups")
+    group_angle: float = number(ge=0, doc="degrees between sub-groups' approach directions")
+    lead: float = number(gt=0, doc="a formation's anchor runs this far ahead of its centroid")
+    defend_advance: float = number(ge=0, doc="defending groups advance at this fraction of speed")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
+class Arena:
+    """The rectangular ground, corner at the origin."""
+
+    width: float = number(gt=0, doc="x extent")
+    height: float = number(gt=0, doc="y extent")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Treasure:
+    """What the explorers must reach."""
+
+    position: np.ndarray = point(doc="the treasure's centre")
+    radius: float = number(gt=0, doc="reached when an explorer's centre is this close")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Navigation:
+    """Routing around obstacles."""
+
+    clearance: float = number(ge=0, doc="extra margin kept from obstacle edges")
+    replan_every: int = integer(lo=1, doc="steps between re-planning a blocked route")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Physics:
+    """pymunk's stepping."""
+
+    substeps: int = integer(lo=1, doc="pymunk steps per world step")
+    iterations: int = integer(lo=1, doc="pymunk solver iterations")
+    collision_slop: float = number(ge=0, doc="allowed contact overlap")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Decisions:
+    """When the sides decide again (0 = only when the perceived set changes)."""
+
+    redecide_every: int = integer(doc="explorers' steps between decisions")
+    alien_redecide_every: int = integer(doc="aliens' steps between decisions")
+
+
+def _polygons(value: Any, at: schema.At) -> tuple[np.ndarray, ...]:
+    """Convex polygons (corner lists, or ``{points: corners}``), each made counter-clockwise."""
+    if value is None:
+        return ()
+    if not isinstance(value, list | tuple):
+        raise at.error("expected a list of polygons")
+    polygons = []
+    for i, corners in enumerate(value):
+        where = at.child(i)
+        if isinstance(corners, Mapping) and set(corners) == {"points"}:
+            corners = corners["points"]
+        pts = schema.read_points(corners, where, least=3)
+        area = 0.5 * float(
+            np.sum(pts[:, 0] * np.roll(pts[:, 1], -1) - np.roll(pts[:, 0], -1) * pts[:, 1])
+        )
+        if abs(area) < 1e-9:
+            raise where.error("polygon has zero area")
+        if area < 0:
+            pts = pts[::-1].copy()
+        edges = np.roll(pts, -1, axis=0) - pts
+        cross = edges[:, 0] * np.roll(edges[:, 1], -1) - edges[:, 1] * np.roll(edges[:, 0], -1)
+        if np.any(cross < -1e-9):
+            raise where.error("polygon is not convex",
+                              "split a concave mountain into several convex polygons")
+        polygons.append(pts)
+    return tuple(polygons)
+
+
+@dataclass(frozen=True, kw_only=True)
 class Scenario:
-    """One Explore world, fully specified."""
+    """One Explore world, fully specified: the schema of ``conf/scenario/explore_*.yaml``."""
 
-    name: str
-    profile: str
-    alien_policy: str
-    information: str  # what explorers know of aliens (E2 predictor): complete | linear | ...
-    dt: float
-    max_steps: int
-    events_per_step: int  # cost events (Unity frames) one world step stands for
-    arena: np.ndarray  # (width, height)
-    treasure: np.ndarray  # (2,)
-    treasure_radius: float
-    start: np.ndarray  # (2,) centre of the explorers' starting formation
-    explorers: Side
-    aliens: Side
-    alien_behaviour: AlienBehaviour
-    formations: Formations
-    obstacles: tuple[np.ndarray, ...]  # convex polygons, counter-clockwise (k, 2)
-    clearance: float
-    replan_every: int
-    substeps: int
-    physics_iterations: int
-    collision_slop: float
-    redecide_every: int
-    alien_redecide_every: int
-    raw: Mapping[str, Any]  # the validated mapping, handed to decision plugins as config
+    profile: str = text(choices=("explore",), doc="the simulator profile")
+    name: str = text(doc="the scenario's name in result rows")
+    description: str | None = text(default=None, doc="one line for people")
+    alien_policy: str = text(doc="the alien policy plugin (brief §7 E1)")
+    information: str = text(doc="what explorers know of aliens: the E2 predictor plugin")
+    dt: float = number(gt=0, doc="seconds per step")
+    max_steps: int = integer(lo=1, doc="the time limit, outcome timeout")
+    events_per_step: int = integer(lo=1, doc="cost events (Unity frames) one step stands for")
+    arena_size: Arena = section(key="arena", doc="the ground")
+    goal: Treasure = section(key="treasure", doc="the treasure")
+    explorers: Explorers = section(doc="the explorers")
+    aliens: Aliens = section(doc="the aliens")
+    formations: Formations = section(doc="formation geometry")
+    navigation: Navigation = section(doc="routing around obstacles")
+    physics: Physics = section(doc="pymunk's stepping")
+    decisions: Decisions = section(doc="the decision schedule")
+    obstacles: tuple[np.ndarray, ...] = schema.custom(_polygons, default=(),
+                                               doc="convex polygons, counter-clockwise (k, 2)")
+    raw: Mapping[str, Any] = field(default_factory=dict)
+    """The validated mapping, handed to decision plugins as config."""
     file: str | None = None
+
+    arena = property(lambda self: np.array([self.arena_size.width, self.arena_size.height]),
+                     doc="(width, height)")
+    treasure = schema.alias("goal.position")
+    treasure_radius = schema.alias("goal.radius")
+    start = schema.alias("explorers.start")
+    alien_behaviour = schema.alias("aliens")
+    clearance = schema.alias("navigation.clearance")
+    replan_every = schema.alias("navigation.replan_every")
+    substeps = schema.alias("physics.substeps")
+    physics_iterations = schema.alias("physics.iterations")
+    collision_slop = schema.alias("physics.collision_slop")
+    redecide_every = schema.alias("decisions.redecide_every")
+    alien_redecide_every = schema.alias("decisions.alien_redecide_every")
 
     def with_counts(self, explorers: int, aliens: int) -> Scenario:
         """The same world with other team sizes (benchmarks, scaling studies)."""
-        from dataclasses import replace
-
         return replace(
             self,
             explorers=replace(self.explorers, count=int(explorers)),
             aliens=replace(self.aliens, count=int(aliens)),
         )
 
-
-# --- schema -------------------------------------------------------------------------------
-
-_NUM = "number"
-_POS = "positive"
-_NONNEG = "non-negative"
-MAX_AGENTS = 10_000
-"""Most explorers or aliens a scenario may ask for: the paper's worlds have 20-30 a side, the
-crowd benchmarks reach a few thousand; more would run for hours, not fail."""
-MAX_INTEGER = 10_000_000
-"""Largest value of any other integer knob (steps, substeps, schedules): the paper's largest
-is 3000 steps."""
-_INT = "positive integer"
-_NONNEG_INT = "non-negative integer"
-_VEC2 = "pair of numbers"
-_STR = "string"
-
-_ALIEN_COSTS = {"move": _NONNEG, "attack": _NONNEG, "attacked": _NONNEG}
-_SIDE = {
-    "count": _NONNEG_INT,
-    "radius": _POS,
-    "speed": _POS,
-    "perception": _POS,
-    "attack_range": _POS,
-    "energy": _POS,
-    "hp": _POS,
-    "retreat_hp": _NONNEG,
-    "flee_factor": _POS,
-    "costs": _ALIEN_COSTS,
-}
-"""What both sides have; aliens do not communicate (brief §5), so only explorers have a
-communication radius and cost."""
-SCHEMA: dict[str, Any] = {
-    "profile": _STR,
-    "name": _STR,
-    "description": _STR,
-    "alien_policy": _STR,
-    "information": _STR,
-    "dt": _POS,
-    "max_steps": _INT,
-    "events_per_step": _INT,
-    "arena": {"width": _POS, "height": _POS},
-    "treasure": {"position": _VEC2, "radius": _POS},
-    "explorers": {**_SIDE, "communication": _NONNEG,
-                  "costs": {**_ALIEN_COSTS, "communicate": _NONNEG}, "start": _VEC2},
-    "aliens": {
-        **_SIDE,
-        "spawn": {"center": _VEC2, "half_size": _VEC2},
-        "patrol": {"amplitude": _NONNEG, "period": _POS},
-        "attack_distance": _POS,
-        "defend_distance": _VEC2,
-        "follow_distance": _POS,
-    },
-    "formations": {
-        "patrol_spacing": _POS,
-        "attack_spacing": _POS,
-        "defend": _STR,
-        "defend_spacing": _POS,
-        "attack_standoff": _POS,
-        "group_offset": _NONNEG,
-        "group_angle": _NONNEG,
-        "lead": _POS,
-        "defend_advance": _NONNEG,
-    },
-    "navigation": {"clearance": _NONNEG, "replan_every": _INT},
-    "physics": {"substeps": _INT, "iterations": _INT, "collision_slop": _NONNEG},
-    "decisions": {"redecide_every": _NONNEG_INT, "alien_redecide_every": _NONNEG_INT},
-    "obstacles": "list of polygons",
-}
-_OPTIONAL = {"description", "obstacles"}
-
-
-def _plain(value: Any) -> Any:
-    """Plain dicts/lists from OmegaConf containers or any Mapping."""
-    if type(value).__module__.startswith("omegaconf"):
-        from omegaconf import OmegaConf  # only reached for Hydra-composed configs
-
-        return OmegaConf.to_container(value, resolve=True)
-    if isinstance(value, Mapping):
-        return {str(k): _plain(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_plain(v) for v in value]
-    return value
-
-
-def _check_value(kind: str, value: Any, key: str, file: str | None) -> Any:
-    def fail(expected: str) -> ConfigError:
-        return ConfigError(f"expected {expected}, got {value!r}", file=file, key=key)
-
-    if kind == _STR:
-        if not isinstance(value, str) or not value:
-            raise fail("a non-empty string")
-        return value
-    if kind == _VEC2:
-        if (
-            not isinstance(value, (list, tuple))
-            or len(value) != 2
-            or not all(_is_number(v) for v in value)
-        ):
-            raise fail("a pair of numbers like [500, 400]")
-        return np.asarray(value, dtype=float)
-    if kind in (_INT, _NONNEG_INT):
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise fail(f"a {kind}")
-        if value < (1 if kind == _INT else 0):
-            raise fail(f"a {kind}")
-        limit = MAX_AGENTS if key.endswith(".count") else MAX_INTEGER
-        if value > limit:
-            raise fail(f"a {kind} of at most {limit}")
-        return int(value)
-    if not _is_number(value):
-        raise fail(f"a {kind} number")
-    value = float(value)
-    if kind == _POS and not value > 0:
-        raise fail("a positive number")
-    if kind == _NONNEG and not value >= 0:
-        raise fail("a non-negative number")
-    return value
-
-
-def _is_number(value: Any) -> bool:
-    return (
-        isinstance(value, (int, float))
-        and not isinstance(value, bool)
-        and math.isfinite(float(value))
-    )
-
-
-def _validate(spec: dict[str, Any], data: Any, prefix: str, file: str | None) -> dict[str, Any]:
-    if not isinstance(data, Mapping):
-        raise ConfigError(
-            f"expected a mapping, got {data!r}", file=file, key=prefix.rstrip(".") or None
-        )
-    out: dict[str, Any] = {}
-    for key in data:
-        if key == "defaults":
-            continue
-        if key not in spec:
-            raise ConfigError(
-                f"unknown key {key!r}",
-                file=file,
-                key=prefix + str(key),
-                suggestion=did_you_mean(str(key), spec) or "known keys: " + ", ".join(spec),
-            )
-    for key, kind in spec.items():
-        full = prefix + key
-        if key not in data:
-            if not prefix and key in _OPTIONAL:
-                continue
-            raise ConfigError(
-                "missing key",
-                file=file,
-                key=full,
-                suggestion="start the file with 'defaults: [explore_base, _self_]'",
-            )
-        if isinstance(kind, dict):
-            out[key] = _validate(kind, data[key], full + ".", file)
-        elif key == "obstacles":
-            out[key] = _obstacles(data[key], full, file)
-        else:
-            out[key] = _check_value(kind, data[key], full, file)
-    return out
-
-
-def _obstacles(value: Any, key: str, file: str | None) -> tuple[np.ndarray, ...]:
-    if value is None:
-        return ()
-    if not isinstance(value, (list, tuple)):
-        raise ConfigError("expected a list of polygons", file=file, key=key)
-    polygons = []
-    for i, poly in enumerate(value):
-        where = f"{key}[{i}]"
-        points = poly.get("points") if isinstance(poly, Mapping) else poly
-        if (
-            not isinstance(points, (list, tuple))
-            or len(points) < 3
-            or not all(
-                isinstance(p, (list, tuple)) and len(p) == 2 and all(_is_number(c) for c in p)
-                for p in points
-            )
-        ):
-            raise ConfigError(
-                "expected a polygon: a list of at least three [x, y] corners",
-                file=file,
-                key=where,
-            )
-        pts = np.asarray(points, dtype=float)
-        area = 0.5 * float(
-            np.sum(pts[:, 0] * np.roll(pts[:, 1], -1) - np.roll(pts[:, 0], -1) * pts[:, 1])
-        )
-        if abs(area) < 1e-9:
-            raise ConfigError("polygon has zero area", file=file, key=where)
-        if area < 0:
-            pts = pts[::-1].copy()
-        edges = np.roll(pts, -1, axis=0) - pts
-        cross = edges[:, 0] * np.roll(edges[:, 1], -1) - edges[:, 1] * np.roll(edges[:, 0], -1)
-        if np.any(cross < -1e-9):
-            raise ConfigError(
-                "polygon is not convex",
-                file=file,
-                key=where,
-                suggestion="split a concave mountain into several convex polygons",
-            )
-        polygons.append(pts)
-    return tuple(polygons)
-
-
-def _side(d: dict[str, Any]) -> Side:
-    return Side(
-        count=d["count"],
-        radius=d["radius"],
-        speed=d["speed"],
-        perception=d["perception"],
-        attack_range=d["attack_range"],
-        communication=d.get("communication", 0.0),
-        energy=d["energy"],
-        hp=d["hp"],
-        retreat_hp=d["retreat_hp"],
-        flee_factor=d["flee_factor"],
-        costs=Costs(**{"communicate": 0.0, **d["costs"]}),
-    )
+    def check(self) -> Scenario:
+        """The rules that tie fields together; returns the scenario itself."""
+        at = schema.At(self.file)
+        if self.explorers.count < 1:
+            raise at.child("explorers.count").error(
+                f"expected a positive integer, got {self.explorers.count}",
+                "an episode needs at least one explorer")
+        lo, hi = self.aliens.defend_distance
+        if not 0 <= lo <= hi:
+            raise at.child("aliens.defend_distance").error(
+                "expected [min, max] with 0 <= min <= max")
+        half_size = self.aliens.spawn.half_size
+        if np.any(half_size < 0):
+            raise at.child("aliens.spawn.half_size").error(
+                f"expected a pair of non-negative numbers, got {half_size.tolist()}")
+        arena = self.arena
+        for key, p in (("treasure.position", self.treasure), ("explorers.start", self.start),
+                       ("aliens.spawn.center", self.aliens.spawn.center)):
+            if not (0 <= p[0] <= arena[0] and 0 <= p[1] <= arena[1]):
+                raise at.child(key).error(f"point {p.tolist()} is outside the arena")
+        for i, poly in enumerate(self.obstacles):
+            if np.any(poly < 0) or np.any(poly > arena):
+                raise at.child("obstacles").child(i).error("obstacle reaches outside the arena")
+        return self
 
 
 def scenario_from_mapping(mapping: Mapping[str, Any], *, file: str | None = None) -> Scenario:
@@ -355,83 +278,10 @@ def scenario_from_mapping(mapping: Mapping[str, Any], *, file: str | None = None
     Accepts a plain dict or an OmegaConf config (what Hydra composes). Raises
     :class:`~gutlab.errors.ConfigError` naming ``file`` and the dotted key on any problem.
     """
-    data = _plain(mapping)
-    v = _validate(SCHEMA, data, "", file)
-    if v["profile"] != "explore":
-        raise ConfigError(
-            f"profile {v['profile']!r} is not an Explore scenario",
-            file=file,
-            key="profile",
-            suggestion="use profile: explore",
-        )
-    forms = v["formations"]
-    if forms["defend"] not in DEFEND_LAYOUTS:
-        raise ConfigError(
-            f"unknown defend layout {forms['defend']!r}",
-            file=file,
-            key="formations.defend",
-            suggestion=did_you_mean(forms["defend"], DEFEND_LAYOUTS)
-            or "expected one of " + ", ".join(DEFEND_LAYOUTS),
-        )
-    al = v["aliens"]
-    lo, hi = (float(x) for x in al["defend_distance"])
-    if not 0 <= lo <= hi:
-        raise ConfigError(
-            "expected [min, max] with 0 <= min <= max", file=file, key="aliens.defend_distance"
-        )
-    arena = np.array([v["arena"]["width"], v["arena"]["height"]])
-    for key, point in (
-        ("treasure.position", v["treasure"]["position"]),
-        ("explorers.start", v["explorers"]["start"]),
-        ("aliens.spawn.center", al["spawn"]["center"]),
-    ):
-        if not (0 <= point[0] <= arena[0] and 0 <= point[1] <= arena[1]):
-            raise ConfigError(f"point {point.tolist()} is outside the arena", file=file, key=key)
-    for i, poly in enumerate(v.get("obstacles", ())):
-        if np.any(poly < 0) or np.any(poly > arena):
-            raise ConfigError(
-                "obstacle reaches outside the arena", file=file, key=f"obstacles[{i}]"
-            )
-    if v["explorers"]["count"] < 1:
-        raise ConfigError(f"expected a positive integer, got {v['explorers']['count']}",
-                          file=file, key="explorers.count",
-                          suggestion="an episode needs at least one explorer")
-    return Scenario(
-        name=v["name"],
-        profile=v["profile"],
-        alien_policy=v["alien_policy"],
-        information=v["information"],
-        dt=v["dt"],
-        max_steps=v["max_steps"],
-        events_per_step=v["events_per_step"],
-        arena=arena,
-        treasure=v["treasure"]["position"],
-        treasure_radius=v["treasure"]["radius"],
-        start=v["explorers"]["start"],
-        explorers=_side(v["explorers"]),
-        aliens=_side(al),
-        alien_behaviour=AlienBehaviour(
-            spawn_center=al["spawn"]["center"],
-            spawn_half_size=np.abs(al["spawn"]["half_size"]),
-            patrol_amplitude=al["patrol"]["amplitude"],
-            patrol_period=al["patrol"]["period"],
-            attack_distance=al["attack_distance"],
-            defend_min=lo,
-            defend_max=hi,
-            follow_distance=al["follow_distance"],
-        ),
-        formations=Formations(**forms),
-        obstacles=tuple(v.get("obstacles", ())),
-        clearance=v["navigation"]["clearance"],
-        replan_every=v["navigation"]["replan_every"],
-        substeps=v["physics"]["substeps"],
-        physics_iterations=v["physics"]["iterations"],
-        collision_slop=v["physics"]["collision_slop"],
-        redecide_every=v["decisions"]["redecide_every"],
-        alien_redecide_every=v["decisions"]["alien_redecide_every"],
-        raw=data,
-        file=file,
-    )
+    data = schema.plain(mapping)
+    body = {k: v for k, v in data.items() if k != "defaults"} if isinstance(data, dict) else data
+    scenario = schema.read(Scenario, body, file=file, missing=MISSING_HINT)
+    return replace(scenario, raw=data, file=file).check()
 
 
 def _read_yaml(path: Path) -> dict[str, Any]:
@@ -439,9 +289,9 @@ def _read_yaml(path: Path) -> dict[str, Any]:
 
     from gutlab.config_guard import check_config_file
 
-    text = check_config_file(path, group="scenario")  # data, never instructions
+    content = check_config_file(path, group="scenario")  # data, never instructions
     try:
-        data = yaml.safe_load(text)
+        data = yaml.safe_load(content)
     except yaml.YAMLError as exc:
         raise ConfigError(f"not valid YAML: {exc}", file=str(path)) from None
     if data is None:
@@ -498,5 +348,5 @@ def load_scenario(name_or_path: str | Path, overrides: Mapping[str, Any] | None 
     path = config_file("scenario", str(name_or_path), prefix="explore_")
     data = compose_file(path)
     if overrides:
-        data = _merge(data, _plain(overrides))
+        data = _merge(data, schema.plain(overrides))
     return scenario_from_mapping(data, file=str(path))

@@ -11,48 +11,45 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from operator import attrgetter
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from gutlab.errors import ConfigError, did_you_mean
+from gutlab import schema
+from gutlab.errors import did_you_mean
 from gutlab.paths import config_file
 from gutlab.robotarium.kinematics import ARENA_X, ARENA_Y, MAX_LINEAR_VELOCITY, MAX_ROBOTS
 from gutlab.robotarium.obstacles import Region, circle, is_convex_polygon, min_distance, polygon
+from gutlab.schema import integer, number, point, points, section, text
 
-"""Where the named scenarios live in a source checkout."""
-
-TOP_KEYS = (
-    "profile", "name", "description", "game", "max_steps", "velocity_limit", "sensing",
-    "end", "goal_radius", "replan_every", "waypoint_period", "treasure", "explorers", "aliens",
-    "obstacles", "obstacle_clearance",
-)
-EXPLORER_KEYS = (
-    "count", "start", "heading", "speed", "speed_boost", "diamond_pace", "formation_spacing",
-    "energy", "hp", "move_cost", "attacked_cost", "avoid_gain",
-)
-ALIEN_KEYS = (
-    "posts", "speed", "energy", "hp", "move_cost", "attacked_cost", "patrol_amplitude",
-    "patrol_period", "mode_period", "follow_factor",
-)
+ARENA = (ARENA_X, ARENA_Y)
+"""The open box every point of a scenario lies in (metres, the Robotarium's arena)."""
 ENDS = ("first_lost", "all_lost")
+REGION_KINDS = ("circle", "polygon")
 SINGLE_ONLY = ("waypoint_period", "explorers.speed_boost")
 """Keys only one explorer uses (its level 2 is change_speed / change_direction)."""
 TEAM_ONLY = ("explorers.diamond_pace", "explorers.formation_spacing")
 """Keys only a team uses (its level 2 is a formation)."""
+WALL_MARGIN = 0.1
+"""Closest a robot may start to a wall (m): the certificate keeps projected points 0.085 m
+inside the walls."""
+START_GAP = 0.2
+"""Closest two robots may start (m): two bodies (0.11 m) and room to turn."""
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Team:
     """What every robot of one side shares."""
 
-    speed: float  # commanded speed (m/s) before the velocity limit
-    energy: float  # full energy level
-    hp: float  # full HP level
-    move_cost: float  # percent of the full energy per step moved
-    attacked_cost: float  # percent of the full HP per attack received
+    speed: float = number(gt=0, doc="commanded speed (m/s) before the velocity limit")
+    energy: float = number(gt=0, doc="full energy level")
+    hp: float = number(gt=0, doc="full HP level")
+    move_cost: float = number(ge=0, le=100, doc="percent of the full energy per step moved")
+    attacked_cost: float = number(ge=0, le=100,
+                                  doc="percent of the full HP per attack received")
 
     @property
     def unit_damage(self) -> float:
@@ -60,37 +57,109 @@ class Team:
         return self.attacked_cost / 100.0 * self.hp
 
 
-@dataclass(frozen=True)
-class Scenario:
-    """One Robotarium episode's world and rules, fully specified."""
+@dataclass(frozen=True, kw_only=True)
+class Explorers(Team):
+    """The explorers: a leader and the robots following it."""
 
-    name: str
-    game: str
-    max_steps: int
-    velocity_limit: float
-    sensing: float
-    end: str  # "first_lost": any explorer lost ends it; "all_lost": only the whole team
-    goal_radius: float
-    replan_every: int
-    waypoint_period: int | None  # one explorer only (None for a team)
-    treasure: np.ndarray  # (2,)
-    n_explorers: int
-    start: np.ndarray  # (2,) leader's start
-    heading: float
-    speed_boost: float | None  # one explorer only
-    diamond_pace: float | None  # a team only
-    formation_spacing: float  # a team only (0 for one explorer: no slots to space)
-    avoid_gain: float
-    explorers: Team
-    aliens: Team
-    posts: np.ndarray  # (n_aliens, 2)
-    patrol_amplitude: float
-    patrol_period: int
-    mode_period: int
-    follow_factor: float
-    obstacles: tuple[Region, ...]
-    obstacle_clearance: float | None  # only with obstacle regions
+    count: int = integer(lo=1, hi=MAX_ROBOTS, doc="explorers, the leader first")
+    start: np.ndarray = point(box=ARENA, doc="the leader's start")
+    heading: float = number(ge=-math.pi, le=math.pi, doc="the leader's start heading (rad)")
+    speed_boost: float | None = number(gt=0, default=None,
+                                       doc="one explorer only: change_speed's speed factor")
+    diamond_pace: float | None = number(gt=0, le=1, default=None,
+                                        doc="a team only: the diamond leader's speed fraction")
+    formation_spacing: float | None = number(ge=0.2, le=1, default=None,
+                                             doc="a team only: formation slot spacing (m)")
+    avoid_gain: float = number(ge=0, doc="defend posture: weight of the push away from aliens")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Aliens(Team):
+    """The aliens, one per post."""
+
+    posts: np.ndarray = points(box=ARENA, doc="each alien's post (n_aliens, 2)")
+    patrol_amplitude: float = number(ge=0, le=0.5, doc="patrol swing in y (m)")
+    patrol_period: int = integer(lo=1, doc="steps per patrol oscillation")
+    mode_period: int = integer(lo=1, doc="steps between redraws of follow / retreat")
+    follow_factor: float = number(ge=0, doc="a follower chases explorers within this x sensing")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Circle:
+    """A round obstacle region."""
+
+    center: np.ndarray = point(box=ARENA, doc="the centre")
+    radius: float = number(gt=0, doc="the radius (m)")
+
+
+def _regions(value: Any, at: schema.At) -> tuple[Region, ...]:
+    """Obstacle regions: ``{circle: {center, radius}}`` or ``{polygon: [[x, y], ...]}``."""
+    if value is None:
+        return ()
+    if not isinstance(value, list | tuple):
+        raise at.error("expected a list of regions ({circle: {center, radius}} or "
+                       "{polygon: [[x, y], ...]})")
+    regions = []
+    for index, item in enumerate(value):
+        where = at.child(index)
+        if not isinstance(item, Mapping) or len(item) != 1:
+            raise where.error("each region is a mapping with one key, circle or polygon")
+        (kind, spec), = item.items()
+        if kind == "circle":
+            c = schema.read(Circle, spec, file=at.file, key=where.child("circle").key)
+            regions.append(circle(tuple(c.center), c.radius))
+        elif kind == "polygon":
+            vertices = schema.read_points(spec, where.child("polygon"), box=ARENA, least=3)
+            if not is_convex_polygon(vertices):
+                raise where.child("polygon").error("a polygon region must be convex",
+                                                   "split a concave region into convex ones")
+            regions.append(polygon(vertices))
+        else:
+            raise where.error(f"unknown region kind {kind!r}",
+                              did_you_mean(str(kind), REGION_KINDS) or "circle or polygon")
+    return tuple(regions)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Scenario:
+    """One Robotarium episode's world and rules: the schema of ``robotarium_*.yaml``."""
+
+    profile: str = text(choices=("robotarium",), doc="the simulator profile")
+    name: str | None = text(default=None, doc="the name in result rows (else the file's)")
+    description: str | None = text(default=None, doc="one line for people")
+    game: str = text(doc="the GUT game this world is played with")
+    max_steps: int = integer(lo=1, doc="iterations of the simulator's 0.033 s step")
+    velocity_limit: float = number(gt=0, le=MAX_LINEAR_VELOCITY, doc="speed clip (m/s)")
+    sensing: float = number(gt=0, doc="sensing distance, also the attack range (m)")
+    end: str = text(choices=ENDS, doc="first_lost: any explorer lost ends it; all_lost: all")
+    goal_radius: float = number(gt=0, doc="won within this distance of the treasure (m)")
+    replan_every: int = integer(lo=1, doc="steps between re-decisions while aliens are sensed")
+    waypoint_period: int | None = integer(lo=1, default=None,
+                                          doc="one explorer only: steps per random waypoint")
+    treasure: np.ndarray = point(box=ARENA, doc="the goal")
+    explorers: Explorers = section(doc="the explorers")
+    aliens: Aliens = section(doc="the aliens")
+    obstacles: tuple[Region, ...] = schema.custom(_regions, default=(), doc="simulated regions")
+    obstacle_clearance: float | None = number(ge=0.06, le=0.5, default=None,
+                                              doc="with regions: projected point to region (m)")
     file: str | None = None
+
+    n_explorers = schema.alias("explorers.count")
+    start = schema.alias("explorers.start")
+    heading = schema.alias("explorers.heading")
+    speed_boost = schema.alias("explorers.speed_boost")
+    diamond_pace = schema.alias("explorers.diamond_pace")
+    avoid_gain = schema.alias("explorers.avoid_gain")
+    posts = schema.alias("aliens.posts")
+    patrol_amplitude = schema.alias("aliens.patrol_amplitude")
+    patrol_period = schema.alias("aliens.patrol_period")
+    mode_period = schema.alias("aliens.mode_period")
+    follow_factor = schema.alias("aliens.follow_factor")
+
+    @property
+    def formation_spacing(self) -> float:
+        """A team's slot spacing (0 for one explorer: no slots to space)."""
+        return self.explorers.formation_spacing or 0.0
 
     @property
     def n_aliens(self) -> int:
@@ -101,121 +170,57 @@ class Scenario:
         """Several explorers: level 2 is a formation, not a manoeuvre."""
         return self.n_explorers > 1
 
+    def check(self) -> Scenario:
+        """The rules that tie fields together; returns the scenario itself."""
+        at = schema.At(self.file)
+        n_e = self.n_explorers
+        if n_e + self.n_aliens > MAX_ROBOTS:
+            raise at.child("explorers.count").error(
+                f"{n_e} explorers and {self.n_aliens} aliens: the Robotarium has "
+                f"{MAX_ROBOTS} robots")
+        for key in (*SINGLE_ONLY, *TEAM_ONLY, "obstacle_clearance"):
+            used = bool(self.obstacles) if key == "obstacle_clearance" else (
+                (key in SINGLE_ONLY) == (n_e == 1))
+            given = attrgetter(key)(self) is not None
+            if used and not given:
+                raise at.child(key).error("missing key")
+            if given and not used:
+                why = ("with no obstacle regions" if key == "obstacle_clearance"
+                       else f"with {n_e} explorer(s)")
+                raise at.child(key).error(f"nothing uses this key {why}", "remove it")
+        self._check_placement(at)
+        return self
 
-class _Reader:
-    """Typed access to one mapping with errors that name the file and the dotted key."""
-
-    def __init__(self, mapping: Any, *, file: str | None, key: str, allowed: tuple[str, ...]):
-        self.file = file
-        self.key = key
-        if not isinstance(mapping, Mapping):
-            raise ConfigError(f"expected a mapping, got {type(mapping).__name__}", file=file,
-                              key=key or None)
-        for name in mapping:
-            if name not in allowed:
-                raise ConfigError(f"unknown key {name!r}", file=file, key=self._at(str(name)),
-                                  suggestion=did_you_mean(str(name), allowed)
-                                  or f"allowed keys: {', '.join(allowed)}")
-        self.mapping = mapping
-
-    def _at(self, name: str) -> str:
-        return f"{self.key}.{name}" if self.key else name
-
-    def _get(self, name: str) -> Any:
-        if name not in self.mapping or self.mapping[name] is None:
-            raise ConfigError("missing required key", file=self.file, key=self._at(name))
-        return self.mapping[name]
-
-    def number(self, name: str, *, low: float = -math.inf, high: float = math.inf,
-               strict_low: bool = False) -> float:
-        value = self._get(name)
-        if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(
-                value):
-            raise ConfigError(f"expected a finite number, got {value!r}", file=self.file,
-                              key=self._at(name))
-        if value < low or value > high or (strict_low and value <= low):
-            sign = ">" if strict_low else ">="
-            raise ConfigError(f"expected a number {sign} {low:g} and <= {high:g}, got {value!r}",
-                              file=self.file, key=self._at(name))
-        return float(value)
-
-    def integer(self, name: str, *, low: int = 0, high: int = 10**9) -> int:
-        value = self._get(name)
-        if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
-            raise ConfigError(f"expected a whole number in [{low}, {high}], got {value!r}",
-                              file=self.file, key=self._at(name))
-        return int(value)
-
-    def text(self, name: str, choices: tuple[str, ...] | None = None) -> str:
-        value = self._get(name)
-        if not isinstance(value, str) or (choices is not None and value not in choices):
-            raise ConfigError(f"expected one of {', '.join(choices)}, got {value!r}"
-                              if choices else f"expected a string, got {value!r}",
-                              file=self.file, key=self._at(name),
-                              suggestion=did_you_mean(str(value), choices or ()))
-        return value
-
-    def point(self, name: str, value: Any = None, key: str | None = None) -> np.ndarray:
-        value = self._get(name) if value is None else value
-        key = key or self._at(name)
-        if (isinstance(value, str) or not hasattr(value, "__len__") or len(value) != 2
-                or any(isinstance(c, bool) or not isinstance(c, int | float) for c in value)):
-            raise ConfigError(f"expected a point [x, y], got {value!r}", file=self.file, key=key)
-        p = np.asarray(value, dtype=float)
-        if not (ARENA_X[0] < p[0] < ARENA_X[1] and ARENA_Y[0] < p[1] < ARENA_Y[1]):
-            raise ConfigError(f"point {list(value)} is outside the {ARENA_X[1] * 2:g} m x "
-                              f"{ARENA_Y[1] * 2:g} m arena (x in {ARENA_X}, y in {ARENA_Y})",
-                              file=self.file, key=key)
-        return p
-
-    def sub(self, name: str, allowed: tuple[str, ...]) -> _Reader:
-        return _Reader(self._get(name), file=self.file, key=self._at(name), allowed=allowed)
-
-
-def _team(r: _Reader) -> Team:
-    return Team(
-        speed=r.number("speed", low=0.0, strict_low=True),
-        energy=r.number("energy", low=0.0, strict_low=True),
-        hp=r.number("hp", low=0.0, strict_low=True),
-        move_cost=r.number("move_cost", low=0.0, high=100.0),
-        attacked_cost=r.number("attacked_cost", low=0.0, high=100.0),
-    )
-
-
-def _regions(value: Any, r: _Reader) -> tuple[Region, ...]:
-    key = r._at("obstacles")
-    if value is None:
-        return ()
-    if isinstance(value, str | Mapping) or not hasattr(value, "__iter__"):
-        raise ConfigError("expected a list of regions ({circle: {center, radius}} or "
-                          "{polygon: [[x, y], ...]})", file=r.file, key=key)
-    regions = []
-    for index, item in enumerate(value):
-        where = f"{key}[{index}]"
-        if not isinstance(item, Mapping) or len(item) != 1:
-            raise ConfigError("each region is a mapping with one key, circle or polygon",
-                              file=r.file, key=where)
-        (kind, spec), = item.items()
-        if kind == "circle":
-            c = _Reader(spec, file=r.file, key=f"{where}.circle", allowed=("center", "radius"))
-            regions.append(circle(tuple(c.point("center")), c.number("radius", low=0.0,
-                                                                       strict_low=True)))
-        elif kind == "polygon":
-            if isinstance(spec, str) or not hasattr(spec, "__len__"):
-                raise ConfigError("expected a list of vertices [[x, y], ...]", file=r.file,
-                                  key=f"{where}.polygon")
-            vertices = np.array([r.point("", v, key=f"{where}.polygon[{j}]")
-                                 for j, v in enumerate(spec)])
-            if not is_convex_polygon(vertices):
-                raise ConfigError("a polygon region must be convex with at least 3 vertices",
-                                  file=r.file, key=f"{where}.polygon",
-                                  suggestion="split a concave region into convex ones")
-            regions.append(polygon(vertices))
-        else:
-            raise ConfigError(f"unknown region kind {kind!r}", file=r.file, key=where,
-                              suggestion=did_you_mean(str(kind), ("circle", "polygon"))
-                              or "circle or polygon")
-    return tuple(regions)
+    def _check_placement(self, at: schema.At) -> None:
+        """Starts and posts inside the usable arena, apart, and clear of every region."""
+        points = start_positions(self)
+        inside = ((np.abs(points[0]) < ARENA_X[1] - WALL_MARGIN)
+                  & (np.abs(points[1]) < ARENA_Y[1] - WALL_MARGIN))
+        if not inside.all():
+            i = int(np.flatnonzero(~inside)[0])
+            key = "explorers.start" if i < self.n_explorers else \
+                f"aliens.posts[{i - self.n_explorers}]"
+            raise at.child(key).error(
+                f"robot {i} would start at {points[:, i].round(3).tolist()}, within "
+                f"{WALL_MARGIN} m of the arena wall", "move it inward (explorers start in a "
+                "triangle behind the leader, formation_spacing apart)")
+        gaps = np.hypot(*(points[:, :, None] - points[:, None, :]))
+        np.fill_diagonal(gaps, np.inf)
+        if gaps.min() < START_GAP:
+            raise at.child("aliens.posts").error(
+                f"two robots would start less than {START_GAP} m apart",
+                "spread the posts and the start")
+        if self.obstacles:
+            clear = min_distance(self.obstacles, points)
+            need = self.obstacle_clearance + 0.05
+            if clear.min() < need:
+                i = int(np.argmin(clear))
+                raise at.child("obstacles").error(
+                    f"robot {i} would start {clear[i]:.3f} m from an obstacle region "
+                    f"(at least {need:.3f} needed)")
+            if min_distance(self.obstacles, self.treasure[:, None])[0] < need:
+                raise at.child("treasure").error(
+                    "the treasure is inside or next to an obstacle region")
 
 
 def formation_offsets(name: str, n: int, spacing: float) -> np.ndarray:
@@ -240,68 +245,8 @@ def formation_offsets(name: str, n: int, spacing: float) -> np.ndarray:
 
 def scenario_config(mapping: Mapping[str, Any], *, source: str | None = None) -> Scenario:
     """Validate a scenario mapping (as composed by Hydra) into a :class:`Scenario`."""
-    top = _Reader(mapping, file=source, key="", allowed=TOP_KEYS)
-    profile = mapping.get("profile", "robotarium")
-    if profile != "robotarium":
-        raise ConfigError(f"this is a {profile!r} scenario, not a robotarium one", file=source,
-                          key="profile")
-    ex = top.sub("explorers", EXPLORER_KEYS)
-    al = top.sub("aliens", ALIEN_KEYS)
-    limit = top.number("velocity_limit", low=0.0, high=MAX_LINEAR_VELOCITY, strict_low=True)
-    posts_raw = al._get("posts")
-    if isinstance(posts_raw, str) or not hasattr(posts_raw, "__len__") or not posts_raw:
-        raise ConfigError("expected a non-empty list of points [[x, y], ...]", file=source,
-                          key="aliens.posts")
-    posts = np.array([al.point("", p, key=f"aliens.posts[{i}]")
-                      for i, p in enumerate(posts_raw)])
-    n_e = ex.integer("count", low=1, high=MAX_ROBOTS)
-    if n_e + len(posts) > MAX_ROBOTS:
-        raise ConfigError(f"{n_e} explorers and {len(posts)} aliens: the Robotarium has "
-                          f"{MAX_ROBOTS} robots", file=source, key="explorers.count")
-    regions = _regions(mapping.get("obstacles"), top)
-    unused = [*(TEAM_ONLY if n_e == 1 else SINGLE_ONLY),
-              *(() if regions else ("obstacle_clearance",))]
-    for key in unused:
-        *parent, last = key.split(".")
-        if last in (mapping[parent[0]] if parent else mapping):
-            why = ("with no obstacle regions" if key == "obstacle_clearance"
-                   else f"with {n_e} explorer(s)")
-            raise ConfigError(f"nothing uses this key {why}", file=source, key=key,
-                              suggestion="remove it")
-    single = n_e == 1
-    scenario = Scenario(
-        name=str(mapping.get("name") or source or "robotarium"),
-        game=top.text("game"),
-        max_steps=top.integer("max_steps", low=1),
-        velocity_limit=limit,
-        sensing=top.number("sensing", low=0.0, strict_low=True),
-        end=top.text("end", ENDS),
-        goal_radius=top.number("goal_radius", low=0.0, strict_low=True),
-        replan_every=top.integer("replan_every", low=1),
-        waypoint_period=top.integer("waypoint_period", low=1) if single else None,
-        treasure=top.point("treasure"),
-        n_explorers=n_e,
-        start=ex.point("start"),
-        heading=ex.number("heading", low=-math.pi, high=math.pi),
-        speed_boost=ex.number("speed_boost", low=0.0, strict_low=True) if single else None,
-        diamond_pace=(None if single
-                      else ex.number("diamond_pace", low=0.0, high=1.0, strict_low=True)),
-        formation_spacing=0.0 if single else ex.number("formation_spacing", low=0.2, high=1.0),
-        avoid_gain=ex.number("avoid_gain", low=0.0),
-        explorers=_team(ex),
-        aliens=_team(al),
-        posts=posts,
-        patrol_amplitude=al.number("patrol_amplitude", low=0.0, high=0.5),
-        patrol_period=al.integer("patrol_period", low=1),
-        mode_period=al.integer("mode_period", low=1),
-        follow_factor=al.number("follow_factor", low=0.0),
-        obstacles=regions,
-        obstacle_clearance=(top.number("obstacle_clearance", low=0.06, high=0.5)
-                            if regions else None),
-        file=source,
-    )
-    _check_placement(scenario)
-    return scenario
+    scenario = schema.read(Scenario, schema.plain(mapping), file=source)
+    return replace(scenario, name=scenario.name or source or "robotarium", file=source).check()
 
 
 def start_positions(scenario: Scenario) -> np.ndarray:
@@ -312,38 +257,6 @@ def start_positions(scenario: Scenario) -> np.ndarray:
     rotation = np.array([[c, -s], [s, c]])
     explorers = scenario.start[:, None] + rotation @ slots.T
     return np.hstack((explorers, scenario.posts.T))
-
-
-def _check_placement(scenario: Scenario) -> None:
-    """Starts and posts inside the usable arena, apart, and clear of every region."""
-    points = start_positions(scenario)
-    margin = 0.1  # the certificate keeps projected points 0.085 m inside the walls
-    inside = ((np.abs(points[0]) < ARENA_X[1] - margin)
-              & (np.abs(points[1]) < ARENA_Y[1] - margin))
-    if not inside.all():
-        i = int(np.flatnonzero(~inside)[0])
-        key = "explorers.start" if i < scenario.n_explorers else \
-            f"aliens.posts[{i - scenario.n_explorers}]"
-        raise ConfigError(f"robot {i} would start at {points[:, i].round(3).tolist()}, within "
-                          f"{margin} m of the arena wall", file=scenario.file, key=key,
-                          suggestion="move it inward (explorers start in a triangle behind "
-                          "the leader, formation_spacing apart)")
-    gaps = np.hypot(*(points[:, :, None] - points[:, None, :]))
-    np.fill_diagonal(gaps, np.inf)
-    if gaps.min() < 0.2:
-        raise ConfigError("two robots would start less than 0.2 m apart", file=scenario.file,
-                          key="aliens.posts", suggestion="spread the posts and the start")
-    if scenario.obstacles:
-        clear = min_distance(scenario.obstacles, points)
-        need = scenario.obstacle_clearance + 0.05
-        if clear.min() < need:
-            i = int(np.argmin(clear))
-            raise ConfigError(f"robot {i} would start {clear[i]:.3f} m from an obstacle region "
-                              f"(at least {need:.3f} needed)", file=scenario.file,
-                              key="obstacles")
-        if min_distance(scenario.obstacles, scenario.treasure[:, None])[0] < need:
-            raise ConfigError("the treasure is inside or next to an obstacle region",
-                              file=scenario.file, key="treasure")
 
 
 def load_scenario(name: str) -> Scenario:
@@ -360,8 +273,8 @@ def _read(path: Path) -> dict[str, Any]:
 
     from gutlab.config_guard import check_config_file
 
-    text = check_config_file(Path(path), group="scenario")  # data, never instructions
-    mapping = OmegaConf.to_container(OmegaConf.create(text), resolve=True)
+    content = check_config_file(Path(path), group="scenario")  # data, never instructions
+    mapping = OmegaConf.to_container(OmegaConf.create(content), resolve=True)
     mapping.pop("defaults", None)
     return mapping
 
