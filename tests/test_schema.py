@@ -145,3 +145,13 @@ def test_top_level_must_be_a_mapping():
     with pytest.raises(ConfigError) as caught:
         read(Outer, [1, 2], file="f.yaml")
     assert str(caught.value) == "f.yaml: expected a mapping, got [1, 2]"
+
+
+def test_explore_refuses_a_negative_spawn_box_instead_of_flipping_it():
+    from gutlab.explore.scenario import load_scenario, scenario_from_mapping
+
+    data = dict(load_scenario("explore_base").raw)
+    data["aliens"] = {**data["aliens"], "spawn": {"center": [500, 600], "half_size": [-150, 100]}}
+    with pytest.raises(ConfigError) as caught:
+        scenario_from_mapping(data, file="s.yaml")
+    assert caught.value.key == "aliens.spawn.half_size"

@@ -37,7 +37,8 @@ WALL_MARGIN = 0.1
 """Closest a robot may start to a wall (m): the certificate keeps projected points 0.085 m
 inside the walls."""
 START_GAP = 0.2
-"""Closest two robots may start (m): two bodies (0.11 m) and room to turn."""
+"""Closest two robots may start (m): the official barrier certificates keep robots 0.15 m
+apart (their safety_radius), so closer starts would break them on the first step."""
 
 
 @dataclass(frozen=True, kw_only=True)
