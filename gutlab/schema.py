@@ -59,7 +59,9 @@ def shown(value: Any) -> str:
     return text if len(text) <= SHOWN_CHARACTERS else text[: SHOWN_CHARACTERS - 3] + "..."
 
 
-def _field(parse: Parse | None, doc: str, default: Any) -> Any:
+def custom(parse: Parse, *, doc: str, default: Any = dataclasses.MISSING) -> Any:
+    """A field with its own check (obstacle lists): ``parse(value, at)`` returns the typed
+    value or raises; every other kind below is one of these."""
     return dataclasses.field(default=default, metadata={"parse": parse, "doc": doc})
 
 
@@ -90,7 +92,7 @@ def number(*, gt: float | None = None, ge: float | None = None, le: float | None
             raise at.error(f"expected {expected}, got {shown(value)}")
         return float(value)
 
-    return _field(parse, doc, default)
+    return custom(parse, doc=doc, default=default)
 
 
 def integer(*, lo: int = 0, hi: int = MAX_INTEGER, doc: str,
@@ -105,7 +107,7 @@ def integer(*, lo: int = 0, hi: int = MAX_INTEGER, doc: str,
             raise at.error(f"expected {expected} of at most {hi}, got {shown(value)}")
         return int(value)
 
-    return _field(parse, doc, default)
+    return custom(parse, doc=doc, default=default)
 
 
 def text(*, choices: tuple[str, ...] | None = None, doc: str,
@@ -120,7 +122,7 @@ def text(*, choices: tuple[str, ...] | None = None, doc: str,
             raise at.error(f"expected a non-empty string, got {shown(value)}")
         return value
 
-    return _field(parse, doc, default)
+    return custom(parse, doc=doc, default=default)
 
 
 Box = tuple[tuple[float, float], tuple[float, float]]
@@ -149,19 +151,13 @@ def read_points(value: Any, at: At, *, box: Box | None = None, least: int = 1) -
 def point(*, box: Box | None = None, expected: str = "a point [x, y]", doc: str,
           default: Any = dataclasses.MISSING) -> Any:
     """A pair of finite numbers, an array (2,); ``expected`` names it in errors."""
-    return _field(lambda value, at: read_point(value, at, box=box, expected=expected), doc,
-                  default)
+    return custom(lambda value, at: read_point(value, at, box=box, expected=expected), doc=doc,
+                  default=default)
 
 
 def points(*, box: Box | None = None, least: int = 1, doc: str) -> Any:
     """A list of points, an array (n, 2)."""
-    return _field(lambda value, at: read_points(value, at, box=box, least=least), doc,
-                  dataclasses.MISSING)
-
-
-def custom(parse: Parse, *, doc: str, default: Any = dataclasses.MISSING) -> Any:
-    """A value with its own check (obstacle lists): ``parse(value, at)`` returns it or raises."""
-    return _field(parse, doc, default)
+    return custom(lambda value, at: read_points(value, at, box=box, least=least), doc=doc)
 
 
 def section(*, doc: str, key: str | None = None) -> Any:

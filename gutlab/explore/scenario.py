@@ -182,9 +182,8 @@ def _polygons(value: Any, at: schema.At) -> tuple[np.ndarray, ...]:
         if isinstance(corners, Mapping) and set(corners) == {"points"}:
             corners = corners["points"]
         pts = schema.read_points(corners, where, least=3)
-        area = 0.5 * float(
-            np.sum(pts[:, 0] * np.roll(pts[:, 1], -1) - np.roll(pts[:, 0], -1) * pts[:, 1])
-        )
+        x, y = pts[:, 0], pts[:, 1]
+        area = 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
         if abs(area) < 1e-9:
             raise where.error("polygon has zero area")
         if area < 0:
@@ -218,12 +217,13 @@ class Scenario:
     navigation: Navigation = section(doc="routing around obstacles")
     physics: Physics = section(doc="pymunk's stepping")
     decisions: Decisions = section(doc="the decision schedule")
-    obstacles: tuple[np.ndarray, ...] = schema.custom(_polygons, default=(),
-                                               doc="convex polygons, counter-clockwise (k, 2)")
+    obstacles: tuple[np.ndarray, ...] = schema.custom(
+        _polygons, default=(), doc="convex polygons, counter-clockwise (k, 2)")
     raw: Mapping[str, Any] = field(default_factory=dict)
     """The validated mapping, handed to decision plugins as config."""
     file: str | None = None
 
+    # the flat names the world, behaviour and episode modules read
     arena = property(lambda self: np.array([self.arena_size.width, self.arena_size.height]),
                      doc="(width, height)")
     treasure = schema.alias("goal.position")
@@ -240,11 +240,8 @@ class Scenario:
 
     def with_counts(self, explorers: int, aliens: int) -> Scenario:
         """The same world with other team sizes (benchmarks, scaling studies)."""
-        return replace(
-            self,
-            explorers=replace(self.explorers, count=int(explorers)),
-            aliens=replace(self.aliens, count=int(aliens)),
-        )
+        return replace(self, explorers=replace(self.explorers, count=int(explorers)),
+                       aliens=replace(self.aliens, count=int(aliens)))
 
     def check(self) -> Scenario:
         """The rules that tie fields together; returns the scenario itself."""

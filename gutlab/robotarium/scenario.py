@@ -145,6 +145,7 @@ class Scenario:
                                               doc="with regions: projected point to region (m)")
     file: str | None = None
 
+    # the flat names the episode and renderer read
     n_explorers = schema.alias("explorers.count")
     start = schema.alias("explorers.start")
     heading = schema.alias("explorers.heading")
@@ -262,7 +263,6 @@ def start_positions(scenario: Scenario) -> np.ndarray:
 
 def load_scenario(name: str) -> Scenario:
     """A named scenario (``robotarium_1v1`` or ``1v1``) or a YAML path, validated."""
-
     path = config_file("scenario", name, prefix="robotarium_")
     return scenario_config(_read(path), source=str(path))
 
@@ -283,7 +283,6 @@ def _read(path: Path) -> dict[str, Any]:
 def scenario_mapping(name: str, **overrides: Any) -> dict[str, Any]:
     """The raw mapping of a named scenario with top-level or dotted overrides
     (``{"aliens.speed": 0.2}``): what a test or a notebook passes to ``run``."""
-
     mapping = _read(config_file("scenario", name, prefix="robotarium_"))
     for key, value in overrides.items():
         target = mapping
