@@ -37,8 +37,8 @@ WALL_MARGIN = 0.1
 """Closest a robot may start to a wall (m): the certificate keeps projected points 0.085 m
 inside the walls."""
 START_GAP = 0.2
-"""Closest two robots may start (m): the official barrier certificates keep robots 0.15 m
-apart (their safety_radius), so closer starts would break them on the first step."""
+"""Closest two robots may start (m): more than the 0.15 m safety radius of the official
+simulator's barrier certificates, so no start is already a violation."""
 
 
 @dataclass(frozen=True, kw_only=True)
