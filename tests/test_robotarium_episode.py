@@ -31,7 +31,8 @@ METHODS = ("random", "greedy", "gut")
 # stay fast (the full-length 10-seed check is run by hand: see the issue note)
 CAP = {"1v1": None, "1v2": None, "4v3": 600}
 KEYS = {"outcome", "steps", "time", "explorers_lost", "energy_cost", "hp_cost",
-        "aliens_killed", "errors", "verdict", "decisions", "min_obstacle_distance"}
+        "aliens_killed", "errors", "verdict", "decision_mix", "attack_share",
+        "min_obstacle_distance"}
 
 
 @pytest.fixture(scope="module")
@@ -120,7 +121,7 @@ def test_four_composite_strategies_give_four_trajectories(name, steps, games) ->
         spec = MethodSpec("fixed", _Fixed(strategy), {})
         episode = _Episode(sc, spec, game, np.random.default_rng(7), record=True)
         Episode(RobotariumDomain(), episode, rng=episode.rng).run()
-        assert episode.decisions == {"+".join(strategy): sum(episode.decisions.values())}
+        assert episode.decision_mix == {">".join(strategy): sum(episode.decision_mix.values())}
         paths.append(np.array(episode.record.poses)[:, :2, : sc.n_explorers])
     steps = min(len(p) for p in paths)
     for i in range(4):

@@ -33,9 +33,41 @@ tables:
         interval: wilson
         digits: 2
         show_n: always
+      - {name: stalemate, label: stalemates, aggregate: rate, keys: [outcome],
+         equals: stalemate, interval: none, digits: 2, hidden: true}
     notes:
-      - "win rate over trials (a timeout is not a win) [Wilson 95 % interval] (n trials)"
-    csv: [ratio, scenario, method, column, trials, n, wins, timeouts, wr, wr_lo, wr_hi]
+      - "win rate over trials (a timeout or a stalemate is not a win) [Wilson 95 % interval]
+        (n trials)"
+    csv: [ratio, scenario, method, column, trials, n, wins, timeouts, stalemate, wr, wr_lo,
+          wr_hi]
+  - file: interaction_decision_mix
+    title: "E1 interaction: what the methods did"
+    rows:
+      key: scenario
+      header: ratio
+      values: {explore_20v30: 20e vs 30a, explore_25v25: 25e vs 25a, explore_30v20: 30e vs 20a}
+    columns:
+      key: method
+      field: column
+      values: {gut_nc: GUT (NC), qmix_pc: QMIX (PC), gut_pc: GUT (PC), gut_fc: GUT (FC)}
+    where: {information: complete}
+    assume: {information: complete}
+    outer: columns
+    metrics:
+      - {name: attack, label: attack share, keys: [attack_share], aggregate: mean,
+         interval: bootstrap, digits: 2}
+      - {name: groups, label: groups per decision, keys: [mean_groups], aggregate: mean,
+         interval: none, digits: 2}
+      - {name: deciders, label: deciding groups, keys: [mean_deciding_groups], aggregate: mean,
+         interval: none, digits: 2}
+      - {name: stalemate, label: stalemates, aggregate: rate, keys: [outcome],
+         equals: stalemate, interval: none, digits: 2}
+    notes:
+      - "What the methods did (issue 11): attack share = the share of a round's decisions on
+        perceived aliens that attack, groups per decision = the sub-groups they ask for,
+        deciding groups = the explorer groups deciding per step, each a mean over trials
+        (attack share: [percentile bootstrap 95 %, {resamples} resamples, seed {seed}]);
+        stalemates = the share of trials that ended with nothing moving"
 # The figure `gutlab figures` draws from the same cells: results/interaction_costs.png.
 figures:
   - file: interaction_costs

@@ -39,6 +39,37 @@ tables:
         explorers) averaged over all trials, divided by WR [percentile bootstrap 95 % over
         trials, {resamples} resamples, seed {seed}; ∞ = some resamples have no win]; — = no win"
       - "(n=k) marks a cell with fewer trials than asked for"
+  - file: prediction_decision_mix
+    title: "E2 information prediction: what GUT (FC) did"
+    rows:
+      key: scenario
+      header: ratio
+      blocks:
+        - label: without obstacles
+          values: {explore_20v30: "20:30", explore_20v25: "20:25", explore_25v25: "25:25",
+                   explore_25v20: "25:20", explore_30v20: "30:20"}
+        - label: with obstacles
+          values: {explore_obstacles: "25:25"}
+    columns:
+      key: information
+      values: {complete: complete, linear: linear, polynomial: polynomial}
+    where: {method: gut_fc}
+    outer: columns
+    metrics:
+      - {name: attack, label: attack share, keys: [attack_share], aggregate: mean,
+         interval: bootstrap, digits: 2}
+      - {name: groups, label: groups per decision, keys: [mean_groups], aggregate: mean,
+         interval: none, digits: 2}
+      - {name: deciders, label: deciding groups, keys: [mean_deciding_groups], aggregate: mean,
+         interval: none, digits: 2}
+      - {name: stalemate, label: stalemates, aggregate: rate, keys: [outcome],
+         equals: stalemate, interval: none, digits: 2}
+    notes:
+      - "What the methods did (issue 11): attack share = the share of a round's decisions on
+        perceived aliens that attack, groups per decision = the sub-groups they ask for,
+        deciding groups = the explorer groups deciding per step, each a mean over trials
+        (attack share: [percentile bootstrap 95 %, {resamples} resamples, seed {seed}]);
+        stalemates = the share of trials that ended with nothing moving"
 # The figure `gutlab figures` draws from the obstacle scenario's cells:
 # results/prediction_obstacles.png, one bar per information model.
 figures:

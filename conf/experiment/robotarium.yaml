@@ -31,6 +31,23 @@ tables:
       - "win rate [Wilson 95 %]; lost explorers: mean per round (trial) [percentile bootstrap
         95 % over trials, {resamples} resamples, seed {seed}]"
       - "(n=k) marks a cell with fewer trials than asked for"
+  - file: robotarium_decision_mix
+    title: "Robotarium: what the methods did"
+    rows:
+      key: scenario
+      header: scenario
+      field: ratio
+      values: {robotarium_1v1: 1e vs 1a, robotarium_1v2: 1e vs 2a, robotarium_4v3: 4e vs 3a}
+    columns:
+      key: method
+      values: {random: Random, greedy: Greedy, gut: GUT}
+    metrics:
+      - {name: attack, label: attack share, keys: [attack_share], aggregate: mean,
+         interval: bootstrap, digits: 2}
+    notes:
+      - "What the methods did (issue 11): attack share = the share of a round's decisions
+        that head for an alien, a mean over trials [percentile bootstrap 95 %, {resamples}
+        resamples, seed {seed}]"
 # The figure `gutlab figures` draws from the same cells: results/robotarium_costs.png. The rows
 # hold team costs; divide_by gives each scenario's explorer count for the per-explorer average.
 figures:

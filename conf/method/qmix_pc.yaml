@@ -8,3 +8,5 @@ decision: greedy
 game: explore
 rule: map
 replan_every: 10   # re-decide when the perceived set changes, at most once per 10 steps
+win_threshold: 0.5 # [gutlab] attack when explorers / (explorers + aliens) seen reaches this:
+                   # the even-odds point (brief §6 gives the rule, not the number)

@@ -11,6 +11,9 @@ information: complete     # [§7] E2: complete | linear | polynomial (the predic
 dt: 0.1                       # [gutlab] seconds per step; speeds below are units per second
 max_steps: 3000               # [gutlab] 300 s; reaching the time limit is outcome "timeout"
 events_per_step: 5            # [code] Unity charges per physics frame, 50 per s: 5 per 0.1 s step
+stalemate_steps: 100          # [gutlab] no move and no attack for this long ends the episode as
+                              # "stalemate" (never a win): longer than every re-decision period
+                              # (alien_redecide_every 50), so such a world cannot change by itself
 
 arena:
   width: 1000                 # [code] 1000 x 1000 ground
@@ -19,6 +22,10 @@ arena:
 treasure:
   position: [500, 600]        # [code] 200 units ahead of the start
   radius: 10                  # [gutlab] reached when an explorer's centre is this close
+  guard_radius: 20            # [gutlab] a win needs an explorer at the treasure and no active
+                              # alien this close to it: treasure radius + aliens' attack range,
+                              # so no alien can still strike the holder (brief §2: aliens try
+                              # to stop the explorers; the task is the treasure, not a touch)
 
 explorers:
   count: 25                   # [§7] overridden by each ratio file
@@ -49,7 +56,9 @@ aliens:                       # [§5] aliens do not communicate: no communicatio
   hp: 100
   retreat_hp: 10              # [code] HP <= 10 retreats (to its spawn point)
   costs:
-    move: 0.015               # [§5] not given for aliens; the explorer value
+    move: 0.015               # [§5] not given for aliens; the explorer value. Paid for every step
+                              # an alien moves, its patrol oscillation included: a guard walking
+                              # its beat tires (about 1330 steps of walking empty a full level)
     attack: 0.03              # [§5] energy per attack made
     attacked: 0.05            # [§5] HP per attack received
   spawn:
@@ -71,7 +80,9 @@ formations:
   group_offset: 30            # [gutlab] sideways offset between sub-groups ([code]: "offset sideways")
   group_angle: 60             # [gutlab] degrees between sub-groups' approach directions in attack
   lead: 10                    # [gutlab] a formation's anchor runs this far ahead of its centroid
-  defend_advance: 0.5         # [gutlab] defending groups advance at this fraction of speed
+  defend_advance: 0           # [gutlab] defend holds its protective polygon where it is (brief
+                              # §4: defend trades attack for defence); travelling toward the
+                              # treasure is the patrol's. Was 0.5: defend also marched on.
 
 navigation:
   clearance: 2                # [gutlab] extra margin kept from obstacle edges

@@ -107,13 +107,14 @@ def _score(text: Any, *, file: str | None, key: str) -> Formula:
 
 
 def _number(value: Any, *, file: str | None, key: str, whole: bool = False,
-            lo: float = 0.0, hi: float = MAX_SPACING) -> None:
+            lo: float = 0.0, hi: float = MAX_SPACING, closed: bool = False) -> None:
     ok = not isinstance(value, bool) and isinstance(value, int | float)
     if ok and whole:
         ok = float(value).is_integer()
-    if not ok or not (lo < float(value) <= hi if not whole else lo <= float(value) <= hi):
+    closed = closed or whole
+    if not ok or not (lo <= float(value) <= hi if closed else lo < float(value) <= hi):
         what = "a whole number" if whole else "a number"
-        raise ConfigError(f"expected {what} in {'[' if whole else '('}{lo:g}, {hi:g}], got "
+        raise ConfigError(f"expected {what} in {'[' if closed else '('}{lo:g}, {hi:g}], got "
                           f"{value!r}", file=file, key=key)
 
 
@@ -130,7 +131,7 @@ def _check_action(name: str, value: Any, mode: str | None, *, file: str | None,
     if name == "spacing":
         _number(value, file=file, key=key)
     if name == "advance":
-        _number(value, file=file, key=key)
+        _number(value, file=file, key=key, closed=True)
         if mode != "defend":
             raise ConfigError("advance applies to the defend mode only", file=file, key=key,
                               suggestion="add mode: defend, or drop advance")
@@ -288,22 +289,34 @@ def path_actions(actions: GameActions, levels: Sequence[str], path: Sequence[str
 
 
 def engaged(actions: GameActions, chosen: Mapping[str, Any], levels: Sequence[str],
-            path: Sequence[str], picked: Mapping[str, int], opponents: Side) -> int:
-    """The opponent id the path engages: its target strategy's pick, or the default score's."""
+            path: Sequence[str], picked: Mapping[str, int], opponents: Side) -> list[int]:
+    """The opponent ids the path engages, ranked: its target strategy's pick first, then the
+    other candidates by the same score (the targets of further sub-groups, see
+    :func:`order_from_path`). Without a target level, the default score's ranking."""
     scores = actions.ally_scores
+    formula, first = actions.default_target, None
     if scores is not None and scores.level in levels:
         strategy = path[list(levels).index(scores.level)]
-        return int(opponents.ids[picked[strategy]])
-    value = np.broadcast_to(np.asarray(actions.default_target(opponents.features), dtype=float),
+        formula = scores.formulas[scores.strategies.index(strategy)]
+        first = picked[strategy]
+    value = np.broadcast_to(np.asarray(formula(opponents.features), dtype=float),
                             (len(opponents.ids),))
-    return int(opponents.ids[int(np.argsort(value, kind="stable")[0])])
+    ranked = [int(i) for i in np.argsort(value, kind="stable")]
+    if first is not None:
+        ranked.remove(first)
+        ranked.insert(0, first)
+    return [int(opponents.ids[i]) for i in ranked]
 
 
-def order_from_path(members: tuple[int, ...], target: int, chosen: Mapping[str, Any],
+def order_from_path(members: tuple[int, ...], targets: Sequence[int], chosen: Mapping[str, Any],
                     decision: object | None = None) -> GroupOrder:
-    """The group order for a path's merged actions and its engaged alien."""
-    return GroupOrder(members, str(chosen.get("mode", DEFAULT_MODE)), int(target),
-                      int(chosen.get("groups", 1)), decision,
+    """The group order for a path's merged actions and its ranked engaged aliens.
+
+    With ``groups: k``, sub-group j (0-based) engages the j-th ranked alien, cycling when
+    fewer aliens are perceived than groups: a split can engage several aliens at once."""
+    groups = int(chosen.get("groups", 1))
+    return GroupOrder(members, str(chosen.get("mode", DEFAULT_MODE)), int(targets[0]),
+                      groups, decision, also=tuple(int(t) for t in targets[1:groups]),
                       formation=chosen.get("formation"),
                       spacing=None if chosen.get("spacing") is None else float(chosen["spacing"]),
                       advance=None if chosen.get("advance") is None else float(chosen["advance"]))

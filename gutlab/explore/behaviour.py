@@ -227,11 +227,15 @@ def explorer_goals(world: WorldState) -> tuple[np.ndarray, np.ndarray]:
         mode = order.posture if engaged and order.posture in (_ATTACK, _DEFEND) else _PATROL
         k = len(state.subgroups)
         if mode == _ATTACK:
-            target = world.aliens.pos[t]
-            base = _unit(target - centroid)
             frames = []
             for sub in state.subgroups:
-                heading = _rotate(base, (sub.index - (k - 1) / 2.0) * forms.group_angle)
+                own = order.target_of(sub.index)
+                if not (0 <= own < len(aliens_active) and aliens_active[own]):
+                    own = t  # its alien is out of action: join the order's target
+                target = world.aliens.pos[own]
+                heading = _unit(target - centroid)
+                if own == t:  # sub-groups on one alien approach it from different sides
+                    heading = _rotate(heading, (sub.index - (k - 1) / 2.0) * forms.group_angle)
                 frames.append((target - heading * forms.attack_standoff, heading))
             name = order.formation or "triangle"
             spacing = forms.attack_spacing if order.spacing is None else order.spacing

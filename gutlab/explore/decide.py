@@ -36,7 +36,8 @@ COMMUNICATIONS = ("none", "partial", "full")
 """Brief §6: none = each explorer alone, partial = sensing-graph components, full = one team."""
 DECISIONS = ("gut", "greedy")
 """How a group turns its knowledge into an order: the GUT tree, or QMIX's greedy rule."""
-METHOD_KEYS = ("name", "communication", "decision", "game", "rule", "replan_every")
+METHOD_KEYS = ("name", "communication", "decision", "game", "rule", "replan_every",
+               "win_threshold")
 """The keys of a ``conf/method/*.yaml`` file."""
 PATROL_POSTURE = "defend"
 """The posture written on a patrol order (target -1): the non-aggressive one; the world reads
@@ -214,9 +215,9 @@ def order(tree: Any, game: actions.GameActions, members: tuple[int, ...],
     """The order a solved tree's chosen path gives (its strategies' actions)."""
     levels = tuple(level.name for level in tree.levels)
     chosen = actions.path_actions(game, levels, decision.path)
-    target = actions.engaged(game, chosen, levels, decision.path, observation.picked,
-                             observation.opponents)
-    return actions.order_from_path(members, target, chosen, decision)
+    targets = actions.engaged(game, chosen, levels, decision.path, observation.picked,
+                              observation.opponents)
+    return actions.order_from_path(members, targets, chosen, decision)
 
 
 # -- reading a solved tree ------------------------------------------------------------------
@@ -289,6 +290,7 @@ class MethodConfig:
     game: str = "explore"
     rule: str = "map"
     replan_every: int = 10
+    win_threshold: float = 0.5  # the greedy (QMIX) decision's attack threshold
 
 
 def _config_error(error: GutlabError, *, file: str | None, key: str) -> ConfigError:
@@ -346,8 +348,17 @@ def load_method_config(mapping: Mapping[str, Any], *, source: str | None = None)
     game = mapping.get("game", "explore")
     if not isinstance(game, str):
         raise ConfigError(f"game must be a game name, got {game!r}", file=source, key="game")
+    threshold = mapping.get("win_threshold", MethodConfig.win_threshold)
+    if (isinstance(threshold, bool) or not isinstance(threshold, int | float)
+            or not 0 <= threshold <= 1):
+        raise ConfigError(f"win_threshold must be a number in [0, 1], got {threshold!r}",
+                          file=source, key="win_threshold",
+                          suggestion="the win rate at or above which the group attacks")
+    if "win_threshold" in mapping and chosen["decision"] != "greedy":
+        raise ConfigError("win_threshold is read by the greedy decision only", file=source,
+                          key="win_threshold", suggestion="remove it")
     return MethodConfig(mapping["name"], chosen["communication"], chosen["decision"],
-                        game, str(rule), int(every))
+                        game, str(rule), int(every), float(threshold))
 
 
 # -- planning -------------------------------------------------------------------------------
@@ -364,6 +375,7 @@ class DecisionContext:
     config: MethodConfig
     tree: Any  # a GameTree, or None for methods that do not solve one
     predictor: Predictor
+    predictor_rng: np.random.Generator | None = None  # its own stream (None: the caller's)
 
 
 class MethodPlugin(Protocol):

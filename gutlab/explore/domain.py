@@ -56,6 +56,8 @@ class Sides:
     alien_perception: float = 0.0
     team: ScriptedTeam | None = None
     aliens: ScriptedAliens | None = None
+    alien_rng: np.random.Generator | None = None  # the aliens' own stream (None: the loop's)
+    explorer_rng: np.random.Generator | None = None  # the explorers' decisions' own stream
     row_extra: dict[str, Any] = field(default_factory=dict)
     view: WorldView | None = None  # this step's view, shared by its deciders
 
@@ -83,7 +85,8 @@ class ExploreDomain(Domain):
               scenario_file: str | None = None, method_file: str | None = None) -> None:
         self._bind(scenario_from_mapping(scenario, file=scenario_file), method, game)
 
-    def _bind(self, sc: Scenario, method: Mapping[str, Any], game: Any) -> dict[str, Any]:
+    def _bind(self, sc: Scenario, method: Mapping[str, Any], game: Any,
+              predictor_rng: np.random.Generator | None = None) -> dict[str, Any]:
         """The method plugin, its context, the alien policy and schedules for a scenario."""
         from gutlab.explore.decide import (
             DecisionContext,
@@ -101,7 +104,8 @@ class ExploreDomain(Domain):
         if getattr(plugin, "uses_tree", False):
             game = game if game is not None else load_named_game(config.game)
             check_tree(game)
-        context = DecisionContext(config, game, resolve_predictor(sc.information))
+        context = DecisionContext(config, game, resolve_predictor(sc.information),
+                                  predictor_rng)
         raw = sc.raw
         return {
             "method": plugin, "context": context,
@@ -119,9 +123,14 @@ class ExploreDomain(Domain):
                    game: Any, rng: np.random.Generator, record: bool = False,
                    source: str | None = None) -> ExploreWorld:
         sc = scenario_from_mapping(scenario, file=source)
-        bound = self._bind(sc, method, game)
-        world = ExploreWorld(sc, rng)
-        world.sides = Sides(**bound)
+        # common random numbers (brief §7 E2): the world, the aliens, the information model
+        # and the explorers' own draws each have a stream, so a predictor's draws cannot shift
+        # anything else: one seed's complete / linear / polynomial rows differ only by what
+        # the estimates change
+        world_rng, alien_rng, predictor_rng, explorer_rng = rng.spawn(4)
+        bound = self._bind(sc, method, game, predictor_rng)
+        world = ExploreWorld(sc, world_rng)
+        world.sides = Sides(**bound, alien_rng=alien_rng, explorer_rng=explorer_rng)
         return world
 
     # -- the decision loop ------------------------------------------------------------------
@@ -142,7 +151,9 @@ class ExploreDomain(Domain):
             out.append(Decider("team", None, EVERY_STEP))
             return out
         sensed = perceived(view)
-        for members in world.sides.method.groups(view):
+        groups = world.sides.method.groups(view)
+        world.deciding_groups += len(groups)
+        for members in groups:
             aliens = tuple(int(j) for j in np.flatnonzero(sensed[list(members)].any(axis=0)))
             out.append(Decider(members, aliens, world.sides.explorer_schedule, idle=not aliens))
         return out
@@ -152,11 +163,12 @@ class ExploreDomain(Domain):
         if decider.key == "aliens":
             if world.sides.aliens is not None:
                 return world.sides.aliens(view, rng)
-            return world.sides.alien_policy(view, rng=rng)
+            return world.sides.alien_policy(view, rng=world.sides.alien_rng or rng)
         if world.sides.team is not None:
             return list(world.sides.team(view, rng))
-        return world.sides.method.order(decider.key, decider.perceives, view, rng=rng,
-                                context=world.sides.context)
+        return world.sides.method.order(decider.key, decider.perceives, view,
+                                        rng=world.sides.explorer_rng or rng,
+                                        context=world.sides.context)
 
     def idle(self, world: ExploreWorld, decider: Decider) -> GroupOrder:
         from gutlab.explore.decide import patrol
@@ -174,6 +186,9 @@ class ExploreDomain(Domain):
             else:
                 orders.append(decision)
                 if fresh and not decider.idle:
+                    world.engaged_decisions += 1
+                    world.attack_decisions += decision.posture == "attack"
+                    world.groups_decided += decision.groups
                     path = getattr(decision.decision, "path", None)
                     if path is not None:
                         label = ">".join(path)

@@ -64,7 +64,7 @@ def gut_order(members: tuple[int, ...], aliens: tuple[int, ...], view: WorldView
     state, and the method's rule (MAP by default) picks the executed path.
     """
     seen = np.asarray(aliens, dtype=int)
-    estimates = context.predictor(view, seen, rng=rng)
+    estimates = context.predictor(view, seen, rng=context.predictor_rng or rng)
     game = check_tree(context.tree)
     observation = observe(context.tree, game, members, view, seen, estimates)
     decision = context.tree.solve(observation.state, rule=context.config.rule, rng=rng)
@@ -75,12 +75,13 @@ def greedy_order(members: tuple[int, ...], aliens: tuple[int, ...], view: WorldV
                  rng: np.random.Generator, context: DecisionContext) -> GroupOrder:
     """QMIX's decision part (brief §6): win rate from head counts, always the lowest-HP alien.
 
-    Attack when explorers / (explorers + aliens) observed reaches :data:`WIN_THRESHOLD`,
-    else defend; the target is the seen alien with the lowest HP (ties: lowest id); one group.
+    Attack when explorers / (explorers + aliens) observed reaches the method file's
+    ``win_threshold``, else defend; the target is the seen alien with the lowest HP (ties:
+    lowest id); one group.
     """
     seen = np.asarray(aliens, dtype=int)
     rate = win_rate(len(members), len(seen))
-    posture = "attack" if rate >= WIN_THRESHOLD else "defend"
+    posture = "attack" if rate >= context.config.win_threshold else "defend"
     target = int(seen[np.argmin(view.alien_hp[seen])])
     return GroupOrder(members, posture, target, 1, {"win_rate": rate})
 
@@ -382,7 +383,7 @@ class GutAlienPolicy:
                     own_unit_cost=float(view.alien_unit_attack_cost[j]), speed=self.speed)
                 decision = self.tree.solve(observation.state, rule=self.rule, rng=rng)
                 chosen = order(self.tree, game, (int(j),), observation, decision)
-                entry = (view.step, chosen.posture, chosen.target)
+                entry = (view.step, chosen.posture, chosen.target)  # one alien: one target
             kept[key] = entry
             mode[j], target[j] = entry[1], entry[2]
         self._kept = kept

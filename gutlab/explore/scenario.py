@@ -143,6 +143,7 @@ class Treasure:
 
     position: np.ndarray = point(doc="the treasure's centre")
     radius: float = number(gt=0, doc="reached when an explorer's centre is this close")
+    guard_radius: float = number(ge=0, doc="a win needs no active alien this close to it")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -209,6 +210,8 @@ class Scenario:
     dt: float = number(gt=0, doc="seconds per step")
     max_steps: int = integer(lo=1, doc="the time limit, outcome timeout")
     events_per_step: int = integer(lo=1, doc="cost events (Unity frames) one step stands for")
+    stalemate_steps: int = integer(lo=1, doc="steps without a move or an attack that end the "
+                                   "episode as a stalemate")
     arena_size: Arena = section(key="arena", doc="the ground")
     goal: Treasure = section(key="treasure", doc="the treasure")
     explorers: Explorers = section(doc="the explorers")

@@ -60,3 +60,9 @@ class GroupOrder:
     formation: str | None = None
     spacing: float | None = None
     advance: float | None = None
+    also: tuple[int, ...] = ()  # the targets of sub-groups 2, 3, ... (attack), ranked
+
+    def target_of(self, index: int) -> int:
+        """Sub-group ``index``'s target: the order's, then ``also`` in turn, cycling."""
+        targets = (self.target, *self.also)
+        return targets[index % len(targets)]

@@ -37,10 +37,13 @@ target when that one is in range, otherwise the nearest enemy in range. All atta
 are simultaneous. Damage therefore grows with the time enemies spend within range of each
 other, and the paper's asymmetry (aliens 3x as capable) is the ratio of the HP costs.
 
-**End.** *Win*: an alive, non-retreated explorer is within ``treasure.radius`` of the treasure
-(the team then circles it). *Loss*: every explorer is lost. *Timeout*: ``max_steps`` steps
-passed without either, an outcome of its own kind. The outcome is checked after each step;
-a step that both reaches the treasure and loses the last explorer counts as a win.
+**End.** *Loss*: every explorer is lost; checked first, so a step that loses the last
+explorer is a loss whatever else happened on it (brief §5 [code]: a trial is lost exactly when
+all explorers are lost). *Win*: the treasure is secured: an alive, non-retreated explorer is
+within ``treasure.radius`` of it and no active alien is within ``treasure.guard_radius``.
+*Stalemate*: ``stalemate_steps`` steps passed with no agent moving and no attack made (the
+world can no longer change by itself); never a win. *Timeout*: ``max_steps`` steps passed
+without any of these. The outcome is checked after each step.
 """
 
 from __future__ import annotations
@@ -84,6 +87,12 @@ class ExploreWorld:
         self.step_count = 0
         self.outcome: str | None = None
         self.decisions = 0
+        self.still_steps = 0  # consecutive steps with no movement and no attack
+        # what the deciders did, for the row (filled by gutlab.explore.domain)
+        self.deciding_groups = 0  # explorer deciding groups, summed over steps
+        self.engaged_decisions = 0  # fresh decisions on perceived aliens
+        self.attack_decisions = 0  # ... of which in the attack mode
+        self.groups_decided = 0  # ... their sub-group counts, summed
         self.decision_mix: dict[str, int] = {}  # executed paths of fresh tree decisions
         self.sides: Any = None  # the deciders bound to this world (gutlab.explore.domain)
         self.space = pymunk.Space()
@@ -225,10 +234,11 @@ class ExploreWorld:
         if clean == self.orders:
             return  # same team action: keep formations, anchors and slot assignments
         self.orders = clean
-        e.target[:] = -1
-        for order in clean:
-            e.target[list(order.members)] = order.target
         self.plan = behaviour.TeamPlan.build(self, clean, self.plan)
+        e.target[:] = -1
+        for state in self.plan.orders:
+            for sub in state.subgroups:
+                e.target[sub.members] = state.order.target_of(sub.index)
 
     def _communicate(self, orders: Sequence[GroupOrder], active: np.ndarray) -> None:
         """Charge one communication round to every multi-member group with a fresh order.
@@ -283,9 +293,11 @@ class ExploreWorld:
             team.moves += k * moving
             team.energy[moving] = np.maximum(team.energy[moving] - k * team.side.costs.move,
                                              0.0)
-        self._combat()
+        attacked = self._combat()
         self._update_states()
         self.step_count += 1
+        still = not (e_moving.any() or a_moving.any() or attacked)
+        self.still_steps = self.still_steps + 1 if still else 0
         self._check_outcome()
 
     def _index_bodies(self) -> None:
@@ -348,10 +360,11 @@ class ExploreWorld:
             self._dist = np.sqrt(np.einsum("ijk,ijk->ij", diff, diff))
         return self._dist
 
-    def _combat(self) -> None:
+    def _combat(self) -> bool:
+        """One step of attacks; whether any was made."""
         e, a = self.explorers, self.aliens
         if len(e.hp) == 0 or len(a.hp) == 0:
-            return
+            return False
         d = self.distances()
         e_victim = _pick_victims(d, e.side.attack_range, e.can_attack, a.alive, e.target)
         a_victim = _pick_victims(d.T, a.side.attack_range, a.can_attack, e.alive, a.target)
@@ -365,6 +378,7 @@ class ExploreWorld:
             received = k * np.bincount(victims[hitting], minlength=len(enemy.hp))
             enemy.hits += received
             enemy.hp = np.maximum(enemy.hp - received * enemy.side.costs.attacked, 0.0)
+        return bool((e_victim >= 0).any() or (a_victim >= 0).any())
 
     def _update_states(self) -> None:
         for team in (self.explorers, self.aliens):
@@ -379,15 +393,24 @@ class ExploreWorld:
     def _check_outcome(self) -> None:
         if self.outcome is not None:
             return
-        e = self.explorers
         sc = self.scenario
-        near = np.linalg.norm(e.pos - sc.treasure, axis=1) <= sc.treasure_radius
-        if np.any(near & e.active):
+        if not np.any(~self.explorers_lost):
+            self.outcome = "loss"  # checked first: the last explorer's fall is a loss
+        elif self.secured:
             self.outcome = "win"
-        elif not np.any(~self.explorers_lost):
-            self.outcome = "loss"
+        elif self.still_steps >= sc.stalemate_steps:
+            self.outcome = "stalemate"
         elif self.step_count >= sc.max_steps:
             self.outcome = "timeout"
+
+    @property
+    def secured(self) -> bool:
+        """An active explorer at the treasure and no active alien within its guard radius."""
+        sc = self.scenario
+        e, a = self.explorers, self.aliens
+        near = np.linalg.norm(e.pos - sc.treasure, axis=1) <= sc.treasure_radius
+        guarded = np.linalg.norm(a.pos - sc.treasure, axis=1) <= sc.goal.guard_radius
+        return bool(np.any(near & e.active)) and not bool(np.any(guarded & a.active))
 
     @property
     def explorers_lost(self) -> np.ndarray:

@@ -223,7 +223,8 @@ class _Episode:
         self.v = min(sc.explorers.speed, sc.velocity_limit)
         self.v_alien = min(sc.aliens.speed, sc.velocity_limit)
         self.errors = {"boundary": 0, "collision": 0, "actuator": 0}
-        self.decisions: dict[str, int] = {}
+        self.decision_mix: dict[str, int] = {}  # executed paths of fresh decisions
+        self.attacking = 0  # fresh decisions heading for an alien
         self.min_clearance = math.inf
         self.outcome = "timeout"
         self.steps = 0
@@ -277,8 +278,9 @@ class _Episode:
         old = st.strategy
         st.strategy = strategy
         if strategy is not None:
-            key = "+".join(strategy)
-            self.decisions[key] = self.decisions.get(key, 0) + 1
+            key = ">".join(strategy)
+            self.decision_mix[key] = self.decision_mix.get(key, 0) + 1
+            self.attacking += self.moves[strategy].heading == "weakest"
         if st.strategy != old:
             self.new_waypoint()
 
@@ -487,7 +489,9 @@ class _Episode:
             "aliens_killed": self.n_a - int(st.alive[n_e:].sum()),
             "errors": errors,
             "verdict": verdict,
-            "decisions": dict(sorted(self.decisions.items())),
+            "decision_mix": dict(sorted(self.decision_mix.items())),
+            "attack_share": (self.attacking / sum(self.decision_mix.values())
+                             if self.decision_mix else None),
             "min_obstacle_distance": (None if not sc.obstacles
                                       else round(self.min_clearance, 6)),
         }

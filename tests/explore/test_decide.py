@@ -294,6 +294,8 @@ class Feed:
 
     def __init__(self, sides) -> None:
         self.sides, self.decision_mix, self.orders, self.alien_actions = sides, {}, [], []
+        self.deciding_groups = self.engaged_decisions = self.attack_decisions = 0
+        self.groups_decided = 0
         self.current = None
 
     def view(self):
