@@ -34,6 +34,7 @@ commands:
   render     draw one episode: a PNG of chosen frames and an animated GIF
   solve      solve the tree for one state and print every sub-game and the team decision
   validate   compose and check a job's config (game, scenario, method, seed, ...), run nothing
+  calibrate  choose the Explore world's difficulty knob against a random team (issue 11)
   list       list the registered plugins (optionally of one kind)
 
 gutlab <command> --help shows a command's options and an example.
@@ -156,6 +157,18 @@ example:
   gutlab list method
 """,
 }
+HELP["calibrate"] = """usage: gutlab calibrate [--out DIR] [--jobs N]
+
+Choose the Explore world's one difficulty knob (treasure.guard_radius) before any compared
+method runs: the value of a fixed grid at which a uniformly random team (random_posture) wins
+closest to half of the episodes on explore_25v25, calibration seeds 1000-1019, within 40-60 %.
+Writes calibration.csv, .md and .png into DIR (default results/calibration) and prints the
+chosen value beside the one frozen in conf/scenario/explore_base.yaml; it never edits a config
+file. --jobs: worker processes (default: all cores). About 160 episodes.
+
+example:
+  gutlab calibrate --jobs 2"""
+
 COMMANDS = tuple(HELP)
 HYDRA_COMMANDS = ("solve", "run", "render", "validate")
 
@@ -518,6 +531,17 @@ def _int_option(args: list[str], flag: str, default: int, *, limit: int) -> int:
     if text is None:
         return default
     return check_count(_parse_int(text, flag), flag, limit=limit)
+
+
+def _calibrate(args: list[str]) -> None:
+    from gutlab import calibrate
+
+    out = Path(_pop_option(args, "--out") or "results/calibration")
+    jobs = _int_option(args, "--jobs", os.cpu_count() or 1, limit=1024)
+    if args:
+        raise GutlabError(f"unexpected arguments {' '.join(args)[:80]}",
+                          suggestion="see gutlab calibrate --help")
+    calibrate.run(out, jobs=jobs)
 
 
 def _output_args(args: list[str], command: str) -> dict[str, Any]:
@@ -958,6 +982,8 @@ def _main(args: list[str]) -> None:
             _write_outputs(**_output_args(rest, "tables"), figures=False)
         elif command == "figures":
             _write_outputs(**_output_args(rest, "figures"), tables=False)
+        elif command == "calibrate":
+            _calibrate(rest)
         else:
             raise GutlabError(f"unknown command {command!r}",
                               suggestion=did_you_mean(command, COMMANDS)

@@ -22,10 +22,11 @@ arena:
 treasure:
   position: [500, 600]        # [code] 200 units ahead of the start
   radius: 10                  # [gutlab] reached when an explorer's centre is this close
-  guard_radius: 20            # [gutlab] a win needs an explorer at the treasure and no active
-                              # alien this close to it: treasure radius + aliens' attack range,
-                              # so no alien can still strike the holder (brief §2: aliens try
-                              # to stop the explorers; the task is the treasure, not a touch)
+  guard_radius: 30            # [gutlab] a win needs an explorer at the treasure and no active
+                              # alien this close to it (brief §2: aliens try to stop the
+                              # explorers; the task is the treasure, not a touch). The world's
+                              # one difficulty knob, chosen by `gutlab calibrate` against a
+                              # random team only: results/calibration/ (frozen here)
 
 explorers:
   count: 25                   # [§7] overridden by each ratio file
