@@ -39,8 +39,9 @@ NOT_HASHED = ("hydra", "trials", "frames", "experiment")
 """Keys that do not change an episode: Hydra's settings, the sweep's size and preset (its
 axes are realised as the job's own keys), rendering."""
 
-OUTCOMES = ("win", "loss", "timeout")
-"""How an episode can end; a timeout is not a win."""
+OUTCOMES = ("win", "loss", "timeout", "stalemate")
+"""How an episode can end; a timeout or a stalemate (nothing could move any more) is not a
+win."""
 
 REQUIRED = ("scenario", "method", "seed", "outcome")
 """Keys every finished episode's row has (besides ``experiment``): a row without them is a job
