@@ -9,6 +9,16 @@ QP is solved with DAQP, a dual active-set solver that starts from the unconstrai
 (the nominal input) and only adds the few constraints that bind. The official tools use
 cvxopt's interior-point solver with loose tolerances (1e-2); this QP is solved to 1e-9.
 
+Two certificates, both with the arena walls:
+
+* :func:`unicycle_barrier_certificate_v2`, the official V2 simulator's
+  ``create_uni_barrier_certificate_with_boundary`` (gain 150, projection 0.03 m, points kept
+  0.12 + 2 x 0.03 m apart, each robot's speed bounded *inside* the QP by an octagon inscribed
+  in the 0.2 m/s circle, no cap on the nominal input);
+* :func:`si_barrier_certificate` / :func:`unicycle_barrier_certificate`, the older
+  formulation (gain 100, projection 0.05 m, 0.17 m apart, the nominal input capped at 0.2 m/s
+  *before* a QP without speed rows), kept as the scenarios' ``barrier: legacy``.
+
 Shapes follow the Robotarium convention: poses (3, N) [x; y; θ], single-integrator velocities
 and positions (2, N), unicycle commands (2, N) [v; ω]. Inputs are never modified in place
 (the official certificate rescales its ``dxi`` argument in place; this one does not).
@@ -16,6 +26,7 @@ and positions (2, N), unicycle commands (2, N) [v; ω]. Inputs are never modifie
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from functools import lru_cache
 
 import numpy as np
@@ -39,6 +50,17 @@ BARRIER_MAGNITUDE_LIMIT = 0.2
 BOUNDARY_GAIN_FACTOR = 0.4  # the wall constraints use 0.4 x the barrier gain
 QP_TOLERANCE = 1e-9
 
+V2_BARRIER_GAIN = 150.0
+"""``create_uni_barrier_certificate_with_boundary``'s default barrier gain (V2 simulator)."""
+V2_PROJECTION_DISTANCE = 0.03
+"""V2's projection distance (m): the certified points are this far ahead of each robot."""
+V2_SAFETY_RADIUS = 0.12
+"""V2's safety radius (m); the certified points are kept this plus twice the projection apart."""
+V2_MAGNITUDE_LIMIT = 0.2
+"""V2's speed limit (m/s) inside the QP: the robots' maximum linear velocity."""
+SPEED_POLYGON_SIDES = 8
+"""V2 bounds each point's speed by a regular octagon inscribed in the speed-limit circle."""
+
 
 def _check_2n(name: str, array: np.ndarray, n: int | None = None) -> np.ndarray:
     """Return ``array`` as floats, raising a clear error unless it is (2, N) (N == n if given)."""
@@ -59,15 +81,17 @@ def _check_poses(poses: np.ndarray) -> np.ndarray:
     return poses
 
 
-def limit_norms(velocities: np.ndarray, limit: float) -> np.ndarray:
-    """Scale each column whose Euclidean norm exceeds ``limit`` down to ``limit`` (a copy)."""
+def limit_norms(velocities: np.ndarray, limit: float | np.ndarray) -> np.ndarray:
+    """Scale each column whose Euclidean norm exceeds ``limit`` (one value, or one per
+    column) down to it (a copy)."""
     velocities = np.asarray(velocities, dtype=float)
     norms = np.sqrt(velocities[0] * velocities[0] + velocities[1] * velocities[1])
-    over = norms > limit
+    limits = np.broadcast_to(np.asarray(limit, dtype=float), norms.shape)
+    over = norms > limits
     if not over.any():
         return velocities.copy()
     scale = np.ones_like(norms)
-    scale[over] = limit / norms[over]
+    scale[over] = limits[over] / norms[over]
     return velocities * scale
 
 
@@ -357,3 +381,103 @@ def unicycle_barrier_certificate(
         boundary=boundary,
     )
     return si_to_uni(dxi, poses, projection_distance=projection_distance)
+
+
+# -- the official V2 certificate ------------------------------------------------------------
+
+
+@lru_cache(maxsize=64)
+def _diagonal_speed_rows(n: int) -> np.ndarray:
+    """The octagon's four diagonal rows per robot (directions π/4, 3π/4, 5π/4, 7π/4) on the
+    stacked input; its four axis rows are simple bounds (see si_barrier_certificate_v2)."""
+    angles = np.arange(1, SPEED_POLYGON_SIDES, 2) * (2.0 * np.pi / SPEED_POLYGON_SIDES)
+    diagonal = np.stack((np.cos(angles), np.sin(angles)), axis=1)  # (4, 2)
+    a = np.zeros((4 * n, 2 * n))
+    for robot in range(n):
+        a[4 * robot : 4 * robot + 4, 2 * robot : 2 * robot + 2] = diagonal
+    a.setflags(write=False)
+    return a
+
+
+def si_barrier_certificate_v2(
+    dxi: np.ndarray,
+    positions: np.ndarray,
+    *,
+    barrier_gain: float = V2_BARRIER_GAIN,
+    safety_radius: float = V2_SAFETY_RADIUS + 2.0 * V2_PROJECTION_DISTANCE,
+    magnitude_limit: float = V2_MAGNITUDE_LIMIT,
+    boundary: tuple[float, float, float, float] = BOUNDARY,
+    extra: tuple[np.ndarray, np.ndarray] | None = None,
+) -> np.ndarray:
+    """The single-integrator QP inside V2's unicycle certificate, on the points ``positions``.
+
+    min |u - dxi|² subject to the pair rows and wall rows of :func:`barrier_constraints`
+    (here with V2's gain and radius) and, per robot, the eight rows ``d_k·u <= limit·cos(π/8)``
+    of an octagon inscribed in the ``magnitude_limit`` circle. The nominal input is not capped
+    first: the speed limit is a constraint like the others, so the answer is the closest
+    input that is safe *and* within the limit. With fewer than two points the input is
+    returned unchanged (as V2 does: no walls either); an infeasible QP stops every robot.
+    ``extra`` = (A, b): more rows on the same stacked input (obstacle regions).
+    """
+    positions = _check_2n("positions", positions)
+    dxi = _check_2n("dxi", dxi, positions.shape[1])
+    n = positions.shape[1]
+    if n < 2:
+        return dxi.copy()
+    u_nom = dxi.reshape(-1, order="F")
+    a, b = _pair_rows(positions, barrier_gain, safety_radius)
+    polygon = _diagonal_speed_rows(n)
+    side = magnitude_limit * np.cos(np.pi / SPEED_POLYGON_SIDES)
+    a = np.vstack((a, polygon))
+    b = np.concatenate((b, np.full(4 * n, side)))
+    if extra is not None and extra[0].shape[0]:
+        a = np.vstack((a, extra[0]))
+        b = np.concatenate((b, extra[1]))
+    lower, upper = _wall_bounds(positions, barrier_gain, safety_radius, boundary)
+    # the octagon's axis rows (±u_x, ±u_y <= side) are simple bounds, like the walls
+    upper = np.minimum(upper, side)
+    lower = np.maximum(lower, -side)
+    if np.all(a @ u_nom <= b) and np.all(u_nom <= upper) and np.all(u_nom >= lower):
+        return dxi.copy()  # nothing binds: the nominal input is the optimum
+    u = solve_barrier_qp(u_nom, a, b, lower, upper)
+    if u is None:
+        return np.zeros((2, n))
+    return u.reshape((2, n), order="F")
+
+
+def unicycle_barrier_certificate_v2(
+    dxu: np.ndarray,
+    poses: np.ndarray,
+    *,
+    barrier_gain: float = V2_BARRIER_GAIN,
+    safety_radius: float = V2_SAFETY_RADIUS,
+    projection_distance: float = V2_PROJECTION_DISTANCE,
+    magnitude_limit: float = V2_MAGNITUDE_LIMIT,
+    boundary: tuple[float, float, float, float] = BOUNDARY,
+    extra: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]] | None = None,
+) -> np.ndarray:
+    """The official V2 ``create_uni_barrier_certificate_with_boundary`` applied to [v; ω].
+
+    The commands are mapped to the velocities of the points ``projection_distance`` ahead,
+    certified by :func:`si_barrier_certificate_v2` with the points kept ``safety_radius + 2 ×
+    projection_distance`` apart, and mapped back with V2's map, which does not clip ω (the
+    wheel limit is the caller's, see :func:`limit_wheel_speeds`). ``extra(points)`` returns
+    more rows (A, b) on the points' stacked velocities, e.g. obstacle regions.
+    """
+    poses = _check_poses(poses)
+    dxu = _check_2n("dxu", dxu, poses.shape[1])
+    if poses.shape[1] < 2:
+        return dxu.copy()
+    points = uni_to_si_states(poses, projection_distance=projection_distance)
+    dxi = uni_to_si(dxu, poses, projection_distance=projection_distance)
+    dxi = si_barrier_certificate_v2(
+        dxi,
+        points,
+        barrier_gain=barrier_gain,
+        safety_radius=safety_radius + 2.0 * projection_distance,
+        magnitude_limit=magnitude_limit,
+        boundary=boundary,
+        extra=None if extra is None else extra(points),
+    )
+    return si_to_uni(dxi, poses, projection_distance=projection_distance,
+                     angular_velocity_limit=np.inf)
