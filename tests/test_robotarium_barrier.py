@@ -1,4 +1,5 @@
-"""The V2 barrier certificate against the official simulator's own function.
+"""Robotarium fidelity: the V2 barrier certificate against the official simulator's own
+function, change_speed's boost, and the rule for simultaneous falls.
 
 The reference is ``create_uni_barrier_certificate_with_boundary`` of the official V2 simulator
 (``../shared/robotarium/rps/``, beside the repository). It needs cvxopt, so its outputs on
@@ -18,6 +19,7 @@ from __future__ import annotations
 
 import json
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -31,6 +33,9 @@ from gutlab.robotarium.control import (
     unicycle_barrier_certificate,
     unicycle_barrier_certificate_v2,
 )
+from gutlab.robotarium.episode import _Episode, _load_default_game
+from gutlab.robotarium.methods import MethodSpec
+from gutlab.robotarium.scenario import scenario_config, scenario_mapping
 
 FIXTURE = Path(__file__).parent / "data" / "robotarium_v2_barrier.json"
 OFFICIAL_SOURCE = Path(__file__).resolve().parents[2] / "shared" / "robotarium" / "rps"
@@ -160,6 +165,80 @@ def test_projected_points_stay_apart_in_a_head_on_approach() -> None:
         poses = poses + dt * np.vstack((v * np.cos(poses[2]), v * np.sin(poses[2]), w))
         points = uni_to_si_states(poses, projection_distance=V2_PROJECTION_DISTANCE)
         assert np.hypot(*(points[:, 0] - points[:, 1])) >= 0.18 - 5e-3
+
+
+# -- change_speed and simultaneous falls ---------------------------------------------------
+
+
+class _Fixed:
+    """A method that always answers one composite strategy (the test drives the episode)."""
+
+    profile = "robotarium"
+    needs_game = False
+    defaults: dict = {}
+
+    def choose(self, observed, strategies, *, game, params, rng):  # pragma: no cover
+        raise AssertionError("the test adopts the strategy itself")
+
+
+def _episode(name: str, **overrides) -> _Episode:
+    sc = scenario_config(scenario_mapping(name, **overrides))
+    return _Episode(sc, MethodSpec("fixed", _Fixed(), {}), _load_default_game(sc.game),
+                    np.random.default_rng(0))
+
+
+@pytest.mark.parametrize("name", ["1v1", "1v2"])
+def test_speed_boost_moves_the_leader_faster_than_normal(name) -> None:
+    """defend + change_speed heads for the treasure at the boosted speed; the same move at
+    speed: normal goes slower. The alien is parked far off the route so nothing else acts."""
+    travelled = {}
+    for speed in ("boost", "normal"):
+        posts = [[0.0, 0.85], [0.5, 0.85]][: 1 if name == "1v1" else 2]
+        episode = _episode(name, **{"aliens.posts": posts, "aliens.speed": 0.001})
+        strategy = ("defend", "change_speed")
+        assert episode.moves[strategy].speed == "boost"
+        episode.moves[strategy] = replace(episode.moves[strategy], speed=speed)
+        episode.adopt(strategy, frozenset({episode.n_e}), fresh=True)
+        start = episode.state.poses[:2, 0].copy()
+        for t in range(80):
+            assert not episode.step(t)
+        travelled[speed] = float(np.hypot(*(episode.state.poses[:2, 0] - start)))
+    sc = episode.sc
+    factor = min(episode.v * sc.speed_boost, 0.2) / episode.v
+    assert factor > 1.0
+    assert travelled["boost"] > (1.0 + 0.5 * (factor - 1.0)) * travelled["normal"], travelled
+
+
+def _tie(episode: _Episode, explorers_hit: int) -> None:
+    """Put every alien and the first ``explorers_hit`` explorers one hit from falling, each
+    explorer within reach of every alien, far from the treasure."""
+    st, n_e = episode.state, episode.n_e
+    spots = np.array([[-0.6, -0.6, -0.3, -0.3], [-0.15, 0.15, -0.15, 0.15]])
+    st.poses[:2, :n_e] = spots[:, :n_e]
+    st.poses[:2, n_e:] = np.array([[-0.45], [0.0]]) + 0.05 * np.arange(episode.n_a)
+    st.hp[n_e:] = episode.sc.aliens.unit_damage * 0.5
+    st.hp[:explorers_hit] = episode.sc.explorers.unit_damage * 0.5 / episode.n_a
+
+
+@pytest.mark.parametrize(("name", "explorers_hit"), [("1v1", 1), ("1v2", 1), ("4v3", 4),
+                                                      ("4v3", 3)])
+def test_explorers_lost_on_the_step_the_last_alien_falls_is_a_loss(name, explorers_hit):
+    """A step on which the explorers' side is lost is a loss, even if every alien fell on the
+    same step (1v1/1v2: first_lost, one explorer; 4v3: all_lost, so 3 of 4 is a win)."""
+    episode = _episode(name)
+    _tie(episode, explorers_hit)
+    episode.fight()
+    assert not episode.state.alive[episode.n_e:].any()  # the last alien fell
+    assert episode.finished()
+    side_lost = explorers_hit == episode.n_e or episode.sc.end == "first_lost"
+    assert episode.outcome == ("loss" if side_lost else "win")
+
+
+def test_last_alien_falling_alone_is_a_win() -> None:
+    episode = _episode("1v1")
+    _tie(episode, explorers_hit=0)
+    episode.fight()
+    assert episode.finished() and episode.outcome == "win"
 
 
 def record() -> None:

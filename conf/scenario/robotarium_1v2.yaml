@@ -13,6 +13,12 @@ description: One explorer crosses the arena to a treasure past two aliens
 game: robotarium_single       # [§8] one explorer: level 2 is change_speed / change_direction
 max_steps: 5000               # [code] 5000 iterations of dt 0.033 s
 velocity_limit: 0.15          # [code] velocities clipped to 0.15 m/s (rps allows 0.2)
+barrier: v2                   # [rps] the official V2 simulator's barrier certificate,
+                              #   create_uni_barrier_certificate_with_boundary (gain 150,
+                              #   projection 0.03 m, points 0.12 + 2 x 0.03 m apart,
+                              #   speeds <= 0.2 m/s inside its QP); legacy: the older
+                              #   formulation (gain 100, projection 0.05 m, 0.17 m apart,
+                              #   speeds capped at 0.2 before the QP, then at velocity_limit)
 sensing: 0.6                  # [code] sensing distance 1v2; also the attack range ([code]
                               #        damage is by proximity inside the sensing distance)
 end: first_lost               # [code] ends when an explorer's HP <= 0 (1v1, 1v2)
@@ -29,6 +35,9 @@ explorers:
   heading: 0.0                # [gutlab] facing the treasure
   speed: 0.15                 # [code] explorer leader speed 1v2
   speed_boost: 1.05           # [code] change_speed heads for the goal 1.05x faster (1v2)
+                              # [gutlab] boost = speed_boost x the normal (clipped) speed, capped
+                              #   at the robots' own 0.2 m/s [rps], not at velocity_limit: with
+                              #   that cap the boost would be the normal speed (no effect)
   avoid_gain: 1.0             # [gutlab] defend posture: weight of the push away from aliens
   energy: 100                 # [§8] explorer energy 100
   hp: 100                     # [§8] explorer HP 100

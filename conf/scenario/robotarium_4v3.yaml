@@ -14,6 +14,12 @@ description: Four explorers in formation route around two regions past two alien
 game: robotarium_multi        # [§8] several explorers: level 2 is triangle / diamond
 max_steps: 5000               # [code] 5000 iterations of dt 0.033 s
 velocity_limit: 0.15          # [code] velocities clipped to 0.15 m/s (rps allows 0.2)
+barrier: v2                   # [rps] the official V2 simulator's barrier certificate,
+                              #   create_uni_barrier_certificate_with_boundary (gain 150,
+                              #   projection 0.03 m, points 0.12 + 2 x 0.03 m apart,
+                              #   speeds <= 0.2 m/s inside its QP); legacy: the older
+                              #   formulation (gain 100, projection 0.05 m, 0.17 m apart,
+                              #   speeds capped at 0.2 before the QP, then at velocity_limit)
 sensing: 0.7                  # [code] sensing distance 4v3; also the attack range ([code]
                               #        damage is by proximity inside the sensing distance)
 end: all_lost                 # [code] 4v3 ends when all four explorers are lost
@@ -25,8 +31,9 @@ treasure: [1.3, 0.0]          # [gutlab] the far end of the arena
 # Every robot keeps its projected point obstacle_clearance away from them (barrier rows in
 # the certificate) and explorers route around them. [gutlab] geometry: a round "mountain" on
 # the straight route and a convex block south of it, so the team must bend its route.
-obstacle_clearance: 0.12      # [gutlab] projected point (0.05 m ahead) to region: the robot's
-                              #          centre then stays >= 0.07 m away, its body outside
+obstacle_clearance: 0.12      # [gutlab] projected point (0.03 m ahead with barrier v2, 0.05 with
+                              #          legacy) to region: the robot's centre then stays
+                              #          >= 0.09 (0.07) m away, its body outside
 obstacles:
   - circle: {center: [-0.45, 0.05], radius: 0.2}
   - polygon: [[0.0, -0.3], [0.3, -0.25], [0.35, -0.6], [0.05, -0.65]]

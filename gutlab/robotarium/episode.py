@@ -51,13 +51,15 @@ import numpy as np
 from gutlab.errors import ConfigError, did_you_mean
 from gutlab.robotarium.control import (
     BARRIER_GAIN,
+    V2_BARRIER_GAIN,
     limit_norms,
     limit_wheel_speeds,
     si_barrier_certificate,
     si_to_uni,
     uni_to_si_states,
+    unicycle_barrier_certificate_v2,
 )
-from gutlab.robotarium.kinematics import DT, _advance
+from gutlab.robotarium.kinematics import DT, MAX_LINEAR_VELOCITY, _advance
 from gutlab.robotarium.methods import MethodSpec, Strategy, composite_strategies
 from gutlab.robotarium.obstacles import Router, barrier_rows, min_distance
 from gutlab.robotarium.render import Recording
@@ -221,6 +223,9 @@ class _Episode:
         self.router = Router(sc.obstacles, clearance=sc.obstacle_clearance,
                              bounds=ROUTE_BOUNDS) if sc.obstacles else None
         self.v = min(sc.explorers.speed, sc.velocity_limit)
+        # change_speed: speed_boost x the normal speed, capped by the robots' own limit, not
+        # by velocity_limit (which would make the boost the normal speed) [gutlab]
+        self.v_boost = min(self.v * (sc.speed_boost or 1.0), MAX_LINEAR_VELOCITY)
         self.v_alien = min(sc.aliens.speed, sc.velocity_limit)
         self.errors = {"boundary": 0, "collision": 0, "actuator": 0}
         self.decisions: dict[str, int] = {}
@@ -250,7 +255,7 @@ class _Episode:
         team = np.flatnonzero(st.alive[: self.n_e])
         aliens = sorted(sensed)
         leader = self.leader()
-        speeds = ({"v_fast": min(sc.explorers.speed * sc.speed_boost, sc.velocity_limit)}
+        speeds = ({"v_fast": self.v_boost}
                   if sc.diamond_pace is None else {"v_diamond": self.v * sc.diamond_pace})
         return {
             "n": float(team.size),
@@ -337,7 +342,7 @@ class _Episode:
         move = self.move
         shape = move.formation
         if move.speed == "boost":
-            speed = min(sc.explorers.speed * sc.speed_boost, sc.velocity_limit)
+            speed = self.v_boost
         elif move.speed == "pace":
             speed = self.v * sc.diamond_pace
         if move.wander:
@@ -411,17 +416,15 @@ class _Episode:
         speeds[n_e:] = self.v_alien
         gap = targets - points
         norm = np.hypot(gap[0], gap[1])
-        scale = np.minimum(np.minimum(speeds, sc.velocity_limit), norm) / np.maximum(norm, 1e-12)
+        # every speed is already within its cap: velocity_limit, or the robots' own limit for
+        # change_speed's boost
+        scale = np.minimum(speeds, norm) / np.maximum(norm, 1e-12)
         dxi = gap * scale
         # lost robots get a zero nominal input but still obey the certificate (they may be
         # nudged aside): zeroing them after the QP could undo the separation it guarantees
         dxi[:, ~st.alive] = 0.0
-        extra = None
-        if sc.obstacles:
-            extra = barrier_rows(sc.obstacles, points, clearance=sc.obstacle_clearance,
-                                 gain=BARRIER_GAIN)
-        dxi = limit_norms(si_barrier_certificate(dxi, points, extra=extra), sc.velocity_limit)
-        dxu = limit_wheel_speeds(si_to_uni(dxi, st.poses))
+        dxu = self.certify(dxi, points, np.maximum(speeds, sc.velocity_limit))
+        dxu = limit_wheel_speeds(dxu)
         new_poses, errors = _advance(st.poses, dxu)
         self.errors["boundary"] += errors.boundary
         self.errors["collision"] += errors.collision
@@ -444,6 +447,31 @@ class _Episode:
         self.ended = self.finished()
         return self.ended
 
+    def certify(self, dxi: np.ndarray, points: np.ndarray, caps: np.ndarray) -> np.ndarray:
+        """The scenario's barrier certificate on the nominal point velocities ``dxi``: the
+        unicycle commands [v; ω] that keep robots apart, inside the walls and out of regions.
+
+        v2 (the official V2 simulator's order): the commands of the planned points are
+        certified by ``create_uni_barrier_certificate_with_boundary``, whose QP bounds every
+        speed by the robots' 0.2 m/s, so nothing is capped after it. legacy: the older si
+        certificate on the planned points, each answer then capped at ``caps`` (m/s).
+        """
+        sc, poses = self.sc, self.state.poses
+        if sc.barrier == "legacy":
+            extra = None
+            if sc.obstacles:
+                extra = barrier_rows(sc.obstacles, points, clearance=sc.obstacle_clearance,
+                                     gain=BARRIER_GAIN)
+            return si_to_uni(limit_norms(si_barrier_certificate(dxi, points, extra=extra),
+                                         caps), poses)
+
+        def regions(certified: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            return barrier_rows(sc.obstacles, certified, clearance=sc.obstacle_clearance,
+                                gain=V2_BARRIER_GAIN)
+
+        return unicycle_barrier_certificate_v2(si_to_uni(dxi, poses), poses,
+                                               extra=regions if sc.obstacles else None)
+
     def fight(self) -> None:
         """One step of attacks: every pair within the sensing distance hits each other once."""
         st, sc, n_e = self.state, self.sc, self.n_e
@@ -456,6 +484,15 @@ class _Episode:
         st.alive &= st.hp > 0
 
     def finished(self) -> bool:
+        """Whether the step just taken ended the episode; sets ``outcome``.
+
+        One rule for simultaneous falls, shared with Explore (brief §5 [code]: "A trial is
+        lost exactly when all explorers are lost"): the loss is checked first, so a step on
+        which the explorers' side is lost (all of them, or with ``first_lost`` any one) is a
+        loss even if the last alien, or the treasure, was reached on the same step. Attacks
+        are simultaneous (:meth:`fight`), so such ties happen: in 1v1 both robots lose 0.3 % of
+        their full HP per hit and fall on the same (334th) step in range.
+        """
         st, sc, n_e = self.state, self.sc, self.n_e
         team = st.alive[:n_e]
         lost = n_e - int(team.sum())

@@ -28,14 +28,18 @@ from gutlab.schema import integer, number, point, points, section, text
 ARENA = (ARENA_X, ARENA_Y)
 """The open box every point of a scenario lies in (metres, the Robotarium's arena)."""
 ENDS = ("first_lost", "all_lost")
+BARRIERS = ("v2", "legacy")
+"""The barrier certificates (gutlab.robotarium.control): v2, the official V2 simulator's
+create_uni_barrier_certificate_with_boundary; legacy, the older formulation (gain 100,
+projection 0.05 m, 0.17 m apart, speeds capped before the QP)."""
 REGION_KINDS = ("circle", "polygon")
 SINGLE_ONLY = ("waypoint_period", "explorers.speed_boost")
 """Keys only one explorer uses (its level 2 is change_speed / change_direction)."""
 TEAM_ONLY = ("explorers.diamond_pace", "explorers.formation_spacing")
 """Keys only a team uses (its level 2 is a formation)."""
 WALL_MARGIN = 0.1
-"""Closest a robot may start to a wall (m): the certificate keeps projected points 0.085 m
-inside the walls."""
+"""Closest a robot may start to a wall (m): the certificates keep projected points 0.09 m
+(v2) or 0.085 m (legacy) inside the walls."""
 START_GAP = 0.2
 """Closest two robots may start (m): more than the 0.15 m safety radius of the official
 simulator's barrier certificates, so no start is already a violation."""
@@ -66,7 +70,7 @@ class Explorers(Team):
     start: np.ndarray = point(box=ARENA, doc="the leader's start")
     heading: float = number(ge=-math.pi, le=math.pi, doc="the leader's start heading (rad)")
     speed_boost: float | None = number(gt=0, default=None,
-                                       doc="one explorer only: change_speed's speed factor")
+                                       doc="one explorer only: change_speed's factor on the speed")
     diamond_pace: float | None = number(gt=0, le=1, default=None,
                                         doc="a team only: the diamond leader's speed fraction")
     formation_spacing: float | None = number(ge=0.2, le=1, default=None,
@@ -131,6 +135,8 @@ class Scenario:
     game: str = text(doc="the GUT game this world is played with")
     max_steps: int = integer(lo=1, doc="iterations of the simulator's 0.033 s step")
     velocity_limit: float = number(gt=0, le=MAX_LINEAR_VELOCITY, doc="speed clip (m/s)")
+    barrier: str = text(choices=BARRIERS, default="v2",
+                        doc="the barrier certificate: v2 (official V2 simulator) or legacy")
     sensing: float = number(gt=0, doc="sensing distance, also the attack range (m)")
     end: str = text(choices=ENDS, doc="first_lost: any explorer lost ends it; all_lost: all")
     goal_radius: float = number(gt=0, doc="won within this distance of the treasure (m)")
