@@ -1,10 +1,11 @@
 """The Robotarium profile's episode (brief §8): explorers vs aliens on the official step.
 
-Every robot, explorer or alien, is driven by a single-integrator target, passed through the
-barrier certificate (robot pairs, arena walls and the scenario's obstacle regions in one QP),
-mapped to unicycle commands, scaled to legal wheel speeds and stepped by the official V2
-kinematics, which counts the errors that would make the Robotarium refuse the script. So the
-row's ``verdict`` says whether this exact script would run on the real robots.
+Every robot, explorer or alien, is driven by a single-integrator target, mapped to unicycle
+commands, passed through the scenario's barrier certificate (``barrier``: the official V2 one
+by default; robot pairs, arena walls, speeds and the scenario's obstacle regions in one QP),
+scaled to legal wheel speeds and stepped by the official V2 kinematics, which counts the
+errors that would make the Robotarium refuse the script. So the row's ``verdict`` says
+whether this exact script would run on the real robots.
 
 Model (brief §8 and its [code] values; every number is in ``conf/scenario/robotarium_*.yaml``
 with its source; choices of ours are marked *):
@@ -16,8 +17,9 @@ with its source; choices of ours are marked *):
 - posture: attack heads the leader for the lowest-HP sensed alien, defend for the treasure,
   * pushed away from the sensed aliens (``avoid_gain``);
 - one explorer, level 2: change_speed heads for the posture's target at ``speed_boost`` x
-  the speed ([code]), change_direction for a random point redrawn every ``waypoint_period``
-  steps ([code]), * drawn 0.4 m away in the half-plane toward the target;
+  the speed ([code]), * capped at the robots' 0.2 m/s, not at velocity_limit;
+  change_direction for a random point redrawn every ``waypoint_period`` steps ([code]),
+  * drawn 0.4 m away in the half-plane toward the target;
 - a team, level 2: the followers hold slots around the leader ([code] spacing 0.3; * slot
   tracking instead of the [code] Laplacian gain-10 controller): triangle = three vertices
   and the centroid at the leader's speed, diamond = the leader ahead of a triangle of
