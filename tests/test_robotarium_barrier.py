@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from gutlab.errors import ConfigError
 from gutlab.robotarium.control import (
     V2_PROJECTION_DISTANCE,
     si_barrier_certificate_v2,
@@ -165,6 +166,13 @@ def test_projected_points_stay_apart_in_a_head_on_approach() -> None:
         poses = poses + dt * np.vstack((v * np.cos(poses[2]), v * np.sin(poses[2]), w))
         points = uni_to_si_states(poses, projection_distance=V2_PROJECTION_DISTANCE)
         assert np.hypot(*(points[:, 0] - points[:, 1])) >= 0.18 - 5e-3
+
+
+def test_an_unknown_barrier_is_one_config_error_naming_the_key() -> None:
+    with pytest.raises(ConfigError) as caught:
+        scenario_config(scenario_mapping("1v1", barrier="v3"), source="robotarium_1v1.yaml")
+    assert caught.value.key == "barrier"
+    assert "v2" in str(caught.value) and "legacy" in str(caught.value)
 
 
 # -- change_speed and simultaneous falls ---------------------------------------------------
