@@ -1,10 +1,11 @@
 """The Robotarium profile's episode (brief §8): explorers vs aliens on the official step.
 
-Every robot, explorer or alien, is driven by a single-integrator target, passed through the
-barrier certificate (robot pairs, arena walls and the scenario's obstacle regions in one QP),
-mapped to unicycle commands, scaled to legal wheel speeds and stepped by the official V2
-kinematics, which counts the errors that would make the Robotarium refuse the script. So the
-row's ``verdict`` says whether this exact script would run on the real robots.
+Every robot, explorer or alien, is driven by a single-integrator target, mapped to unicycle
+commands, passed through the scenario's barrier certificate (``barrier``: the official V2 one
+by default; robot pairs, arena walls, speeds and the scenario's obstacle regions in one QP),
+scaled to legal wheel speeds and stepped by the official V2 kinematics, which counts the
+errors that would make the Robotarium refuse the script. So the row's ``verdict`` says
+whether this exact script would run on the real robots.
 
 Model (brief §8 and its [code] values; every number is in ``conf/scenario/robotarium_*.yaml``
 with its source; choices of ours are marked *):
@@ -16,8 +17,9 @@ with its source; choices of ours are marked *):
 - posture: attack heads the leader for the lowest-HP sensed alien, defend for the treasure,
   * pushed away from the sensed aliens (``avoid_gain``);
 - one explorer, level 2: change_speed heads for the posture's target at ``speed_boost`` x
-  the speed ([code]), change_direction for a random point redrawn every ``waypoint_period``
-  steps ([code]), * drawn 0.4 m away in the half-plane toward the target;
+  the speed ([code]), * capped at the robots' 0.2 m/s, not at velocity_limit;
+  change_direction for a random point redrawn every ``waypoint_period`` steps ([code]),
+  * drawn 0.4 m away in the half-plane toward the target;
 - a team, level 2: the followers hold slots around the leader ([code] spacing 0.3; * slot
   tracking instead of the [code] Laplacian gain-10 controller): triangle = three vertices
   and the centroid at the leader's speed, diamond = the leader ahead of a triangle of
@@ -51,13 +53,15 @@ import numpy as np
 from gutlab.errors import ConfigError, did_you_mean
 from gutlab.robotarium.control import (
     BARRIER_GAIN,
+    V2_BARRIER_GAIN,
     limit_norms,
     limit_wheel_speeds,
     si_barrier_certificate,
     si_to_uni,
     uni_to_si_states,
+    unicycle_barrier_certificate_v2,
 )
-from gutlab.robotarium.kinematics import DT, _advance
+from gutlab.robotarium.kinematics import DT, MAX_LINEAR_VELOCITY, _advance
 from gutlab.robotarium.methods import MethodSpec, Strategy, composite_strategies
 from gutlab.robotarium.obstacles import Router, barrier_rows, min_distance
 from gutlab.robotarium.render import Recording
@@ -221,6 +225,9 @@ class _Episode:
         self.router = Router(sc.obstacles, clearance=sc.obstacle_clearance,
                              bounds=ROUTE_BOUNDS) if sc.obstacles else None
         self.v = min(sc.explorers.speed, sc.velocity_limit)
+        # change_speed: speed_boost x the normal speed, capped by the robots' own limit, not
+        # by velocity_limit (which would make the boost the normal speed) [gutlab]
+        self.v_boost = min(self.v * (sc.speed_boost or 1.0), MAX_LINEAR_VELOCITY)
         self.v_alien = min(sc.aliens.speed, sc.velocity_limit)
         self.errors = {"boundary": 0, "collision": 0, "actuator": 0}
         self.decision_mix: dict[str, int] = {}  # executed paths of fresh decisions
@@ -251,7 +258,7 @@ class _Episode:
         team = np.flatnonzero(st.alive[: self.n_e])
         aliens = sorted(sensed)
         leader = self.leader()
-        speeds = ({"v_fast": min(sc.explorers.speed * sc.speed_boost, sc.velocity_limit)}
+        speeds = ({"v_fast": self.v_boost}
                   if sc.diamond_pace is None else {"v_diamond": self.v * sc.diamond_pace})
         return {
             "n": float(team.size),
@@ -339,7 +346,7 @@ class _Episode:
         move = self.move
         shape = move.formation
         if move.speed == "boost":
-            speed = min(sc.explorers.speed * sc.speed_boost, sc.velocity_limit)
+            speed = self.v_boost
         elif move.speed == "pace":
             speed = self.v * sc.diamond_pace
         if move.wander:
@@ -413,17 +420,15 @@ class _Episode:
         speeds[n_e:] = self.v_alien
         gap = targets - points
         norm = np.hypot(gap[0], gap[1])
-        scale = np.minimum(np.minimum(speeds, sc.velocity_limit), norm) / np.maximum(norm, 1e-12)
+        # every speed is already within its cap: velocity_limit, or the robots' own limit for
+        # change_speed's boost
+        scale = np.minimum(speeds, norm) / np.maximum(norm, 1e-12)
         dxi = gap * scale
         # lost robots get a zero nominal input but still obey the certificate (they may be
         # nudged aside): zeroing them after the QP could undo the separation it guarantees
         dxi[:, ~st.alive] = 0.0
-        extra = None
-        if sc.obstacles:
-            extra = barrier_rows(sc.obstacles, points, clearance=sc.obstacle_clearance,
-                                 gain=BARRIER_GAIN)
-        dxi = limit_norms(si_barrier_certificate(dxi, points, extra=extra), sc.velocity_limit)
-        dxu = limit_wheel_speeds(si_to_uni(dxi, st.poses))
+        dxu = self.certify(dxi, points, np.maximum(speeds, sc.velocity_limit))
+        dxu = limit_wheel_speeds(dxu)
         new_poses, errors = _advance(st.poses, dxu)
         self.errors["boundary"] += errors.boundary
         self.errors["collision"] += errors.collision
@@ -446,6 +451,31 @@ class _Episode:
         self.ended = self.finished()
         return self.ended
 
+    def certify(self, dxi: np.ndarray, points: np.ndarray, caps: np.ndarray) -> np.ndarray:
+        """The scenario's barrier certificate on the nominal point velocities ``dxi``: the
+        unicycle commands [v; ω] that keep robots apart, inside the walls and out of regions.
+
+        v2 (the official V2 simulator's order): the commands of the planned points are
+        certified by ``create_uni_barrier_certificate_with_boundary``, whose QP bounds every
+        speed by the robots' 0.2 m/s, so nothing is capped after it. legacy: the older si
+        certificate on the planned points, each answer then capped at ``caps`` (m/s).
+        """
+        sc, poses = self.sc, self.state.poses
+        if sc.barrier == "legacy":
+            extra = None
+            if sc.obstacles:
+                extra = barrier_rows(sc.obstacles, points, clearance=sc.obstacle_clearance,
+                                     gain=BARRIER_GAIN)
+            return si_to_uni(limit_norms(si_barrier_certificate(dxi, points, extra=extra),
+                                         caps), poses)
+
+        def regions(certified: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            return barrier_rows(sc.obstacles, certified, clearance=sc.obstacle_clearance,
+                                gain=V2_BARRIER_GAIN)
+
+        return unicycle_barrier_certificate_v2(si_to_uni(dxi, poses), poses,
+                                               extra=regions if sc.obstacles else None)
+
     def fight(self) -> None:
         """One step of attacks: every pair within the sensing distance hits each other once."""
         st, sc, n_e = self.state, self.sc, self.n_e
@@ -458,6 +488,15 @@ class _Episode:
         st.alive &= st.hp > 0
 
     def finished(self) -> bool:
+        """Whether the step just taken ended the episode; sets ``outcome``.
+
+        One rule for simultaneous falls, shared with Explore (brief §5 [code]: "A trial is
+        lost exactly when all explorers are lost"): the loss is checked first, so a step on
+        which the explorers' side is lost (all of them, or with ``first_lost`` any one) is a
+        loss even if the last alien, or the treasure, was reached on the same step. Attacks
+        are simultaneous (:meth:`fight`), so such ties happen: in 1v1 both robots lose 0.3 % of
+        their full HP per hit and fall on the same (334th) step in range.
+        """
         st, sc, n_e = self.state, self.sc, self.n_e
         team = st.alive[:n_e]
         lost = n_e - int(team.sum())
