@@ -6,7 +6,8 @@
 #   n, m        alive explorers deciding, alive aliens sensed
 #   e_e, e_a    mean energy of those explorers / aliens (full: 100 / 150)
 #   hp_e, hp_a  their mean HP (full: 100 / 150)
-#   v, v_fast   the leader's speed and its change_speed speed, both after the 0.15 m/s limit
+#   v, v_fast   the leader's speed after velocity_limit, and its change_speed speed:
+#               speed_boost x v, capped at the robots' own 0.2 m/s
 #   v_a         the aliens' speed after the limit
 #   s           sensing distance = the distance inside which robots hit each other
 #   u_e, u_a    HP one attack takes from an explorer / an alien (0.3 % of the full HP)
@@ -56,7 +57,7 @@ state:              # defaults: the 1v1 start (full levels, speeds after the lim
   hp_e: 100.0
   hp_a: 150.0
   v: 0.15
-  v_fast: 0.15
+  v_fast: 0.2
   v_a: 0.09
   s: 0.3
   u_e: 0.3
