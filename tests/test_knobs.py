@@ -99,6 +99,8 @@ EPISODES: dict[tuple[str, str], dict[str, Any]] = {
     ("robotarium_1v2", "explorers.avoid_gain"): {"method": "greedy"},
     ("robotarium_4v3", "explorers.avoid_gain"): {"method": "random"},
     ("qmix_pc", "replan_every"): {"set": SHORT},
+    # an episode that ends still (qmix_pc seed 0 on 25v25: a stalemate at step 1475)
+    ("explore_base", "stalemate_steps"): {"method": "qmix_pc"},
 }
 EXEMPT: dict[tuple[str, str], str] = {
     ("robotarium_1v1", "explorers.count"): "robotarium_single executes one explorer: any "

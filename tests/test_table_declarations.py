@@ -272,8 +272,9 @@ def test_every_table_of_a_preset_fixes_the_keys_another_groups_by():
 def test_the_papers_tables_are_declared_in_its_presets():
     presets = tb.load_presets()
     assert {name: [t.file for t in p.tables] for name, p in presets.items()} == {
-        "interaction": ["interaction_win_rate"], "prediction": ["system_utility"],
-        "robotarium": ["robotarium"]}
+        "interaction": ["interaction_win_rate", "interaction_decision_mix"],
+        "prediction": ["system_utility", "prediction_decision_mix"],
+        "robotarium": ["robotarium", "robotarium_decision_mix"]}
     assert len(tb.expected_cells()) == 12 + 18 + 9
     assert not hasattr(tb, "TABLE_OF") and not hasattr(tb, "INTERACTION_METHODS")
 

@@ -140,7 +140,9 @@ def test_robotarium_naming_scheme_and_lost_explorers():
 
 def test_layouts_follow_the_brief():
     tables = tb.build_tables(make_rows(), trials=10, bootstrap=100)
-    assert sorted(tables) == ["interaction_win_rate", "robotarium", "system_utility"]
+    assert sorted(tables) == ["interaction_decision_mix", "interaction_win_rate",
+                              "prediction_decision_mix", "robotarium",
+                              "robotarium_decision_mix", "system_utility"]
     e1 = tables["interaction_win_rate"]
     assert [r.label for r in e1.rows] == ["20e vs 30a", "25e vs 25a", "30e vs 20a"]
     assert e1.columns == ("GUT (NC)", "QMIX (PC)", "GUT (PC)", "GUT (FC)")
@@ -253,7 +255,7 @@ def test_out_of_range_seeds_and_unexpected_cells_are_reported():
     first = tb.expected_cells()[0].label()
     assert report == [
         "invalid row (in memory): unknown outcome 'draw' (expected one of ('win', 'loss', "
-        "'timeout'); run its job again)",
+        "'timeout', 'stalemate'); run its job again)",
         f"{first}: seeds 7 outside 0..1, ignored",
         "interaction explore_20v30 gut_xx complete: 1 rows in no table (unexpected cell)"]
     assert tb.missing_report(make_rows(trials=2), trials=2) == []
@@ -272,7 +274,7 @@ def test_written_files_are_byte_identical_and_independent_of_row_order(tmp_path)
     random.Random(5).shuffle(shuffled)
     second = tb.write_tables(tb.build_tables(shuffled, trials=4), tmp_path / "b")
     assert [p.name for p in first] == [p.name for p in second]
-    assert {p.suffix for p in first} == {".csv", ".md", ".tex"} and len(first) == 9
+    assert {p.suffix for p in first} == {".csv", ".md", ".tex"} and len(first) == 18
     for a, b in zip(first, second, strict=True):
         assert a.read_bytes() == b.read_bytes(), a.name
     again = tb.write_tables(tb.build_tables(rows, trials=4), tmp_path / "a")
@@ -300,12 +302,14 @@ def test_refused_robotarium_rows_are_reported_and_accepted_ones_are_not():
 
 # --- write_outputs: what the CLI writes ---------------------------------------------------
 
-OUTPUTS = {"interaction": ["interaction_win_rate.csv", "interaction_win_rate.md",
-                           "interaction_win_rate.tex", "interaction_costs.png"],
-           "prediction": ["system_utility.csv", "system_utility.md", "system_utility.tex",
-                          "prediction_obstacles.png"],
-           "robotarium": ["robotarium.csv", "robotarium.md", "robotarium.tex",
-                          "robotarium_costs.png"]}
+OUTPUTS = {name: [f"{stem}.{ext}" for stem in stems for ext in ("csv", "md", "tex")] + [png]
+           for name, stems, png in (
+               ("interaction", ("interaction_win_rate", "interaction_decision_mix"),
+                "interaction_costs.png"),
+               ("prediction", ("system_utility", "prediction_decision_mix"),
+                "prediction_obstacles.png"),
+               ("robotarium", ("robotarium", "robotarium_decision_mix"),
+                "robotarium_costs.png"))}
 
 
 def committed(out: Path) -> dict[str, bytes]:
@@ -445,7 +449,7 @@ def test_a_figure_without_its_rows_is_left_alone(tmp_path):
     warned = []
     report = write_outputs(tmp_path / "runs", out, trials=1, warn=warned.append,
                               echo=lambda line: None)
-    assert sorted(p.name for p in report.written) == sorted(OUTPUTS["prediction"][:3])
+    assert sorted(p.name for p in report.written) == sorted(OUTPUTS["prediction"][:-1])
     assert (out / "prediction_obstacles.png").read_bytes() == before["prediction_obstacles.png"]
     assert ("warning: prediction: no rows its figure shows; prediction_obstacles.png is left "
             "as it was") in warned

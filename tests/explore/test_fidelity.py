@@ -26,11 +26,11 @@ def small_world(explorers: int = 1, aliens: int = 1, **overrides) -> ExploreWorl
 
 def test_a_win_needs_the_treasure_free_of_active_aliens_within_the_guard_radius():
     world = small_world()
-    assert world.scenario.goal.guard_radius == 20
+    guard = world.scenario.goal.guard_radius
     world.explorers.pos[0] = TREASURE + [3.0, 0.0]
-    world.aliens.pos[0] = TREASURE + [19.0, 0.0]  # within the guard radius: contested
+    world.aliens.pos[0] = TREASURE + [guard - 1.0, 0.0]  # within the guard radius: contested
     assert not world.secured
-    world.aliens.pos[0] = TREASURE + [21.0, 0.0]
+    world.aliens.pos[0] = TREASURE + [guard + 1.0, 0.0]
     assert world.secured
     world.aliens.pos[0] = TREASURE + [5.0, 0.0]
     world.aliens.retreated[0] = True  # out of action: it no longer guards
