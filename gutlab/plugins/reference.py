@@ -51,8 +51,10 @@ class Patrol:
 
 
 class RandomPosture:
-    """Reference: a uniformly random strategy at every level of the tree at every decision
-    (the job's generator), executed like a GUT path; the whole team decides together."""
+    """Reference: a uniformly random strategy at every level, at every decision.
+
+    Drawn from the job's generator and executed like a GUT path; the whole team decides
+    together."""
 
     profile = "any"
     communication = "full"
