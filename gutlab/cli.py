@@ -289,6 +289,7 @@ def _run(cfg: Any) -> None:
     if sweep:
         reason = _skip_reason(out / "result.json", digest)
         if reason is not None:
+            _mark_reused(out)
             if talk:
                 print(f"{out}: {reason}, skipped")
             return
@@ -299,6 +300,7 @@ def _run(cfg: Any) -> None:
                 print(f"{out}: running in another process ({holder}), skipped")
             return
         if _skip_reason(out / "result.json", digest, report=False) is not None:  # meanwhile
+            _mark_reused(out)
             lock.release()
             if talk:
                 print(f"{out}: row exists, skipped")
@@ -345,6 +347,19 @@ def _prepared(cfg: Any, out: Path, sweep: bool):
                 for p in out.iterdir()):
             shutil.rmtree(out, ignore_errors=True)
         raise
+
+
+def _mark_reused(folder: Path) -> None:
+    """Say that this sweep kept the folder's stored row (its progress counts the job done; see
+    :class:`gutlab.jobs.SweepProgress`): touch the empty marker file, never the row."""
+    from gutlab.jobs import REUSED_MARK
+
+    try:
+        handle = os.open(folder / REUSED_MARK, os.O_WRONLY | os.O_CREAT | os.O_NOFOLLOW, 0o666)
+        os.close(handle)
+        os.utime(folder / REUSED_MARK, follow_symlinks=False)
+    except OSError:
+        pass  # a folder we may not mark still has its row: only the progress line is affected
 
 
 def _skip_reason(path: Path, digest: str, *, report: bool = True) -> str | None:

@@ -228,15 +228,30 @@ PLAIN_EVERY = 10.0
 """Seconds between plain progress lines when stderr is not a terminal (CI logs, Slurm)."""
 
 
-def _row_done(folder: Path) -> bool:
-    return (folder / "result.json").is_file()
+CLOCK_SLACK_NS = 50_000_000
+"""How far a file's modification time may lag the clock read at the start of a sweep (file
+systems stamp with a coarse clock); a row older than that belongs to an earlier sweep."""
+
+
+REUSED_MARK = ".reused"
+"""The file a sweep job touches in its folder when it keeps the stored row instead of running."""
+
+
+def _changed_since(path: Path, since_ns: int) -> bool:
+    try:
+        return path.stat().st_mtime_ns >= since_ns
+    except OSError:
+        return False
 
 
 class SweepProgress:
-    """One progress bar per sweep: rows done / total, elapsed, ETA; skips counted apart.
+    """One progress bar per sweep: rows done / total, elapsed, ETA; reused rows counted apart.
 
     It watches the jobs' row files, so it works whatever runs the jobs (local cores,
-    Slurm, Ray). On a terminal it is a tqdm bar; elsewhere a plain line every
+    Slurm, Ray). A job is done when its row was written during this sweep, or when it kept its
+    stored row, which it marks by touching :data:`REUSED_MARK` in its folder (``gutlab run``):
+    a stale row of an earlier configuration, which the sweep replaces, is not counted as done
+    before it is. On a terminal it is a tqdm bar; elsewhere a plain line every
     :data:`PLAIN_EVERY` seconds and one at the end.
     """
 
@@ -246,7 +261,7 @@ class SweepProgress:
         self.folders = list(folders)
         self.stream = stream if stream is not None else sys.stderr
         self.interval = interval
-        self.already = {f for f in self.folders if _row_done(f)}
+        self.since = time.time_ns() - CLOCK_SLACK_NS
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._bar = None
@@ -257,8 +272,8 @@ class SweepProgress:
         if interactive:
             from tqdm import tqdm
 
-            self._bar = tqdm(total=len(self.folders), initial=len(self.already),
-                             desc=self.name, unit="job", file=self.stream, dynamic_ncols=True)
+            self._bar = tqdm(total=len(self.folders), desc=self.name, unit="job",
+                             file=self.stream, dynamic_ncols=True)
         self._thread = threading.Thread(target=self._watch, daemon=True)
         self._thread.start()
         return self
@@ -271,17 +286,26 @@ class SweepProgress:
         if self._bar is not None:
             self._bar.close()
 
+    def counts(self) -> tuple[int, int]:
+        """(jobs done in this sweep, of which rows reused)."""
+        done = reused = 0
+        for folder in self.folders:
+            kept = _changed_since(folder / REUSED_MARK, self.since)
+            reused += kept
+            done += kept or _changed_since(folder / "result.json", self.since)
+        return done, reused
+
     def done(self) -> int:
-        return sum(1 for f in self.folders if f in self.already or _row_done(f))
+        return self.counts()[0]
 
     def line(self) -> str:
-        done, total = self.done(), len(self.folders)
+        (done, reused), total = self.counts(), len(self.folders)
         elapsed = time.perf_counter() - self.start
-        new = done - len(self.already)
+        new = done - reused
         left = total - done
         eta = f", ETA {elapsed / new * left:.0f} s" if new and left else ""
-        skipped = f" ({len(self.already)} already done)" if self.already else ""
-        return f"{self.name}: {done}/{total} jobs{skipped}, {elapsed:.0f} s elapsed{eta}"
+        kept = f" ({reused} already done)" if reused else ""
+        return f"{self.name}: {done}/{total} jobs{kept}, {elapsed:.0f} s elapsed{eta}"
 
     def _watch(self) -> None:
         last_plain = time.perf_counter()

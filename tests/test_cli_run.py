@@ -74,6 +74,8 @@ def test_sweep_resumes_without_recomputing_and_reruns_changed_configs(tmp_path):
     assert rows(folder) == before
     changed = sweep(folder, "scenario.max_steps=40", "-v")
     assert changed.stdout.count("made with another config") == 2
+    # the stale rows are replaced, so the progress never counts them as done
+    assert "already done" not in changed.stderr and "2/2 jobs" in changed.stderr
 
 
 @pytest.mark.parametrize("launcher", ["joblib", "submitit_local"])

@@ -55,7 +55,7 @@ tables:
     outer: columns
     metrics:
       - {name: attack, label: attack share, keys: [attack_share], aggregate: mean,
-         interval: bootstrap, digits: 2}
+         interval: none, digits: 2}
       - {name: groups, label: groups per decision, keys: [mean_groups], aggregate: mean,
          interval: none, digits: 2}
       - {name: deciders, label: deciding groups, keys: [mean_deciding_groups], aggregate: mean,
@@ -65,8 +65,7 @@ tables:
     notes:
       - "What the methods did (issue 11): attack share = the share of a round's decisions on
         perceived aliens that attack, groups per decision = the sub-groups they ask for,
-        deciding groups = the explorer groups deciding per step, each a mean over trials
-        (attack share: [percentile bootstrap 95 %, {resamples} resamples, seed {seed}]);
+        deciding groups = the explorer groups deciding per step, each a mean over trials;
         stalemates = the share of trials that ended with nothing moving"
 # The figure `gutlab figures` draws from the same cells: results/interaction_costs.png.
 figures:

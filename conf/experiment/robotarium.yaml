@@ -43,11 +43,10 @@ tables:
       values: {random: Random, greedy: Greedy, gut: GUT}
     metrics:
       - {name: attack, label: attack share, keys: [attack_share], aggregate: mean,
-         interval: bootstrap, digits: 2}
+         interval: none, digits: 2}
     notes:
       - "What the methods did (issue 11): attack share = the share of a round's decisions
-        that head for an alien, a mean over trials [percentile bootstrap 95 %, {resamples}
-        resamples, seed {seed}]"
+        that head for an alien, a mean over trials"
 # The figure `gutlab figures` draws from the same cells: results/robotarium_costs.png. The rows
 # hold team costs; divide_by gives each scenario's explorer count for the per-explorer average.
 figures:
