@@ -24,13 +24,12 @@ class Pick:
     path: tuple[str, ...]
 
 
-class Patrol:
-    """Reference: never engage; the whole team patrols to the treasure whatever it senses."""
+class _WholeTeam:
+    """What both references share: every domain, the whole team decides together, no
+    parameters."""
 
     profile = "any"
     communication = "full"
-    decision = "patrol"
-    uses_tree = False
     needs_game = False
     defaults: Mapping[str, Any] = {}
 
@@ -38,6 +37,13 @@ class Patrol:
         from gutlab.explore.decide import communication_groups
 
         return communication_groups(self.communication, view)
+
+
+class Patrol(_WholeTeam):
+    """Reference: never engage; the whole team patrols to the treasure whatever it senses."""
+
+    decision = "patrol"
+    uses_tree = False
 
     def order(self, members: tuple[int, ...], aliens: tuple[int, ...], view: Any, *,
               rng: np.random.Generator, context: Any) -> Any:
@@ -50,23 +56,15 @@ class Patrol:
         return None  # the Robotarium team's patrol: no strategy
 
 
-class RandomPosture:
+class RandomPosture(_WholeTeam):
     """Reference: a uniformly random strategy at every level, at every decision.
 
     Drawn from the job's generator and executed like a GUT path; the whole team decides
-    together."""
+    together. In Explore it sees the aliens as they are (it reads no estimate but the
+    targets' features, so no information model is consulted)."""
 
-    profile = "any"
-    communication = "full"
     decision = "random"
     uses_tree = True
-    needs_game = False
-    defaults: Mapping[str, Any] = {}
-
-    def groups(self, view: Any) -> list[tuple[int, ...]]:
-        from gutlab.explore.decide import communication_groups
-
-        return communication_groups(self.communication, view)
 
     def order(self, members: tuple[int, ...], aliens: tuple[int, ...], view: Any, *,
               rng: np.random.Generator, context: Any) -> Any:
