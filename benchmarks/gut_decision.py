@@ -27,9 +27,10 @@ def states(count: int, rng: np.random.Generator) -> list[dict]:
     for _ in range(count):
         state = {"n": float(rng.integers(1, 30)), "m": float(rng.integers(1, 30)),
                  "e_e": float(rng.uniform(20, 100)), "e_a": float(rng.uniform(20, 150))}
-        for side in ("xa", "ya", "xe", "ye"):
+        # where each target strategy's alien and explorer are: the level's observed bindings
+        for binding in ("ax", "ay", "bx", "by"):
             for rule in ("nearest", "lowest", "highest"):
-                state[f"{side}_{rule}"] = float(rng.uniform(-30, 30))
+                state[f"who.{rule}.{binding}"] = float(rng.uniform(-30, 30))
         out.append(state)
     return out
 
