@@ -214,9 +214,14 @@ class Formula:
         self._evaluate = evaluate
 
     def __call__(self, env: Mapping[str, Any]) -> Any:
+        with np.errstate(all="ignore"):
+            return self.evaluate(env)
+
+    def evaluate(self, env: Mapping[str, Any]) -> Any:
+        """The value, for a caller that has already entered ``np.errstate(all="ignore")``
+        (a tree enters it once per level, not once per formula: it costs microseconds)."""
         try:
-            with np.errstate(all="ignore"):
-                return self._evaluate(env)
+            return self._evaluate(env)
         except KeyError as missing:
             raise FormulaError(f"{missing.args[0]!r} has no value here", file=self.file,
                                key=self.key) from None

@@ -107,11 +107,11 @@ class Level:
         value where it handed one over (an observed binding), else the declared formula."""
         formulas = side.bindings[name]
         if name not in self.observe:
-            return [float(f(env)) for f in formulas]
+            return [float(f.evaluate(env)) for f in formulas]
         values = []
         for strategy, formula in zip(side.strategies, formulas, strict=True):
             measured = env.get(self.observed_key(strategy, name))
-            values.append(float(formula(env)) if measured is None else measured)
+            values.append(float(formula.evaluate(env)) if measured is None else measured)
         return values
 
 
@@ -223,6 +223,10 @@ class GameTree:
 
     def matrix(self, level: Level, env: Mapping[str, Any]) -> np.ndarray:
         """The level's payoff matrix in an environment holding the ancestors' bindings."""
+        with np.errstate(all="ignore"):  # once per level: the formulas below evaluate bare
+            return self._matrix(level, env)
+
+    def _matrix(self, level: Level, env: Mapping[str, Any]) -> np.ndarray:
         local = dict(env)
         rows, cols = len(level.ally.strategies), len(level.adversary.strategies)
         for side, shape in ((level.ally, (rows, 1)), (level.adversary, (1, cols))):
@@ -237,13 +241,14 @@ class GameTree:
         labels = (list(level.ally.strategies), list(level.adversary.strategies))
         try:
             if isinstance(level.payoff, Formula):
-                values = np.broadcast_to(np.asarray(level.payoff(local), dtype=float),
+                values = np.broadcast_to(np.asarray(level.payoff.evaluate(local), dtype=float),
                                          (rows, cols))
             else:
                 values = np.empty((rows, cols))
                 for g, row in enumerate(level.payoff):
                     for k, cell in enumerate(row):
-                        values[g, k] = np.broadcast_to(cell(local), (rows, cols))[g, k]
+                        values[g, k] = np.broadcast_to(cell.evaluate(local),
+                                                       (rows, cols))[g, k]
         except (TypeError, ValueError) as error:
             raise ConfigError(f"the payoff is not a number or a {rows}x{cols} matrix here "
                               f"({str(error).splitlines()[0][:120] if str(error) else error!r})",
@@ -294,13 +299,14 @@ class GameTree:
                     measured = (scope.get(level.observed_key(name, binding))
                                 if binding in level.observe else None)
                     try:
-                        child[binding] = (float(formulas[g](scope)) if measured is None
+                        child[binding] = (float(formulas[g].evaluate(scope)) if measured is None
                                           else measured)
                     except (TypeError, ValueError):
                         raise _not_one_number(formulas[g:g + 1], scope) from None
                 visit(depth + 1, child, (*path, name), p * weight)
 
-        visit(0, env, (), 1.0)
+        with np.errstate(all="ignore"):  # the ally bindings of every child evaluate bare
+            visit(0, env, (), 1.0)
         result = (tuple(subgames), tuple(leaves))
         if len(self._memo) > 4096:
             self._memo.clear()
