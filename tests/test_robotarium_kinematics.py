@@ -35,7 +35,8 @@ def test_replay_matches_official_trajectory(reference: dict[str, np.ndarray], ca
     expected = reference[f"c{case}_poses"]
     poses, errors = replay(initial, commands)
     assert poses.shape == expected.shape
-    np.testing.assert_allclose(poses, expected, rtol=0.0, atol=1e-9)
+    # bit for bit: the official expression order, (DT * v) * cos, not DT * cos * v
+    np.testing.assert_array_equal(poses, expected)
     boundary, collision, actuator = (int(v) for v in reference[f"c{case}_errors"])
     assert errors == {"boundary": boundary, "collision": collision, "actuator": actuator}
 

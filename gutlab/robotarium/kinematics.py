@@ -130,8 +130,9 @@ def _advance(poses: np.ndarray, velocities: np.ndarray) -> tuple[np.ndarray, Ste
     v = _R_OVER_2 * (left + right)
     w = _R_OVER_L * (right - left)
     new = np.empty_like(poses)
-    new[0] = x + DT * cos * v
-    new[1] = y + DT * sin * v
+    travel = DT * v  # the official expression order, (DT·v)·cos: the same bits, not just close
+    new[0] = x + travel * cos
+    new[1] = y + travel * sin
     new_theta = theta + DT * w
     new[2] = np.arctan2(np.sin(new_theta), np.cos(new_theta))
     return new, errors
