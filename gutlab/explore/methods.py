@@ -41,7 +41,8 @@ from gutlab.explore.types import GroupOrder, WorldView
 from gutlab.schedule import NEVER, Schedule
 
 WIN_THRESHOLD = 0.5
-"""The greedy (QMIX-style) rule attacks when its win rate from head counts reaches this."""
+"""The greedy alien policy attacks when its head-count win rate reaches this (the explorers'
+greedy method reads its own ``win_threshold`` from its method file)."""
 
 
 def win_rate(own: int | np.ndarray, opponents: int | np.ndarray) -> float | np.ndarray:

@@ -19,6 +19,7 @@ from gutlab.domain import Decider, Domain, Episode, Fresh
 from gutlab.errors import ConfigError
 from gutlab.robotarium.episode import (
     ACTIONS,
+    OBSERVABLES,
     _check_game,
     _Episode,
     _load_default_game,
@@ -38,15 +39,7 @@ class RobotariumDomain(Domain):
     name = "robotarium"
     summary = ("Robotarium (brief §8): GRITS robots, barrier certificates, the official "
                "V2 step and its error counts")
-    observables = {
-        "n": "alive explorers", "m": "sensed aliens", "e_e": "mean explorer energy",
-        "e_a": "mean sensed alien energy", "hp_e": "mean explorer HP",
-        "hp_a": "mean sensed alien HP", "v": "explorer speed (m/s, capped)",
-        "v_fast": "one explorer: change_speed's speed", "v_diamond": "a team: the diamond's pace",
-        "v_a": "alien speed", "s": "sensing (and fighting) distance",
-        "u_e": "HP an explorer loses per hit", "u_a": "HP an alien loses per hit",
-        "d_goal": "the leader's distance to the treasure",
-    }
+    observables = OBSERVABLES
     actions = ACTIONS
 
     def check(self, scenario: Mapping[str, Any], method: Mapping[str, Any], *, game: Any,

@@ -73,10 +73,17 @@ from gutlab.robotarium.scenario import (
 from gutlab.schedule import Schedule
 from gutlab.tree import GameTree
 
-OBSERVABLES = ("n", "m", "e_e", "e_a", "hp_e", "hp_a", "v", "v_fast", "v_diamond", "v_a", "s",
-               "u_e", "u_a", "d_goal")
-"""What the episode observes at a decision: the state variables a game may declare (see
-:func:`observables` for the ones a scenario defines)."""
+OBSERVABLES = {
+    "n": "alive explorers", "m": "sensed aliens", "e_e": "mean explorer energy",
+    "e_a": "mean sensed alien energy", "hp_e": "mean explorer HP",
+    "hp_a": "mean sensed alien HP", "v": "explorer speed (m/s, capped)",
+    "v_fast": "one explorer: change_speed's speed", "v_diamond": "a team: the diamond's pace",
+    "v_a": "alien speed", "s": "sensing (and fighting) distance",
+    "u_e": "HP an explorer loses per hit", "u_a": "HP an alien loses per hit",
+    "d_goal": "the leader's distance to the treasure",
+}
+"""What the episode observes at a decision, with what each means: the state variables a game
+may declare (see :func:`observables` for the ones a scenario defines)."""
 DIRECTION_REACH = 0.4  # * change_direction's random point: this far from the leader
 ROUTE_EVERY = 10  # steps between route refreshes of a robot whose straight path is blocked
 ROUTE_BOUNDS = (-1.45, 1.45, -0.85, 0.85)  # routing points stay inside the walls' margin
