@@ -42,3 +42,15 @@ def test_one_method_file_validates_for_both_domains(tmp_path):
                                   capture_output=True, text=True, cwd=tmp_path, timeout=120,
                                   env=env)
             assert done.returncode == 0, done.stderr
+
+
+def test_patrol_fires_at_nobody_in_explore():
+    """``patrol`` ignores the aliens: it never attacks, so at 20v30 it cannot clear the guard
+    radius by attrition (before the hold-fire rule it won this seed, 13 explorers lost)."""
+    from gutlab.explore.scenario import load_scenario
+
+    sc = load_scenario("explore_20v30")
+    row = domain("explore").run(sc.raw, {"name": "patrol", "profile": "any"}, game=None,
+                                rng=np.random.default_rng(101))
+    assert row["explorer_attacks"] == 0 and row["alien_attacks"] > 0
+    assert row["outcome"] != "win"

@@ -33,9 +33,12 @@ paper's per-second costs without simulating 50 frames per second.
 
 **Combat (proximity and time in zone).** On every step, every alive, non-retreated agent with
 enough energy attacks once if an alive enemy is within its ``attack_range``: its ordered
-target when that one is in range, otherwise the nearest enemy in range. All attacks of a step
-are simultaneous. Damage therefore grows with the time enemies spend within range of each
-other, and the paper's asymmetry (aliens 3x as capable) is the ratio of the HP costs.
+target when that one is in range, otherwise the nearest enemy in range. An explorer fires only
+under an order that engages an alien (attack or defend with a target); a patrol order (target
+-1: its group perceives no alien, or its method never engages) holds fire and is still hit.
+All attacks of a step are simultaneous. Damage therefore grows with the time enemies spend
+within range of each other, and the paper's asymmetry (aliens 3x as capable) is the ratio of
+the HP costs.
 
 **End.** *Loss*: every explorer is lost; checked first, so a step that loses the last
 explorer is a loss whatever else happened on it (brief §5 [code]: a trial is lost exactly when
@@ -366,7 +369,8 @@ class ExploreWorld:
         if len(e.hp) == 0 or len(a.hp) == 0:
             return False
         d = self.distances()
-        e_victim = _pick_victims(d, e.side.attack_range, e.can_attack, a.alive, e.target)
+        engaging = e.can_attack & (e.target >= 0)  # an order with no target holds fire
+        e_victim = _pick_victims(d, e.side.attack_range, engaging, a.alive, e.target)
         a_victim = _pick_victims(d.T, a.side.attack_range, a.can_attack, e.alive, a.target)
         k = self.scenario.events_per_step  # each step stands for k attack events
         for attacker, victims, enemy in ((e, e_victim, a), (a, a_victim, e)):

@@ -146,3 +146,17 @@ def test_kept_order_is_not_a_new_communication_round():
     world.set_orders([GroupOrder((0, 1, 2), "defend", -1, 1)])  # decided afresh (same content)
     assert world.explorers.comms.tolist() == [2, 2, 2]
     assert np.allclose(world.explorers.energy, 100 - 2 * 0.006)
+
+
+def test_an_order_engaging_no_alien_holds_fire():
+    """A patrol order (target -1) fires at nobody, even at an alien in range; it is still hit.
+
+    The same duel under an order engaging the alien (``_hold``) attacks on every step."""
+    sc = _duel()
+    patrol = Episode(sc, lambda view, rng: [GroupOrder((0,), "defend", -1, 1)],
+                     lambda view, rng: ["attack"], rng=np.random.default_rng(0))
+    for _ in range(20):
+        patrol.step()
+    e, a = patrol.world.explorers, patrol.world.aliens
+    assert e.attacks[0] == 0 and a.hits[0] == 0 and a.hp[0] == 100
+    assert a.attacks[0] > 0 and e.hp[0] < 100
