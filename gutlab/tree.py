@@ -5,6 +5,16 @@ ally strategy of level i that the equilibrium plays with non-zero probability, a
 strategy's bindings. The joint probability of a root-to-leaf path is the product of the ally's
 equilibrium probabilities along it (chain rule), and a selection rule (``map``, ``sample``,
 ``first_nonzero``) picks the executed path. Nothing here knows any particular domain.
+
+A level declaring ``branch: cell`` is indexed by its parent's whole *cell* instead: one
+sub-game per (ally, adversary) pair the parent's equilibrium plays, reading both strategies'
+bindings, and the path probability multiplies x_f · y_k · x_a|(f,k) (the pursuit tree of
+PURSUIT-BRIEF §2.2). Such a path names the parent's cell ``ally.vs.adversary``
+(:data:`CELL_SEPARATOR`); the executed strategies are still the ally's.
+
+A game may declare ``draws``: random coefficients (``beta: {normal: [1.2, 0.1]}``) drawn once
+per :meth:`GameTree.solve` from the generator the caller passes, in declared order, so a
+seed gives the same decisions; without a generator (the load-time check) each takes its mean.
 """
 
 from __future__ import annotations
@@ -34,8 +44,20 @@ from gutlab.needs import NEED_LEVELS
 from gutlab.registry import registry
 from gutlab.solve import PROBABILITY_FLOOR, Solution, SolutionCache
 
-GAME_KEYS = ("name", "description", "params", "state", "derived", "levels")
-LEVEL_KEYS = ("question", "needs", "objective", "ally", "adversary", "observe", "payoff")
+GAME_KEYS = ("name", "description", "params", "draws", "state", "derived", "levels")
+LEVEL_KEYS = ("question", "needs", "objective", "branch", "ally", "adversary", "observe",
+              "payoff")
+BRANCHES = ("ally", "cell")
+"""How a level's sub-games are indexed by its parent: one per played ally strategy (the
+paper's trees), or one per played (ally, adversary) cell."""
+CELL_SEPARATOR = ".vs."
+"""Joins the parent's ally and adversary strategy in the path of a cell-indexed sub-game;
+strategy names (:data:`LABEL`) cannot hold a dot, so the label reads back unambiguously."""
+DISTRIBUTIONS = {"normal": ("mean", "sd"), "uniform": ("low", "high")}
+"""What a draw may follow, with its two parameters in order."""
+MAX_DRAWS = 100
+"""Random coefficients of one game (the pursuit game: 2); each costs one generator call per
+solve."""
 ACTION_KEY = "action"
 """The key of a strategy's mapping that holds its actions: what the domain does when the
 strategy is chosen, in the domain's action vocabulary (see the domain's ``actions``). The
@@ -58,7 +80,8 @@ MAX_CELLS = 2500
 or 100x25, a twentieth of a second for Gambit."""
 MAX_SUBGAMES = 1000
 """Sub-games of one tree if every ally strategy were played: the sum over levels of the
-product of the ally strategy counts above (the paper: 1 + 2 + 6 = 9)."""
+product of the ally strategy counts above, times the adversary's at a ``branch: cell`` level
+(the paper: 1 + 2 + 6 = 9; the pursuit tree: 1 + 4 = 5)."""
 MAX_TREE_CELLS = 100_000
 """Payoff cells over all those sub-games, what solving a whole tree costs (the paper: 58);
 forty 50x50 mixed sub-games, about 3 s of solving."""
@@ -96,6 +119,7 @@ class Level:
     adversary: Side
     payoff: Formula | tuple[tuple[Formula, ...], ...]  # one formula, or one per cell
     observe: Mapping[str, str] = field(default_factory=dict)  # binding -> domain feature
+    branch: str = "ally"  # "cell": one sub-game per played (ally, adversary) parent cell
 
     def observed_key(self, strategy: str, binding: str) -> str:
         """The state key under which a domain hands over the measured value of an observed
@@ -120,7 +144,7 @@ class SubGame:
     """A solved sub-game: where it sits in the tree, its payoff matrix and its equilibrium."""
 
     level: str
-    path: tuple[str, ...]  # the ancestors' chosen ally strategies
+    path: tuple[str, ...]  # the ancestors' ally strategies (``ally.vs.adversary`` for a cell)
     ally: tuple[str, ...]
     adversary: tuple[str, ...]
     matrix: np.ndarray  # in the level's own units (maximised or minimised as declared)
@@ -159,6 +183,8 @@ class Decision:
     path: tuple[str, ...]
     levels: tuple[str, ...]
     rule: str
+    leaf: tuple[str, ...] = ()  # the chosen leaf as ``leaves`` names it (cells included)
+    drawn: Mapping[str, float] = field(default_factory=dict)  # this solve's draws
 
     @property
     def choice(self) -> dict[str, str]:
@@ -168,7 +194,30 @@ class Decision:
     @property
     def probability(self) -> float:
         """Joint probability of the chosen path."""
-        return dict(self.leaves)[self.path]
+        return dict(self.leaves)[self.leaf or self.path]
+
+
+@dataclass(frozen=True)
+class Draw:
+    """A random coefficient of a game: ``distribution`` with its two parameters."""
+
+    name: str
+    distribution: str
+    first: float
+    second: float
+
+    def sample(self, rng: np.random.Generator) -> float:
+        """One value from the job's generator."""
+        if self.distribution == "normal":
+            return float(rng.normal(self.first, self.second))
+        return float(rng.uniform(self.first, self.second))
+
+    @property
+    def mean(self) -> float:
+        """The distribution's mean: the value without a generator."""
+        if self.distribution == "normal":
+            return self.first
+        return (self.first + self.second) / 2
 
 
 @dataclass
@@ -183,6 +232,7 @@ class GameTree:
     derived: dict[str, Formula]
     levels: tuple[Level, ...]
     solver: str = "gambit"
+    draws: tuple[Draw, ...] = ()
     cache: SolutionCache = field(init=False)
     _memo: dict[tuple, tuple] = field(init=False, default_factory=dict)
     observed_keys: frozenset[str] = field(init=False, default=frozenset())
@@ -197,8 +247,10 @@ class GameTree:
             for strategy in side.strategies)
 
     # -- evaluation -------------------------------------------------------------------------
-    def environment(self, state: Mapping[str, float] | None = None) -> dict[str, float]:
-        """Params, the state (defaults overridden by ``state``) and the derived values."""
+    def environment(self, state: Mapping[str, float] | None = None,
+                    drawn: Mapping[str, float] | None = None) -> dict[str, float]:
+        """Params, draws (``drawn``, else their means), the state (defaults overridden by
+        ``state``) and the derived values."""
         values = dict(self.state)
         if state:
             unknown = set(state) - set(values) - self.observed_keys
@@ -214,7 +266,7 @@ class GameTree:
                 raise ConfigError(f"state variable {name!r} must be a finite number, got "
                                   f"{short_repr(bad)}", file=self.source,
                                   key=f"state.{name}") from None
-        env = {**self.params, **values}
+        env = {**self.params, **{d.name: d.mean for d in self.draws}, **(drawn or {}), **values}
         for name, formula in self.derived.items():
             value = formula(env)
             check_finite(value, file=self.source, key=f"derived.{name}")
@@ -270,16 +322,18 @@ class GameTree:
         return SubGame(level.name, path, level.ally.strategies, level.adversary.strategies,
                        matrix, level.objective, solution)
 
-    def expand(self, state: Mapping[str, float] | None = None):
+    def expand(self, state: Mapping[str, float] | None = None,
+               drawn: Mapping[str, float] | None = None):
         """Every sub-game reached with non-zero probability, and the joint over leaves."""
         try:
-            key = tuple(sorted(state.items())) if state else ()
+            key = ((tuple(sorted(state.items())) if state else ())
+                   + (tuple(drawn.items()) if drawn else ()))
             found = self._memo.get(key)
         except TypeError:  # an unhashable value: environment() names it
             key, found = None, None
         if found is not None:
             return found
-        env = self.environment(state)
+        env = self.environment(state, drawn)
         subgames: list[SubGame] = []
         leaves: list[tuple[tuple[str, ...], float]] = []
 
@@ -290,20 +344,22 @@ class GameTree:
             level = self.levels[depth]
             sub = self.solve_level(level, scope, path)
             subgames.append(sub)
+            by_cell = depth + 1 < len(self.levels) and self.levels[depth + 1].branch == "cell"
             for g, name in enumerate(level.ally.strategies):
                 weight = float(sub.solution.ally[g])
                 if weight <= PROBABILITY_FLOOR:
                     continue
-                child = dict(scope)
-                for binding, formulas in level.ally.bindings.items():
-                    measured = (scope.get(level.observed_key(name, binding))
-                                if binding in level.observe else None)
-                    try:
-                        child[binding] = (float(formulas[g].evaluate(scope)) if measured is None
-                                          else measured)
-                    except (TypeError, ValueError):
-                        raise _not_one_number(formulas[g:g + 1], scope) from None
-                visit(depth + 1, child, (*path, name), p * weight)
+                child = _bound(level, level.ally, g, scope)
+                if not by_cell:
+                    visit(depth + 1, child, (*path, name), p * weight)
+                    continue
+                for k, other in enumerate(level.adversary.strategies):
+                    against = float(sub.solution.adversary[k])
+                    if against <= PROBABILITY_FLOOR:
+                        continue
+                    cell = {**child, **_bound(level, level.adversary, k, scope, only=True)}
+                    visit(depth + 1, cell, (*path, f"{name}{CELL_SEPARATOR}{other}"),
+                          p * weight * against)
 
         with np.errstate(all="ignore"):  # the ally bindings of every child evaluate bare
             visit(0, env, (), 1.0)
@@ -321,12 +377,17 @@ class GameTree:
         rule: str = "map",
         rng: np.random.Generator | None = None,
     ) -> Decision:
-        """Solve the tree for a state and pick the team strategy by ``rule``."""
-        subgames, leaves = self.expand(state)
+        """Solve the tree for a state and pick the team strategy by ``rule``; the game's
+        draws come from ``rng`` first (their means without one)."""
+        drawn = ({d.name: d.sample(rng) for d in self.draws}
+                 if self.draws and rng is not None else {})
+        subgames, leaves = self.expand(state, drawn)
         pick = registry("rule").get(rule)
         index = pick([p for _, p in leaves], rng)
-        return Decision(subgames, leaves, leaves[index][0],
-                        tuple(level.name for level in self.levels), rule)
+        leaf = leaves[index][0]
+        path = tuple(part.split(CELL_SEPARATOR)[0] for part in leaf)
+        return Decision(subgames, leaves, path, tuple(level.name for level in self.levels),
+                        rule, leaf, drawn)
 
     def strategy_sets(self) -> list[tuple[str, tuple[str, ...], tuple[str, ...]]]:
         return [(lv.name, lv.ally.strategies, lv.adversary.strategies) for lv in self.levels]
@@ -342,6 +403,23 @@ def _is_number(value: Any) -> bool:
         return math.isfinite(float(value))
     except OverflowError:
         return False
+
+
+def _bound(level: Level, side: Side, index: int, scope: Mapping[str, Any], *,
+           only: bool = False) -> dict[str, Any]:
+    """``scope`` (unless ``only``) plus the bindings of strategy ``index`` of ``side``: the
+    domain's measured value of an observed binding, else the declared formula's."""
+    name = side.strategies[index]
+    out = {} if only else dict(scope)
+    for binding, formulas in side.bindings.items():
+        measured = (scope.get(level.observed_key(name, binding))
+                    if binding in level.observe else None)
+        try:
+            out[binding] = (float(formulas[index].evaluate(scope)) if measured is None
+                            else measured)
+        except (TypeError, ValueError):
+            raise _not_one_number(formulas[index:index + 1], scope) from None
+    return out
 
 
 def _not_one_number(formulas: Sequence[Formula], env: Mapping[str, Any]) -> ConfigError:
@@ -573,6 +651,43 @@ class _Size:
                               suggestion="fewer bindings, strategies or levels")
         self.subgames_here *= rows
 
+    def by_cell(self, parent_cols: int) -> None:
+        """The next level is indexed by its parent's cells: ``parent_cols`` times as many."""
+        self.subgames_here *= parent_cols
+
+
+def _draws(value: Any, *, file: str, names: _Names) -> tuple[Draw, ...]:
+    """A game's ``draws``: name -> {normal: [mean, sd]} or {uniform: [low, high]}."""
+    value = _mapping(value, file=file, key="draws", what="a mapping of names to distributions")
+    if len(value) > MAX_DRAWS:
+        raise ConfigError(f"{len(value)} draws, the limit is {MAX_DRAWS}", file=file,
+                          key="draws", suggestion="draw fewer coefficients")
+    draws = []
+    example = "beta: {normal: [1.2, 0.1]} or beta: {uniform: [0.5, 1.0]}"
+    for name, spec in value.items():
+        key = _path("draws", name)
+        names.declare(name, key)
+        spec = _mapping(spec, file=file, key=key, what="one distribution")
+        if len(spec) != 1 or next(iter(spec)) not in DISTRIBUTIONS:
+            raise ConfigError(f"expected one distribution ({', '.join(DISTRIBUTIONS)}), got "
+                              f"{short_repr(list(spec))}", file=file, key=key,
+                              suggestion=example)
+        (distribution, numbers), = spec.items()
+        labels = DISTRIBUTIONS[distribution]
+        where = f"{key}.{distribution}"
+        if (not isinstance(numbers, Sequence) or isinstance(numbers, str)
+                or len(numbers) != 2):
+            raise ConfigError(f"expected [{', '.join(labels)}], got {short_repr(numbers)}",
+                              file=file, key=where, suggestion=example)
+        first, second = (_number(n, file=file, key=f"{where}[{i}]")
+                         for i, n in enumerate(numbers))
+        floor, floor_name = (0.0, "0") if distribution == "normal" else (first, labels[0])
+        if second < floor:
+            raise ConfigError(f"{labels[1]} {second:g} is below {floor_name}", file=file,
+                              key=where, suggestion=example)
+        draws.append(Draw(name, distribution, first, second))
+    return tuple(draws)
+
 
 def load_game(config: Mapping[str, Any], *, source: str, solver: str = "gambit") -> GameTree:
     """Validate a game mapping (as composed by Hydra) and compile every formula in it."""
@@ -587,6 +702,7 @@ def load_game(config: Mapping[str, Any], *, source: str, solver: str = "gambit")
                                 what="a mapping of parameter names to numbers").items():
         names.declare(name, _path("params", name))
         params[name] = _number(value, file=file, key=f"params.{name}")
+    draws = _draws(config.get("draws"), file=file, names=names)
     state = {}
     for name, value in _mapping(config.get("state"), file=file, key="state",
                                 what="a mapping of state variables to default numbers").items():
@@ -632,6 +748,17 @@ def load_game(config: Mapping[str, Any], *, source: str, solver: str = "gambit")
                                                                           NEED_LEVELS)
                               or f"one of {', '.join(NEED_LEVELS)}")
         question = _text(raw.get("question"), file=file, key=f"{key}.question")
+        branch = raw.get("branch", "ally")
+        if not isinstance(branch, str) or branch not in BRANCHES:
+            raise ConfigError(f"unknown branch {short_repr(branch)}", file=file,
+                              key=f"{key}.branch", suggestion="ally (one sub-game per ally "
+                              "strategy of the parent) or cell (one per ally x adversary cell)")
+        if branch == "cell":
+            if not levels:
+                raise ConfigError("the first level has no parent to branch on", file=file,
+                                  key=f"{key}.branch", suggestion="remove branch here")
+            inherited |= set(levels[-1].adversary.bindings)  # the parent's cell is fixed
+            size.by_cell(len(levels[-1].adversary.strategies))
         for side_key in ("ally", "adversary"):  # the sizes first: refuse before compiling
             count = len(raw[side_key]) if isinstance(raw[side_key], Sequence | Mapping) else 0
             if count > MAX_STRATEGIES:
@@ -664,11 +791,11 @@ def load_game(config: Mapping[str, Any], *, source: str, solver: str = "gambit")
         level = Level(level_name, question, needs, objective, ally, adversary, payoff)
         observe = _observe(raw.get("observe"), level, file=file, key=f"{key}.observe")
         levels.append(Level(level_name, question, needs, objective, ally, adversary, payoff,
-                            observe))
+                            observe, branch))
 
     tree = GameTree(_text(config.get("name"), file=file, key="name") or source,
                     _text(config.get("description"), file=file, key="description"),
-                    source, params, state, derived, tuple(levels), solver)
+                    source, params, state, derived, tuple(levels), solver, draws)
     registry("solver").resolve(solver)
     tree.expand()  # the default state must give a finite, solvable tree: fail at load
     return tree
