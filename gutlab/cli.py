@@ -20,7 +20,7 @@ from typing import Any
 
 from gutlab import __version__
 from gutlab.errors import ConfigError, GutlabError, did_you_mean
-from gutlab.paths import config_dir
+from gutlab.paths import conf_packages, config_dir
 
 EXIT_USAGE = 2
 
@@ -577,7 +577,7 @@ def _output_args(args: list[str], command: str) -> dict[str, Any]:
     if args:
         raise GutlabError(f"unexpected arguments {' '.join(args)[:80]}",
                           suggestion=f"see gutlab {command} --help")
-    presets = load_presets(config_dirs)
+    presets = load_presets([*conf_packages(), *config_dirs])
     known = tuple(name for name, preset in presets.items() if preset.tables)
     return {"runs": runs, "out": out, "trials": trials, "presets": presets,
             "experiments": _experiments(only, known=known)}
@@ -661,7 +661,9 @@ def _list_methods(registry: Any, names: Sequence[str]) -> None:
     import yaml
 
     profiles: dict[str, str] = {}
-    for path in sorted((config_dir() / "method").glob("*.yaml")):
+    files = [p for root in (config_dir(), *conf_packages())
+             for p in sorted((root / "method").glob("*.yaml"))]
+    for path in files:
         try:
             data = yaml.safe_load(path.read_text()) or {}
         except (OSError, yaml.YAMLError):
@@ -729,6 +731,7 @@ def run_hydra(command: str, args: Sequence[str], task: Callable[[Any], None],
 
     flags, overrides = _split_flags(args)
     _check_flags(flags, command)
+    overrides = with_conf_packages(overrides)
     saved_argv, saved_env = sys.argv, os.environ.get("HYDRA_FULL_ERROR")
     sys.argv = [f"gutlab {command}", *flags, *extra, *overrides]
     os.environ["HYDRA_FULL_ERROR"] = "1"  # Hydra raises; gutlab reports in one line
@@ -749,6 +752,26 @@ def run_hydra(command: str, args: Sequence[str], task: Callable[[Any], None],
             os.environ.pop("HYDRA_FULL_ERROR", None)
         else:
             os.environ["HYDRA_FULL_ERROR"] = saved_env
+
+
+SEARCHPATH = "hydra.searchpath="
+
+
+def with_conf_packages(overrides: Sequence[str]) -> list[str]:
+    """``overrides`` with the installed conf packages (:func:`gutlab.paths.conf_packages`)
+    appended to Hydra's search path, after the folders a ``hydra.searchpath=[...]`` override
+    names; a sweep's jobs inherit it with the other Hydra overrides."""
+    folders = [f"'file://{folder}'" for folder in conf_packages()]
+    if not folders:
+        return list(overrides)
+    out, merged = [], False
+    for override in overrides:
+        if not merged and override.startswith(SEARCHPATH + "[") and override.endswith("]"):
+            inner = override[len(SEARCHPATH) + 1:-1].strip()
+            override = SEARCHPATH + "[" + ",".join([inner] * bool(inner) + folders) + "]"
+            merged = True
+        out.append(override)
+    return out if merged else [*out, SEARCHPATH + "[" + ",".join(folders) + "]"]
 
 
 def _hydra_error(error: BaseException, overrides: Sequence[str],
@@ -835,7 +858,8 @@ def _keys_at(parent: str, overrides: Sequence[str], flags: Sequence[str]) -> lis
         paths = ",".join(f"file://{Path(d).resolve()}" for d in config_dirs)
         search = [f"hydra.searchpath=[{paths}]"] if config_dirs else []
         with initialize_config_dir(version_base="1.3", config_dir=str(config_dir())):
-            cfg = compose(config_name="config", overrides=[*overrides, *search])
+            cfg = compose(config_name="config",
+                          overrides=with_conf_packages([*overrides, *search]))
         node = OmegaConf.select(cfg, parent) if parent else cfg
         return [str(k) for k in node] if hasattr(node, "keys") else []
     except Exception:  # noqa: BLE001 - only improves the message

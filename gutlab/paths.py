@@ -39,3 +39,42 @@ def config_file(group: str, name: str, *, prefix: str = "") -> Path:
                           suggestion=did_you_mean(stem, names)
                           or f"available: {', '.join(names)}")
     return path
+
+
+CONF_GROUP = "gutlab.conf"
+"""The entry-point group through which an installed package ships its own ``conf/``: each
+entry's value is an importable package that holds a ``conf/`` folder of game, scenario,
+method and experiment files (e.g. ``pursuit = "gutlab_pursuit"``)."""
+MAX_CONF_PACKAGES = 100
+"""Most conf packages read (one per installed domain package; the examples install one)."""
+
+
+def conf_packages() -> tuple[Path, ...]:
+    """The ``conf/`` folders of the installed packages of :data:`CONF_GROUP`, by entry name.
+
+    They join Hydra's search path after gutlab's own ``conf/`` (so a package cannot replace a
+    built-in file) and their experiment presets join ``gutlab tables``/``figures``. Their
+    files are data from strangers: :mod:`gutlab.config_guard` checks them exactly as those of
+    a ``--config-dir``. A package is located without being imported.
+    """
+    from importlib import metadata
+    from importlib.util import find_spec
+
+    entries = sorted({(e.name, e.value) for e in metadata.entry_points(group=CONF_GROUP)})
+    if len(entries) > MAX_CONF_PACKAGES:
+        raise GutlabError(f"{len(entries)} packages declare {CONF_GROUP}, the limit is "
+                          f"{MAX_CONF_PACKAGES}", suggestion="uninstall the ones not in use")
+    folders: dict[Path, None] = {}
+    for name, value in entries:
+        try:
+            spec = find_spec(value)
+        except (ImportError, ValueError):
+            spec = None
+        locations = list(spec.submodule_search_locations or []) if spec is not None else []
+        found = [Path(p) / "conf" for p in locations if (Path(p) / "conf").is_dir()]
+        if not found:
+            raise GutlabError(f"entry point {name} = {value!r} of {CONF_GROUP} names no "
+                              "installed package with a conf/ folder",
+                              suggestion="reinstall that package, or uninstall it")
+        folders[found[0].resolve()] = None
+    return tuple(folders)
