@@ -1,10 +1,12 @@
 """The figures the experiment presets declare (``figures:``, schema in :mod:`gutlab.tables`)
 as PNG, from the same episode rows as the tables.
 
-Each figure is one PNG, every panel a grouped bar chart of a mean with its 95 % interval; a
-figure with no row to show is not drawn, so an existing file of it is left as it was. The
-paper's three (``interaction_costs``, ``prediction_obstacles``, ``robotarium_costs``) are
-declarations in ``conf/experiment/`` like any other.
+Each figure is one PNG, every panel a grouped bar chart of a mean with its 95 % interval, or
+(``kind: box``) grouped box plots of the trials' values (matplotlib's defaults: median line,
+quartile box, 1.5 IQR whiskers, outliers as circles); a figure with no row to show is not
+drawn, so an existing file of it is left as it was. The paper's three (``interaction_costs``,
+``prediction_obstacles``, ``robotarium_costs``) are declarations in ``conf/experiment/`` like
+any other.
 
 Every interval is the tables' seeded percentile bootstrap over trials (so whiskers of
 non-negative costs never dip below zero); "per winning round" is the tables' ratio (mean over
@@ -118,6 +120,37 @@ def _panel(ax: Any, title: str, groups: Sequence[str], series: Sequence[str],
         ax.text(0.5, 0.5, "no rows", transform=ax.transAxes, ha="center", va="center")
 
 
+def _box_panel(ax: Any, title: str, groups: Sequence[str], series: Sequence[str],
+               values: Sequence[Sequence[Sequence[float]]], why: str, skipped: int) -> None:
+    """Grouped box plots (groups on x, one colour per series) of each bar's row values."""
+    width = 0.8 / max(len(series), 1)
+    total = skipped
+    for k, name in enumerate(series):
+        colour = COLOURS[k % len(COLOURS)]
+        xs = [g - 0.4 + width * (k + 0.5) for g in range(len(groups))]
+        data = [list(values[g][k]) for g in range(len(groups))]
+        total += sum(len(d) for d in data)
+        shown = [(x, d) for x, d in zip(xs, data, strict=True) if d]
+        if shown:
+            ax.boxplot([d for _, d in shown], positions=[x for x, _ in shown],
+                       widths=width * 0.8, patch_artist=True, manage_ticks=False,
+                       boxprops={"facecolor": colour, "alpha": 0.8},
+                       medianprops={"color": "black"}, flierprops={"marker": "o",
+                                                                   "markersize": 4})
+        ax.bar([], [], color=colour, label=name or None)  # the legend's swatch
+        for x, d in zip(xs, data, strict=True):
+            if not d:
+                ax.text(x, 0.5, "n/a", ha="center", va="bottom", fontsize=7, rotation=90,
+                        transform=ax.get_xaxis_transform())
+    ax.set_xticks(range(len(groups)), groups)
+    ax.set_xlim(-0.5, len(groups) - 0.5)
+    ax.set_title(title)
+    if skipped:
+        ax.set_xlabel(f"{skipped} of {total} rows skipped: undefined ({why})", fontsize=7)
+    if total == 0:
+        ax.text(0.5, 0.5, "no rows", transform=ax.transAxes, ha="center", va="center")
+
+
 def _figure(panels: int) -> tuple[Figure, list[Any]]:
     fig = Figure(figsize=(4.0 * panels, 3.6), layout="constrained")
     FigureCanvasAgg(fig)
@@ -137,6 +170,21 @@ def draw_figure(spec: tb.FigureSpec, preset: tb.Preset,
     groups, bars = spec.groups[1], spec.bar_values()
     fig, axes = _figure(len(spec.panels))
     for ax, panel in zip(axes, spec.panels, strict=True):
+        if panel.kind == "box":
+            values, skipped = [], 0
+            for group, _ in groups:
+                values.append([])
+                for bar, _ in bars:
+                    fixed = spec.fixed(group, bar)
+                    rows = cells[preset.cell(fixed)]
+                    found = [tb.metric(r, *panel.keys) for r in rows]
+                    divisor = panel.divisor(fixed)
+                    values[-1].append([v if divisor is None else v / divisor
+                                       for v in found if v is not None])
+                    skipped += sum(v is None for v in found)
+            _box_panel(ax, panel.label, [label for _, label in groups],
+                       [label for _, label in bars], values, panel.undefined, skipped)
+            continue
         drawn = []
         for group, _ in groups:
             drawn.append([])

@@ -15,7 +15,9 @@ list; each table is a mapping:
   ``title``: the caption;
 - ``rows``: ``key`` (a key of the result rows, e.g. ``scenario``), ``values`` (a mapping of
   each value to its label, in display order) or ``blocks`` (a list of ``label`` + ``values``,
-  shown as row groups), ``header`` (the label column's header, default the key) and
+  shown as row groups; a block's ``where`` fixes more keys for its rows, e.g. ``{speed_ratio:
+  1.05}``, so rows can run over two keys: every block then fixes the same keys, and a value
+  may repeat in another block), ``header`` (the label column's header, default the key) and
   ``field`` (the CSV column of the label, default the header, or ``<header>_label`` when
   that is a key's column);
 - ``columns`` (optional): ``key`` and ``values`` as for rows, and ``field`` (a CSV column
@@ -27,10 +29,13 @@ list; each table is a mapping:
   ``<name>_hi``; ``field`` renames the first), ``label`` (the header), ``latex`` (the header
   in LaTeX, default the escaped label), ``aggregate`` (``rate``: the share of trials whose
   ``keys`` value equals ``equals``, default ``outcome`` = ``win``; ``mean``: the mean of the
-  first of ``keys`` a row has), ``per_win`` (a mean divided by the win rate, i.e. total /
-  wins), ``interval`` (``wilson`` for a rate, ``bootstrap`` for a mean, or ``none``),
-  ``digits``, ``show_n`` (``always``, ``when_short``: when the cell holds fewer trials than
-  asked for, or ``never``, the default) and ``hidden`` (in the CSV only);
+  first of ``keys`` a row has; ``count``, ``std`` (sample, ddof 1), ``minimum``, ``maximum`` and
+  ``quantile`` with ``q`` (0.5: the median): that statistic of the same values, numpy's
+  linear quantiles, which matplotlib's box plots draw), ``per_win`` (a mean divided by the
+  win rate, i.e. total / wins), ``interval`` (``wilson`` for a rate, ``bootstrap`` for a
+  mean, or ``none``), ``digits``, ``show_n`` (``always``, ``when_short``: when the cell
+  holds fewer trials than asked for, or ``never``, the default) and ``hidden`` (in the CSV
+  only);
 - ``outer``: which header row is on top, ``metrics`` (default) or ``columns``; a top row
   with a single entry is left out;
 - ``notes``: lines under the table (``{resamples}`` and ``{seed}`` are filled in);
@@ -48,7 +53,8 @@ by); each figure is a mapping:
   each, named in the legend; without it a group is one bar;
 - ``where`` (optional): keys every bar holds fixed, as in a table;
 - ``panels``: a list, each a bar chart of a mean with its percentile bootstrap interval (the
-  tables' ``aggregate: mean`` with ``interval: bootstrap``, the only ones a figure draws):
+  tables' ``aggregate: mean`` with ``interval: bootstrap``), or with ``kind: box`` a box plot
+  per bar of the same values (median, quartile box, 1.5 IQR whiskers, outliers as circles):
   ``label`` (the panel's title), ``keys`` (the row keys, first present wins), ``per_win``
   (divided by the win rate, as in a table), ``name`` (what seeds the bootstrap with the
   bar's values; default the label), ``divide_by`` (``key`` of the figure and a positive
@@ -57,8 +63,9 @@ by); each figure is a mapping:
   no value, shown under a panel that skipped rows; default ``no <first key>``).
 
 A cell is the rows of one experiment sharing ``scenario``, ``method`` and every other key
-its tables group by (rows, columns, where; a row's value of such a key is a name or a whole
-number, dotted keys read nested values); every table of a preset must fix each of these
+its tables group by (rows, columns, where; a row's value of such a key is a name or a
+number, compared as Python writes it: 1.05, 2 (so 2.0 is not 2); dotted keys read nested
+values); every table of a preset must fix each of these
 keys, so no table silently pools rows another table tells apart. Rows belong to a table by
 their ``experiment`` key, never by scenario: E1 and E2 share scenarios.
 A cell should hold the seeds ``0 .. trials-1``; :func:`missing_report` lists the gaps,
@@ -184,11 +191,21 @@ class Axis:
     header: str
     field: str | None
     values: tuple[tuple[str, str, str], ...]
+    block_where: tuple[tuple[str, tuple[tuple[str, str], ...]], ...] = ()  # block -> keys
 
     @property
     def has_blocks(self) -> bool:
         """Whether the values sit in labelled groups."""
         return any(block for _, _, block in self.values)
+
+    @property
+    def block_keys(self) -> tuple[str, ...]:
+        """The keys the blocks fix (each block the same ones)."""
+        return tuple(k for k, _ in self.block_where[0][1]) if self.block_where else ()
+
+    def fixed_by(self, block: str) -> dict[str, str]:
+        """The keys a block fixes for its rows."""
+        return dict(dict(self.block_where).get(block, ()))
 
 
 @dataclass(frozen=True)
@@ -207,6 +224,7 @@ class Metric:
     show_n: str
     field: str
     hidden: bool
+    q: float | None = None  # the quantile of ``aggregate: quantile``
 
     def fields(self) -> tuple[str, ...]:
         """Its CSV columns."""
@@ -232,7 +250,8 @@ class TableSpec:
 
     def keys(self) -> tuple[str, ...]:
         """The row keys the table fixes per cell."""
-        keys = [self.rows.key] + ([self.columns.key] if self.columns else [])
+        keys = [self.rows.key, *self.rows.block_keys] + ([self.columns.key] if self.columns
+                                                         else [])
         return tuple(keys + [k for k, _ in self.where])
 
     def column_values(self) -> tuple[tuple[str | None, str], ...]:
@@ -241,9 +260,9 @@ class TableSpec:
             return ((None, ""),)
         return tuple((value, label) for value, label, _ in self.columns.values)
 
-    def fixed(self, row_value: str, column_value: str | None) -> dict[str, str]:
-        """The key values of the cell at a row and column value."""
-        values = {self.rows.key: row_value, **dict(self.where)}
+    def fixed(self, row_value: str, column_value: str | None, block: str = "") -> dict[str, str]:
+        """The key values of the cell at a row (of ``block``) and column value."""
+        values = {self.rows.key: row_value, **self.rows.fixed_by(block), **dict(self.where)}
         if self.columns is not None and column_value is not None:
             values[self.columns.key] = column_value
         return values
@@ -261,6 +280,7 @@ class Panel:
     per_win: bool
     divide_by: tuple[str, tuple[tuple[str, int | float], ...]] | None
     undefined: str
+    kind: str = "bars"
 
     def divisor(self, fixed: Mapping[str, str]) -> int | float | None:
         """The number a cell's row values are divided by (None: no division)."""
@@ -322,9 +342,9 @@ class Preset:
         """Every cell its tables show, in table order (also what a full sweep must run)."""
         cells: dict[Cell, None] = {}
         for spec in self.tables:
-            for value, _, _ in spec.rows.values:
+            for value, _, block in spec.rows.values:
                 for column, _ in spec.column_values():
-                    cells[self.cell(spec.fixed(value, column))] = None
+                    cells[self.cell(spec.fixed(value, column, block))] = None
         return list(cells)
 
 
@@ -378,13 +398,19 @@ def _name(value: Any, at: _At) -> str:
 
 
 def _key_value(value: Any, at: _At) -> str:
-    """A value a row key can hold in a cell: a name or a whole number, as text."""
+    """A value a row key can hold in a cell: a name or a number, as text (Python's repr)."""
     if isinstance(value, str) and value:
         return value
-    if isinstance(value, int) and not isinstance(value, bool):
+    if _is_key_number(value):
         return str(value)
     raise at.error(f"{_shown(value)} is not a value a cell can hold",
-                   "a name or a whole number")
+                   "a name or a finite number")
+
+
+def _is_key_number(value: Any) -> bool:
+    """A whole or finite decimal number (not a boolean): a cell key value written as text."""
+    return (isinstance(value, int | float) and not isinstance(value, bool)
+            and math.isfinite(value))
 
 
 def _choice(value: Any, at: _At, choices: Sequence[str], what: str) -> str:
@@ -438,32 +464,69 @@ def _axis(value: Any, at: _At, *, is_rows: bool) -> Axis:
     if ("values" in spec) == ("blocks" in spec):
         raise at.error("give either values or blocks" if is_rows else "missing key 'values'",
                        example)
+    block_where: list[tuple[str, tuple[tuple[str, str], ...]]] = []
     if "values" in spec:
         values = _values(spec["values"], at["values"], "", seen)
     else:
         values = []
+        labels: set[str] = set()
         for i, item in enumerate(_list(spec["blocks"], at["blocks"], MAX_TABLE_VALUES,
                                        "blocks: [{label: with obstacles, values: {...}}]")):
-            block = _mapping(item, at["blocks"][i], ("label", "values"), ("label", "values"))
-            label = _text(block["label"], at["blocks"][i]["label"])
+            here = at["blocks"][i]
+            block = _mapping(item, here, ("label", "values", "where"), ("label", "values"))
+            label = _text(block["label"], here["label"])
             if not label:
-                raise at["blocks"][i]["label"].error("a block needs a label")
-            values += _values(block["values"], at["blocks"][i]["values"], label, seen)
+                raise here["label"].error("a block needs a label")
+            if label in labels:
+                raise here["label"].error(f"block {label!r} appears twice",
+                                          "give each block its own label")
+            labels.add(label)
+            fixed = _block_where(block.get("where"), here["where"], key)
+            if i and fixed and [k for k, _ in fixed] != [k for k, _ in block_where[0][1]]:
+                raise here["where"].error("every block must fix the same keys, in order",
+                                          f"where: {{{', '.join(k for k, _ in block_where[0][1])}"
+                                          ": ...}")
+            if i and bool(fixed) != bool(block_where):
+                raise here["where"].error("either every block has a where or none",
+                                          "add where to each block")
+            if fixed:
+                block_where.append((label, fixed))
+                seen = set()  # a value may repeat in a block that fixes other keys
+            values += _values(block["values"], here["values"], label, seen)
     if len(values) > MAX_TABLE_VALUES:
         raise at.error(f"{len(values)} values, more than the limit of {MAX_TABLE_VALUES}")
     header = _text(spec.get("header", key), at["header"])
     label_field = spec.get("field", header if is_rows else None)
     return Axis(key, header, None if label_field is None else _text(label_field, at["field"]),
-                tuple(values))
+                tuple(values), tuple(block_where))
 
 
-INTERVAL_OF = {"rate": ("wilson", "none"), "mean": ("bootstrap", "none")}
+def _block_where(value: Any, at: _At, axis_key: str) -> tuple[tuple[str, str], ...]:
+    """The keys one block of rows fixes (none when absent)."""
+    if value is None:
+        return ()
+    if not isinstance(value, dict) or not value:
+        raise at.error(f"expected a mapping of keys to values, got {_shown(value)}",
+                       "where: {speed_ratio: 1.05}")
+    fixed = []
+    for k, v in value.items():
+        name = _text(k, at)
+        if name == axis_key or not name:
+            raise at[str(k)].error(f"{name!r} is the rows' own key", "fix another key")
+        fixed.append((name, _key_value(v, at[name])))
+    return tuple(fixed)
+
+
+SUMMARIES = ("count", "std", "minimum", "maximum", "quantile")
+"""Descriptive statistics a metric may show of a cell's values (a box plot's numbers)."""
+INTERVAL_OF = {"rate": ("wilson", "none"), "mean": ("bootstrap", "none"),
+               **{name: ("none",) for name in SUMMARIES}}
 """Intervals each aggregate may carry: Wilson for rates, bootstrap for means."""
 SHOW_N = ("never", "when_short", "always")
 """When a metric's text ends in (n=k): never, when the cell holds fewer trials than asked
 for, or always."""
 METRIC_KEYS = ("name", "label", "latex", "aggregate", "keys", "equals", "per_win", "interval",
-               "digits", "show_n", "field", "hidden")
+               "digits", "show_n", "field", "hidden", "q")
 
 
 def _metric(value: Any, at: _At) -> Metric:
@@ -500,9 +563,17 @@ def _metric(value: Any, at: _At) -> Metric:
     hidden = spec.get("hidden", False)
     if not isinstance(hidden, bool):
         raise at["hidden"].error(f"{_shown(hidden)} is not true or false")
+    q = spec.get("q")
+    if (aggregate == "quantile") != ("q" in spec):
+        raise at["q"].error("q goes with aggregate: quantile, and only there",
+                            "{aggregate: quantile, q: 0.5}")
+    if q is not None and (isinstance(q, bool) or not isinstance(q, int | float)
+                          or not 0 <= q <= 1):
+        raise at["q"].error(f"{_shown(q)} is not a number from 0 to 1", "q: 0.25")
     label = _text(spec.get("label", name), at["label"])
     latex = None if "latex" not in spec else _text(spec["latex"], at["latex"])
-    return Metric(name=name, label=label, latex=latex, aggregate=aggregate, keys=keys,
+    return Metric(q=None if q is None else float(q), name=name, label=label, latex=latex,
+                  aggregate=aggregate, keys=keys,
                   equals=equals, per_win=per_win, interval=interval,
                   digits=_count(spec.get("digits", 2), at["digits"], 0, MAX_DIGITS),
                   show_n=_choice(spec.get("show_n", "never"), at["show_n"], SHOW_N, "show_n"),
@@ -530,7 +601,8 @@ def _table(value: Any, at: _At) -> TableSpec:
                                     f"{_shown(spec['where'])}", "where: {method: gut_fc}")
         where = [(_text(k, at["where"]), _key_value(v, at["where"][str(k)]))
                  for k, v in spec["where"].items()]
-    keys = [rows.key] + ([columns.key] if columns else []) + [k for k, _ in where]
+    keys = ([rows.key, *rows.block_keys] + ([columns.key] if columns else [])
+            + [k for k, _ in where])
     assume = []
     if spec.get("assume") is not None:
         if not isinstance(spec["assume"], dict):
@@ -590,8 +662,10 @@ def _table(value: Any, at: _At) -> TableSpec:
                      notes=notes, csv=chosen, assume=tuple(assume))
 
 
-PANEL_KEYS = ("name", "label", "keys", "aggregate", "interval", "per_win", "divide_by",
-              "undefined")
+PANEL_KEYS = ("name", "label", "kind", "keys", "aggregate", "interval", "per_win",
+              "divide_by", "undefined")
+PANEL_KINDS = ("bars", "box")
+"""How a panel draws its values: bars of the mean with a bootstrap interval, or box plots."""
 FIGURE_KEYS = ("file", "title", "groups", "bars", "where", "panels")
 
 
@@ -652,11 +726,16 @@ def _panel(value: Any, at: _At, shown: Mapping[str, Sequence[str]]) -> Panel:
     per_win = spec.get("per_win", False)
     if not isinstance(per_win, bool):
         raise at["per_win"].error(f"{_shown(per_win)} is not true or false")
+    kind = _choice(spec.get("kind", "bars"), at["kind"], PANEL_KINDS, "panel kind")
+    if kind == "box" and per_win:
+        raise at["per_win"].error("a box plot shows the trials' values, not a ratio per win",
+                                  "remove per_win, or use kind: bars")
     divide_by = (None if spec.get("divide_by") is None
                  else _divide_by(spec["divide_by"], at["divide_by"], shown))
     return Panel(name=label if name is None else name, label=label, keys=keys,
                  per_win=per_win, divide_by=divide_by,
-                 undefined=_text(spec.get("undefined", f"no {keys[0]}"), at["undefined"]))
+                 undefined=_text(spec.get("undefined", f"no {keys[0]}"), at["undefined"]),
+                 kind=kind)
 
 
 def _figure(value: Any, at: _At) -> FigureSpec:
@@ -902,9 +981,9 @@ def _row_value(row: Mapping[str, Any], key: str, preset: Preset) -> str | None:
         return dict(preset.assume).get(key)
     if isinstance(value, str) and value:
         return value
-    if isinstance(value, int) and not isinstance(value, bool):
+    if _is_key_number(value):
         return str(value)
-    raise ValueError(f"{key} is {_shown(value)}, not a name or whole number")
+    raise ValueError(f"{key} is {_shown(value)}, not a name or finite number")
 
 
 def table_problem(row: Mapping[str, Any],
@@ -1319,6 +1398,13 @@ def _measure(m: Metric, cell: Cell, rows: Sequence[Mapping[str, Any]], resamples
         hits = sum(_matches(v, m.equals) for v in kept)
         value = hits / len(kept) if kept else None
         lo, hi = wilson(hits, len(kept)) if m.interval == "wilson" else (math.nan, math.nan)
+    elif m.aggregate in SUMMARIES:
+        kept = [v for v in (metric(r, *m.keys) for r in rows) if v is not None]
+        value = _summary(m, np.asarray(kept, dtype=float))
+        lo = hi = math.nan
+        fields = {m.field: value}
+        if m.aggregate == "count":
+            return fields, str(int(value)), []
     elif m.per_win:
         pairs = [(metric(r, *m.keys), is_win(r)) for r in rows]
         kept = [(c, w) for c, w in pairs if c is not None]
@@ -1344,6 +1430,19 @@ def _measure(m: Metric, cell: Cell, rows: Sequence[Mapping[str, Any]], resamples
     notes = ([f"{cell.label()}: {len(rows) - len(kept)} trials lack {m.keys[0]}"]
              if len(kept) < len(rows) else [])
     return fields, _with_ci(value, lo, hi, m.digits), notes
+
+
+def _summary(m: Metric, values: np.ndarray) -> float | None:
+    """A descriptive statistic of a cell's values (None where undefined)."""
+    if m.aggregate == "count":
+        return float(values.size)
+    if values.size < (2 if m.aggregate == "std" else 1):
+        return None
+    if m.aggregate == "std":
+        return float(np.std(values, ddof=1))
+    if m.aggregate == "quantile":
+        return float(np.quantile(values, m.q))
+    return float(values.min() if m.aggregate == "minimum" else values.max())
 
 
 def _matches(value: Any, wanted: Any) -> bool:
@@ -1378,7 +1477,7 @@ def build_table(spec: TableSpec, preset: Preset,
     for value, label, block in spec.rows.values:
         texts: list[list[str]] = []
         for column, column_label in columns:
-            fixed = spec.fixed(value, column)
+            fixed = spec.fixed(value, column, block)
             cell = preset.cell(fixed)
             used.append(cell)
             group = cells[cell]
