@@ -132,12 +132,12 @@ def _box_panel(ax: Any, title: str, groups: Sequence[str], series: Sequence[str]
         total += sum(len(d) for d in data)
         shown = [(x, d) for x, d in zip(xs, data, strict=True) if d]
         if shown:
-            ax.boxplot([d for _, d in shown], positions=[x for x, _ in shown],
-                       widths=width * 0.8, patch_artist=True, manage_ticks=False,
-                       boxprops={"facecolor": colour, "alpha": 0.8},
-                       medianprops={"color": "black"}, flierprops={"marker": "o",
-                                                                   "markersize": 4})
-        ax.bar([], [], color=colour, label=name or None)  # the legend's swatch
+            drawn = ax.boxplot([d for _, d in shown], positions=[x for x, _ in shown],
+                               widths=width * 0.8, patch_artist=True, manage_ticks=False,
+                               boxprops={"facecolor": colour, "alpha": 0.8},
+                               medianprops={"color": "black"},
+                               flierprops={"marker": "o", "markersize": 4})
+            drawn["boxes"][0].set_label(name or None)  # the legend's swatch
         for x, d in zip(xs, data, strict=True):
             if not d:
                 ax.text(x, 0.5, "n/a", ha="center", va="bottom", fontsize=7, rotation=90,

@@ -1432,10 +1432,10 @@ def _measure(m: Metric, cell: Cell, rows: Sequence[Mapping[str, Any]], resamples
     return fields, _with_ci(value, lo, hi, m.digits), notes
 
 
-def _summary(m: Metric, values: np.ndarray) -> float | None:
+def _summary(m: Metric, values: np.ndarray) -> float | int | None:
     """A descriptive statistic of a cell's values (None where undefined)."""
     if m.aggregate == "count":
-        return float(values.size)
+        return int(values.size)
     if values.size < (2 if m.aggregate == "std" else 1):
         return None
     if m.aggregate == "std":

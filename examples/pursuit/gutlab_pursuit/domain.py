@@ -17,7 +17,6 @@ import numpy as np
 from gutlab.domain import Decider, Domain, Fresh
 from gutlab.errors import ConfigError
 from gutlab.schedule import Schedule
-
 from gutlab_pursuit.methods import APPROACHES, FORMATIONS, method_spec
 from gutlab_pursuit.scenario import scenario_config
 from gutlab_pursuit.world import World

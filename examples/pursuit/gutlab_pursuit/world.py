@@ -23,7 +23,6 @@ import numpy as np
 from gutlab.robotarium import control
 from gutlab.robotarium.kinematics import BOUNDARY, DT
 from gutlab.robotarium.kinematics import step as robotarium_step
-
 from gutlab_pursuit import geometry
 from gutlab_pursuit.scenario import Scenario
 
