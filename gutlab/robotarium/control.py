@@ -22,6 +22,14 @@ Two certificates, both with the arena walls:
 Shapes follow the Robotarium convention: poses (3, N) [x; y; θ], single-integrator velocities
 and positions (2, N), unicycle commands (2, N) [v; ω]. Inputs are never modified in place
 (the official certificate rescales its ``dxi`` argument in place; this one does not).
+
+Another domain on the Robotarium (the pursuit example, docs/tutorial.md §6) builds its step
+from these public functions, in this order, and nothing else of the Explore game:
+:func:`uni_to_si_states` (the points to steer), :func:`limit_norms` (speed limits, one per
+robot if need be), :func:`si_barrier_certificate` (or :func:`unicycle_barrier_certificate_v2`
+on unicycle commands), :func:`si_to_uni`, :func:`limit_wheel_speeds` (so no wheel is clipped:
+no actuator error), then :func:`gutlab.robotarium.kinematics.step`, which returns the error
+counts the row should carry.
 """
 
 from __future__ import annotations
