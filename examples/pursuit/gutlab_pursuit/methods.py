@@ -27,9 +27,10 @@ class Baseline:
     profile = "pursuit"
     needs_game = False
 
-    def __init__(self, approach: str) -> None:
+    def __init__(self, approach: str, doc: str) -> None:
         self.approach = approach
         self.defaults: Mapping[str, Any] = {}
+        self.__doc__ = doc  # what `gutlab list method` shows
 
 
 class Gut:
@@ -40,8 +41,8 @@ class Gut:
     defaults: Mapping[str, Any] = {"rule": "map"}
 
 
-PP = Baseline("pp")
-CB = Baseline("cb")
+PP = Baseline("pp", "PP (brief §6): every pursuer heads straight at the evader.")
+CB = Baseline("cb", "CB (brief §6): every pursuer holds its line-of-sight bearing to the evader.")
 GUT = Gut()
 
 

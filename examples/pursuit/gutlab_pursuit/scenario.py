@@ -26,12 +26,17 @@ MAX_THRESHOLD = 3.8
 """Largest capture threshold (m): the arena's diagonal (the brief: 0.33)."""
 MAX_ENERGY = 1e6
 """Largest initial energy or energy per metre (the brief: 100 and 10)."""
+SPEED_RATIO_MODES = ("si_limit", "unicycle_multiplier")
+"""``si_limit``: the pursuers' single-integrator speed limit is ρ times the evader's (the
+paper's v_p = ρ·v_e, brief §7 default); ``unicycle_multiplier``: every robot is limited to the
+evader's speed and the pursuers' unicycle (v, ω) are multiplied by ρ after the map, turning
+included (the authors' code, D14)."""
 CAPTURE_RULES = ("all", "mean")
 """``all``: every pursuer within the threshold (the paper); ``mean``: their mean distance
 (the authors' 3v1 baselines and 5v1 scripts, brief §8)."""
 
-KEYS = ("profile", "name", "description", "game", "max_steps", "speed_ratio", "evader_speed",
-        "decide_every", "capture", "formations", "evader", "pursuers", "energy")
+KEYS = ("profile", "name", "description", "game", "max_steps", "speed_ratio", "speed_ratio_mode",
+        "evader_speed", "decide_every", "capture", "formations", "evader", "pursuers", "energy")
 
 
 @dataclass(frozen=True)
@@ -42,6 +47,7 @@ class Scenario:
     game: str
     max_steps: int
     speed_ratio: float
+    speed_ratio_mode: str
     evader_speed: float
     decide_every: int
     capture_rule: str
@@ -57,7 +63,10 @@ class Scenario:
 
     @property
     def pursuer_speed(self) -> float:
-        """The pursuers' single-integrator speed limit: ρ times the evader's (brief §7)."""
+        """The pursuers' single-integrator speed limit: ρ times the evader's (brief §7), the
+        evader's own with ``unicycle_multiplier`` (ρ then scales their unicycle commands)."""
+        if self.speed_ratio_mode == "unicycle_multiplier":
+            return self.evader_speed
         return self.speed_ratio * self.evader_speed
 
 
@@ -125,6 +134,10 @@ def scenario_config(mapping: Mapping[str, Any], *, source: str) -> Scenario:
     if rule not in CAPTURE_RULES:
         raise r.fail("capture.rule", f"unknown capture rule {_shown(rule)}",
                      f"one of {', '.join(CAPTURE_RULES)}")
+    mode = m.get("speed_ratio_mode", "si_limit")
+    if mode not in SPEED_RATIO_MODES:
+        raise r.fail("speed_ratio_mode", f"unknown mode {_shown(mode)}",
+                     f"one of {', '.join(SPEED_RATIO_MODES)}")
     formations = r.mapping(m.get("formations", {}), "formations", ("circle", "semicircle"))
     evader = r.mapping(m["evader"], "evader", ("start", "waypoint_period", "waypoint_box"))
     pursuers = r.mapping(m["pursuers"], "pursuers", ("start",))
@@ -150,7 +163,7 @@ def scenario_config(mapping: Mapping[str, Any], *, source: str) -> Scenario:
     return Scenario(
         name=name, game=str(m.get("game", "pursuit")),
         max_steps=r.count(m["max_steps"], "max_steps", MAX_STEPS),
-        speed_ratio=speed_ratio, evader_speed=evader_speed,
+        speed_ratio=speed_ratio, speed_ratio_mode=mode, evader_speed=evader_speed,
         decide_every=r.count(m.get("decide_every", 1), "decide_every", MAX_PERIOD),
         capture_rule=rule,
         capture_threshold=r.number(capture.get("threshold", 0.33), "capture.threshold", 0.0,

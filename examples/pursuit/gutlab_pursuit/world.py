@@ -112,7 +112,10 @@ class World:
         points = self.points()
         safe = control.si_barrier_certificate(self.commands(points), points)
         self.held = safe[:, 0].copy()  # the evader keeps sliding as the barrier deflected it
-        dxu = control.limit_wheel_speeds(control.si_to_uni(safe, self.poses))
+        dxu = control.si_to_uni(safe, self.poses)
+        if self.sc.speed_ratio_mode == "unicycle_multiplier":
+            dxu[:, 1:] *= self.sc.speed_ratio
+        dxu = control.limit_wheel_speeds(dxu)
         new, errors = robotarium_step(self.poses, dxu)
         for key in self.errors:
             self.errors[key] += int(getattr(errors, key))

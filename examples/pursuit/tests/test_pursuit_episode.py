@@ -187,3 +187,16 @@ def test_bad_output_declarations_are_one_line(tmp_path, old, new, message):
     (tmp_path / "experiment" / "pursuit_3v1.yaml").write_text(text.replace(old, new, 1))
     with pytest.raises(ConfigError, match=message):
         tb.load_presets([tmp_path])
+
+
+def test_the_code_speed_mode_multiplies_the_unicycle_commands_instead():
+    domain = PursuitDomain()
+    world = domain.make_world(scenario(speed_ratio_mode="unicycle_multiplier", speed_ratio=1.5),
+                              METHODS["pursuit_pp"], game=None, rng=np.random.default_rng(0))
+    np.testing.assert_allclose(np.hypot(*world.commands(world.points())[:, 1:]), 0.1)
+    before = world.poses.copy()
+    world.step()
+    moved = np.hypot(*(world.poses[:2] - before[:2]))
+    assert moved[1:].min() > 1.2 * moved[0]  # faster than the evader although limited alike
+    with pytest.raises(ConfigError, match="unknown mode"):
+        domain.check(scenario(speed_ratio_mode="wheels"), METHODS["pursuit_pp"], game=None)

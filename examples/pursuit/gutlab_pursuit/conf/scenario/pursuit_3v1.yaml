@@ -11,8 +11,9 @@ description: Three pursuers encircle and catch a random-waypoint evader
 game: pursuit
 max_steps: 5000         # [code] 5000 steps of 0.033 s (about 165 s); then a timeout
 speed_ratio: 1.05       # [§1] v_p = rho · v_e; the experiment sweeps 1.05 and 1.5
+speed_ratio_mode: si_limit  # [§7 ours] the pursuers' SI speed limit is speed_ratio x the
+                        # evader's; unicycle_multiplier: (v, w) x speed_ratio after the map [code]
 evader_speed: 0.1       # [code] every robot's single-integrator speed is clipped to 0.1 m/s
-                        # [§7 ours] the pursuers' limit is speed_ratio x this
 decide_every: 1         # [code] GUT re-decides every step
 capture:
   rule: all             # [§8] every pursuer within the threshold (mean: the code's baselines)
