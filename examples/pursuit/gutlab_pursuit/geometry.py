@@ -6,6 +6,8 @@ returns new arrays.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 ARRIVAL_RADIUS = 0.05
@@ -38,6 +40,16 @@ def semicircle_slots(centre: np.ndarray, n: int, radius: float, facing: float) -
     else:
         angles = facing + np.pi * (np.arange(n) / (n - 1) - 0.5)
     return centre[:, None] + radius * np.stack((np.cos(angles), np.sin(angles)))
+
+
+def code_line_slots(centre: np.ndarray, n: int, radius: float) -> np.ndarray:
+    """The authors' "semicircle" (brief §3 [code], defect D11): slot i = 1..n at centre +
+    radius·(sin 45°·(s − 1), cos 45°·(s + 1)), s = ⌊i/2⌋·(−1)^i, points on the line tangent
+    to the circle at bearing 135°, ``radius`` apart."""
+    i = np.arange(1, n + 1)
+    s = (i // 2) * (-1.0) ** i
+    half = math.sin(math.pi / 4)
+    return centre[:, None] + radius * np.stack((half * (s - 1), half * (s + 1)))
 
 
 def pure_pursuit(positions: np.ndarray, targets: np.ndarray, speed: float) -> np.ndarray:

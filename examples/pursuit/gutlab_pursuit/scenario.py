@@ -31,6 +31,9 @@ SPEED_RATIO_MODES = ("si_limit", "unicycle_multiplier")
 paper's v_p = ρ·v_e, brief §7 default); ``unicycle_multiplier``: every robot is limited to the
 evader's speed and the pursuers' unicycle (v, ω) are multiplied by ρ after the map, turning
 included (the authors' code, D14)."""
+SEMICIRCLES = ("half_ring", "code_line")
+"""``half_ring``: a real half ring facing away from the nearest wall (brief §3 [ours]);
+``code_line``: the authors' collinear points north-west of the evader (D11)."""
 CAPTURE_RULES = ("all", "mean")
 """``all``: every pursuer within the threshold (the paper); ``mean``: their mean distance
 (the authors' 3v1 baselines and 5v1 scripts, brief §8)."""
@@ -54,6 +57,7 @@ class Scenario:
     capture_threshold: float
     circle_radius: float
     semicircle_radius: float
+    semicircle_geometry: str
     evader_start: tuple[float, float, float]
     waypoint_period: int
     waypoint_box: tuple[float, float, float, float]
@@ -138,7 +142,12 @@ def scenario_config(mapping: Mapping[str, Any], *, source: str) -> Scenario:
     if mode not in SPEED_RATIO_MODES:
         raise r.fail("speed_ratio_mode", f"unknown mode {_shown(mode)}",
                      f"one of {', '.join(SPEED_RATIO_MODES)}")
-    formations = r.mapping(m.get("formations", {}), "formations", ("circle", "semicircle"))
+    formations = r.mapping(m.get("formations", {}), "formations",
+                           ("circle", "semicircle", "semicircle_geometry"))
+    geometry = formations.get("semicircle_geometry", "half_ring")
+    if geometry not in SEMICIRCLES:
+        raise r.fail("formations.semicircle_geometry", f"unknown geometry {_shown(geometry)}",
+                     f"one of {', '.join(SEMICIRCLES)}")
     evader = r.mapping(m["evader"], "evader", ("start", "waypoint_period", "waypoint_box"))
     pursuers = r.mapping(m["pursuers"], "pursuers", ("start",))
     starts = pursuers.get("start")
@@ -172,6 +181,7 @@ def scenario_config(mapping: Mapping[str, Any], *, source: str) -> Scenario:
                                MAX_RADIUS, open_low=True),
         semicircle_radius=r.number(formations.get("semicircle", 0.3), "formations.semicircle",
                                    0.0, MAX_RADIUS, open_low=True),
+        semicircle_geometry=geometry,
         evader_start=r.pose(evader.get("start"), "evader.start"),
         waypoint_period=r.count(evader.get("waypoint_period", 20), "evader.waypoint_period",
                                 MAX_PERIOD),

@@ -65,6 +65,8 @@ class World:
         """Each pursuer's slot of ``formation`` around the evader's point (fixed order)."""
         if formation == "circle":
             return geometry.circle_slots(evader, self.n, self.sc.circle_radius)
+        if self.sc.semicircle_geometry == "code_line":
+            return geometry.code_line_slots(evader, self.n, self.sc.semicircle_radius)
         facing = geometry.away_from_nearest_wall(evader, BOUNDARY)
         return geometry.semicircle_slots(evader, self.n, self.sc.semicircle_radius, facing)
 

@@ -42,6 +42,15 @@ def test_semicircle_is_a_half_ring_facing_away_from_the_nearest_wall(point, faci
     np.testing.assert_allclose(np.cos(angles - expected), 1.0)
 
 
+def test_code_line_reproduces_the_codes_five_points():
+    slots = geometry.code_line_slots(np.zeros(2), 5, 0.3)
+    h = 0.3 * math.sqrt(0.5)
+    expected = [(-h, h), (0, 2 * h), (-2 * h, 0), (h, 3 * h), (-3 * h, -h)]
+    np.testing.assert_allclose(slots.T, expected, atol=1e-12)
+    np.testing.assert_allclose(np.hypot(*slots), [0.3, 0.424264, 0.424264, 0.670820, 0.670820],
+                               atol=1e-6)
+
+
 def test_pure_pursuit_points_along_the_line_of_sight():
     rng = np.random.default_rng(1)
     p, q = rng.uniform(-1, 1, (2, 50)), rng.uniform(-1, 1, (2, 50))

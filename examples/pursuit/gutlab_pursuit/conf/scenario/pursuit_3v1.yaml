@@ -21,6 +21,7 @@ capture:
 formations:
   circle: 0.2           # [code] slot radius (m), pursuer i at angle 2·pi·i/n
   semicircle: 0.3       # [ours] half ring (m) facing away from the nearest wall
+  semicircle_geometry: half_ring  # [ours]; code_line: the code's tangent line of points [code]
 evader:
   start: [-0.5, 0.121, 0.0]            # [code] 3v1 initial pose
   waypoint_period: 20                  # [code] a new random waypoint every 20 steps
