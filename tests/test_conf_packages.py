@@ -27,17 +27,33 @@ levels:
 
 PRESET = """\
 name: pkgexp
-trials: 1
+trials: 3
 axes:
   method: [gut]
 path: [method, seed]
 tables:
   - file: pkg_table
-    rows: {key: method, values: {gut: GUT}}
+    rows:
+      key: method
+      blocks:
+        - {label: slow, where: {ratio: 1.05}, values: {gut: GUT}}
+        - {label: fast, where: {ratio: 1.5}, values: {gut: GUT}}
     where: {scenario: robotarium_1v1}
     metrics:
       - {name: wr, aggregate: rate, interval: none}
+      - {name: n, field: cost_n, aggregate: count, keys: [cost]}
+      - {name: sd, aggregate: std, keys: [cost]}
+      - {name: lo, aggregate: minimum, keys: [cost]}
+      - {name: q1, aggregate: quantile, q: 0.25, keys: [cost]}
+      - {name: hi, aggregate: maximum, keys: [cost]}
+figures:
+  - file: pkg_box
+    groups: {key: ratio, values: {1.05: slow, 1.5: fast}}
+    where: {scenario: robotarium_1v1, method: gut}
+    panels:
+      - {label: cost, kind: box, keys: [cost]}
 """
+COSTS = {1.05: [1.0, 2.0, 4.0], 1.5: [3.0, 3.0, 9.0]}
 
 
 def install_fake_package(site: Path, files: dict[str, str], *, value: str = "fakepkg") -> None:
@@ -110,16 +126,33 @@ def test_a_package_config_yaml_never_becomes_the_root(tmp_path):
     assert "seed: 0" in result.stdout  # the package's config.yaml is never the root
 
 
-def test_package_presets_join_gutlab_tables(tmp_path):
+def test_package_presets_join_gutlab_tables_and_figures(tmp_path):
+    """Its preset's table (rows over two keys, descriptive statistics) and box-plot figure
+    come out of the ordinary commands."""
+    import csv
+
     site = tmp_path / "site"
     install_fake_package(site, {"experiment/pkgexp.yaml": PRESET})
-    row = {"experiment": "pkgexp", "scenario": "robotarium_1v1", "method": "gut", "seed": 0,
-           "outcome": "win"}
-    write_row(tmp_path / "runs" / "pkgexp" / "gut" / "seed0" / "result.json", row)
-    result = gutlab(site, "tables", "--runs", str(tmp_path / "runs"), "--out",
-                    str(tmp_path / "out"), "--trials", "1", cwd=tmp_path)
-    assert result.returncode == 0, result.stderr
-    assert (tmp_path / "out" / "pkg_table.md").is_file()
+    for ratio, costs in COSTS.items():
+        for seed, cost in enumerate(costs):
+            row = {"experiment": "pkgexp", "scenario": "robotarium_1v1", "method": "gut",
+                   "seed": seed, "outcome": "win" if cost < 5 else "loss", "ratio": ratio,
+                   "cost": cost}
+            write_row(tmp_path / "runs" / "pkgexp" / str(ratio) / f"seed{seed}" / "result.json",
+                      row)
+    out = tmp_path / "out"
+    for command in ("tables", "figures"):
+        result = gutlab(site, command, "--runs", str(tmp_path / "runs"), "--out", str(out),
+                        "--trials", "3", "--only", "pkgexp", cwd=tmp_path)
+        assert result.returncode == 0, result.stderr
+    records = list(csv.DictReader((out / "pkg_table.csv").open()))
+    assert [(r["block"], r["ratio"]) for r in records] == [("slow", "1.05"), ("fast", "1.5")]
+    slow, fast = records
+    assert (slow["cost_n"], slow["lo"], slow["hi"]) == ("3", "1.000000", "4.000000")
+    assert float(slow["sd"]) == pytest.approx(1.527525, abs=1e-6)  # sample sd of 1, 2, 4
+    assert float(slow["q1"]) == pytest.approx(1.5)  # linear: halfway between 1 and 2
+    assert float(fast["wr"]) == pytest.approx(2 / 3) and float(fast["q1"]) == 3.0
+    assert (out / "pkg_box.png").read_bytes().startswith(b"\x89PNG")
 
 
 def test_an_entry_point_without_conf_is_one_line(tmp_path):
