@@ -33,6 +33,7 @@ from typing import Protocol
 
 import numpy as np
 
+from gutlab.explore import nearby
 from gutlab.explore.formations import assign_greedy, layout, place
 from gutlab.explore.navigation import Navigator
 from gutlab.explore.partition import split_by_energy
@@ -297,10 +298,7 @@ def alien_goals(world: WorldState) -> tuple[np.ndarray, np.ndarray]:
     goals = patrol.copy()
     fast = np.zeros(m, dtype=bool)
     if len(e.hp) and e.active.any():
-        d = world.distances().T  # (m, n)
-        masked = np.where(e.active[None, :], d, np.inf)
-        nearest = np.argmin(masked, axis=1)
-        d_near = masked[np.arange(m), nearest]
+        nearest, d_near = nearby.nearest(pos, e.pos, e.active)  # the nearest active explorer
         sees = d_near <= sc.aliens.perception
         explicit = (a.target >= 0) & (a.target < len(e.hp))
         safe = np.where(explicit, a.target, 0)
@@ -334,12 +332,7 @@ def alien_goals(world: WorldState) -> tuple[np.ndarray, np.ndarray]:
         fast |= a.retreated
     follow = (world.alien_mode == FOLLOW) & a.active
     if follow.any():
-        diff = pos[:, None, :] - pos[None, :, :]
-        dd = np.sqrt(np.einsum("ijk,ijk->ij", diff, diff))
-        dd[:, ~a.active] = np.inf
-        np.fill_diagonal(dd, np.inf)
-        leader = np.argmin(dd, axis=1)
-        d_lead = dd[np.arange(m), leader]
+        leader, d_lead = nearby.nearest(pos, pos, a.active, skip_self=True)
         ok = follow & np.isfinite(d_lead)
         vec = pos[leader] - pos
         u = vec / np.maximum(d_lead, 1e-9)[:, None]

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from gutlab.domain import Episode as Loop
+from gutlab.explore import nearby
 from gutlab.explore.domain import ExploreDomain, ScriptedAliens, ScriptedTeam, Sides
 from gutlab.explore.scenario import Scenario
 from gutlab.explore.types import GroupOrder, WorldView
@@ -66,13 +67,10 @@ def scripted_decider(posture: str = "attack", groups: int = 1) -> ScriptedTeam:
         if not members:
             return []
         ep = view.explorer_pos[list(members)]
-        ap = view.alien_pos
-        d = np.linalg.norm(ep[:, None, :] - ap[None, :, :], axis=2)
-        d[:, ~view.alien_alive] = np.inf
-        seen = d <= view.perception
-        target = -1
-        if seen.any():
-            target = int(np.argmin(np.where(seen, d, np.inf).min(axis=0)))
+        # each alien's nearest member; the target is the alien seen closest (lowest id on ties)
+        _, gap = nearby.nearest(view.alien_pos, ep, np.ones(len(ep), dtype=bool))
+        gap = np.where(view.alien_alive & (gap <= view.perception), gap, np.inf)
+        target = int(np.argmin(gap)) if np.isfinite(gap).any() else -1
         order = GroupOrder(members, posture, target, groups)
         if kept != [order]:
             kept[:] = [order]

@@ -134,10 +134,20 @@ def assign_greedy(positions: np.ndarray, slots: np.ndarray) -> np.ndarray:
     if len(slots) < n:
         raise ValueError("fewer slots than agents")
     d = np.linalg.norm(positions[:, None, :] - slots[None, :, :], axis=2)
+    # Each agent's closest free slot is kept and recomputed only when that slot is taken: the
+    # same matches as repeatedly taking the globally closest free pair (the first flat index
+    # on ties: the lowest agent, then its lowest slot), without a full scan per match.
+    best = np.argmin(d, axis=1)
+    best_d = d[np.arange(n), best]
     result = np.empty(n, dtype=int)
     for _ in range(n):
-        a, s = divmod(int(np.argmin(d)), d.shape[1])  # first flat index wins ties
+        a = int(np.argmin(best_d))
+        s = int(best[a])
         result[a] = s
-        d[a, :] = np.inf
+        best_d[a] = np.inf
         d[:, s] = np.inf
+        stale = np.flatnonzero((best == s) & np.isfinite(best_d))
+        if len(stale):
+            best[stale] = np.argmin(d[stale], axis=1)
+            best_d[stale] = d[stale, best[stale]]
     return result

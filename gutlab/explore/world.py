@@ -60,7 +60,7 @@ import numpy as np
 import pymunk
 import pymunk.batch as pbatch
 
-from gutlab.explore import behaviour
+from gutlab.explore import behaviour, nearby
 from gutlab.explore.behaviour import ALIEN_MODES, PATROL
 from gutlab.explore.formations import patrol_slots, place
 from gutlab.explore.navigation import Navigator, inside_any
@@ -124,7 +124,6 @@ class ExploreWorld:
         self.plan = behaviour.TeamPlan.empty()
         self._waypoints = behaviour.WaypointCache(e.count)
         self._alien_waypoints = behaviour.WaypointCache(a.count)
-        self._dist: np.ndarray | None = None
         self._index_bodies()
         self.set_orders([], communicate=False)
 
@@ -341,7 +340,6 @@ class ExploreWorld:
         is_e = ids < n
         self.explorers.pos[ids[is_e]] = got[is_e]
         self.aliens.pos[ids[~is_e] - n] = got[~is_e]
-        self._dist = None
 
     def _route(self, team: Team, goals: np.ndarray, cache: behaviour.WaypointCache) -> np.ndarray:
         if not self.navigator.active:
@@ -356,22 +354,19 @@ class ExploreWorld:
             self.scenario.replan_every,
         )
 
-    def distances(self) -> np.ndarray:
-        """Explorer-to-alien centre distances, shape (n, m), vectorised, cached per step."""
-        if self._dist is None:
-            diff = self.explorers.pos[:, None, :] - self.aliens.pos[None, :, :]
-            self._dist = np.sqrt(np.einsum("ijk,ijk->ij", diff, diff))
-        return self._dist
-
     def _combat(self) -> bool:
         """One step of attacks; whether any was made."""
         e, a = self.explorers, self.aliens
-        if len(e.hp) == 0 or len(a.hp) == 0:
+        n, m = len(e.hp), len(a.hp)
+        if n == 0 or m == 0:
             return False
-        d = self.distances()
+        reach = max(e.side.attack_range, a.side.attack_range)
+        ei, aj, d = nearby.close_pairs(e.pos, a.pos, reach)
         engaging = e.can_attack & (e.target >= 0)  # an order with no target holds fire
-        e_victim = _pick_victims(d, e.side.attack_range, engaging, a.alive, e.target)
-        a_victim = _pick_victims(d.T, a.side.attack_range, a.can_attack, e.alive, a.target)
+        e_victim = _pick_victims(ei, aj, d, e.side.attack_range, engaging, a.alive, e.target, n)
+        by_alien = np.lexsort((ei, d, aj))
+        a_victim = _pick_victims(aj[by_alien], ei[by_alien], d[by_alien], a.side.attack_range,
+                                 a.can_attack, e.alive, a.target, m)
         k = self.scenario.events_per_step  # each step stands for k attack events
         for attacker, victims, enemy in ((e, e_victim, a), (a, a_victim, e)):
             hitting = victims >= 0
@@ -445,18 +440,17 @@ def _velocities(
     return delta * scale[:, None], moving
 
 
-def _pick_victims(
-    d: np.ndarray, reach: float, can_attack: np.ndarray, enemy_alive: np.ndarray, target: np.ndarray
-) -> np.ndarray:
-    """Victim per attacker (-1 for none): its target if within reach, else the nearest in reach."""
-    in_reach = (d <= reach) & can_attack[:, None] & enemy_alive[None, :]
-    masked = np.where(in_reach, d, np.inf)
-    nearest = np.argmin(masked, axis=1)
-    has = np.isfinite(masked[np.arange(len(d)), nearest])
-    valid_target = (target >= 0) & (target < d.shape[1])
-    safe = np.where(valid_target, target, 0)
-    target_ok = valid_target & in_reach[np.arange(len(d)), safe]
-    return np.where(target_ok, safe, np.where(has, nearest, -1))
+def _pick_victims(attacker: np.ndarray, enemy: np.ndarray, d: np.ndarray, reach: float,
+                  can_attack: np.ndarray, enemy_alive: np.ndarray, target: np.ndarray,
+                  count: int) -> np.ndarray:
+    """Victim per attacker (-1 for none): its target if within reach, else the nearest in reach
+    (the lowest id among equally near). The pairs come sorted by attacker, distance, enemy."""
+    keep = (d <= reach) & can_attack[attacker] & enemy_alive[enemy]
+    attacker, enemy = attacker[keep], enemy[keep]
+    victim = nearby.first_per(attacker, enemy, count)
+    target_ok = np.zeros(count, dtype=bool)
+    target_ok[attacker[enemy == target[attacker]]] = True
+    return np.where(target_ok, target, victim)
 
 
 def normalise_alien_actions(actions: Any, m: int) -> tuple[np.ndarray, np.ndarray]:
