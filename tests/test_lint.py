@@ -17,7 +17,7 @@ def test_ruff_clean():
         found = shutil.which("ruff")
         assert found is not None, "ruff is not installed (pip install -e '.[test]')"
         ruff = Path(found)
-    folders = ["gutlab", "hydra_plugins", "tests", "benchmarks"]
+    folders = ["gutlab", "hydra_plugins", "tests", "benchmarks", "examples"]
     result = subprocess.run([str(ruff), "check", *folders], cwd=ROOT, capture_output=True,
                             text=True)
     assert result.returncode == 0, result.stdout + result.stderr
