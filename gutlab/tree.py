@@ -370,6 +370,32 @@ class GameTree:
             self._memo[key] = result
         return result
 
+    def check_default(self) -> None:
+        """Every sub-game the tree can hold is finite at the default state (the check at load).
+
+        Every strategy is visited whatever its equilibrium weight, so nothing is solved and no
+        solver is imported (a finite zero-sum game always has an equilibrium): loading a game
+        for an episode whose method never solves it costs no Gambit import.
+        """
+
+        def visit(depth: int, scope: dict[str, Any]) -> None:
+            if depth == len(self.levels):
+                return
+            level = self.levels[depth]
+            self.matrix(level, scope)
+            by_cell = depth + 1 < len(self.levels) and self.levels[depth + 1].branch == "cell"
+            for g in range(len(level.ally.strategies)):
+                child = _bound(level, level.ally, g, scope)
+                if not by_cell:
+                    visit(depth + 1, child)
+                    continue
+                for k in range(len(level.adversary.strategies)):
+                    visit(depth + 1, {**child, **_bound(level, level.adversary, k, scope,
+                                                        only=True)})
+
+        with np.errstate(all="ignore"):  # the bindings evaluate bare, as in expand
+            visit(0, self.environment())
+
     def solve(
         self,
         state: Mapping[str, float] | None = None,
@@ -797,7 +823,7 @@ def load_game(config: Mapping[str, Any], *, source: str, solver: str = "gambit")
                     _text(config.get("description"), file=file, key="description"),
                     source, params, state, derived, tuple(levels), solver, draws)
     registry("solver").resolve(solver)
-    tree.expand()  # the default state must give a finite, solvable tree: fail at load
+    tree.check_default()  # the default state must give finite sub-games: fail at load
     return tree
 
 
