@@ -35,6 +35,8 @@ commands:
   solve      solve the tree for one state and print every sub-game and the team decision
   validate   compose and check a job's config (game, scenario, method, seed, ...), run nothing
   calibrate  choose the Explore world's difficulty knob against a random team (issue 11)
+  fit        fit a game's coefficients to engagements simulated in its world (issue 13)
+  atlas      draw which path a game executes over a grid of two state variables (.png)
   list       list the registered plugins (optionally of one kind)
 
 gutlab <command> --help shows a command's options and an example.
@@ -168,6 +170,41 @@ file. --jobs: worker processes (default: all cores). About 160 episodes.
 
 example:
   gutlab calibrate --jobs 2"""
+
+HELP["fit"] = f"""usage: gutlab fit [overrides] [fit.KEY=VALUE ...] [--jobs N]
+
+Estimate every measured level's payoff matrix (the level's measure:) from engagements the
+scenario's domain simulates on design states drawn from the game's fit.ranges, fit the params
+of the game's fit: section by weighted least squares, and write into fit.out (default
+results/fit/<game>): game/<game>_fitted.yaml (never over an existing file; the folder works
+as --config-dir), report.json, report.md, fit.png, empirical.json and samples/ (finished
+cells: a rerun with the same settings resumes).
+
+options:
+  fit.states=N fit.samples=N fit.steps=N fit.seed=K fit.holdout=0.25 fit.design=lhs|grid
+  fit.out=DIR        where everything goes
+  --jobs N           worker processes (default: all cores)
+
+{_HYDRA_FLAGS}
+
+example:
+  gutlab fit game=explore scenario=explore_25v25 fit.states=6 fit.samples=2 fit.out=/tmp/fit
+  gutlab solve --config-dir /tmp/fit game=explore_fitted
+"""
+HELP["atlas"] = f"""usage: gutlab atlas [overrides] x=VAR y=VAR out=FILE.png [x.range=[LO,HI]]
+                    [y.range=[LO,HI]] [grid=N] [--empirical DIR]
+
+Solve the game at every point of a grid over two state variables (the others at their
+defaults, or game.state.NAME=VALUE) and draw the executed path, one colour per path. Ranges
+default to the game's fit.ranges, else 0.5 to 2 times the default. --empirical DIR draws the
+paths of a fit's empirical matrices (DIR/empirical.json) beside it. An existing FILE.png is
+never overwritten.
+
+{_HYDRA_FLAGS}
+
+example:
+  gutlab atlas game=explore x=n y=m out=atlas.png game.state.e_e=50
+"""
 
 COMMANDS = tuple(HELP)
 HYDRA_COMMANDS = ("solve", "run", "render", "validate")
@@ -678,6 +715,113 @@ def _list_methods(registry: Any, names: Sequence[str]) -> None:
     if not names:
         print("  (none)")
 
+def _command_values(args: list[str], prefixes: Sequence[str]) -> dict[str, Any]:
+    """Pop ``KEY=VALUE`` arguments whose key is or starts with one of ``prefixes``; the
+    values read as YAML scalars or lists (``fit.states=40``, ``x.range=[1,8]``)."""
+    import yaml
+
+    found: dict[str, Any] = {}
+    for item in list(args):
+        key, sep, value = item.partition("=")
+        if not any(key == p or key.startswith(p + ".") for p in prefixes):
+            continue
+        args.remove(item)
+        if not sep or not value:
+            raise ConfigError(f"{item[:40]} needs a value", key=key,
+                              suggestion=f"{key}=VALUE")
+        try:
+            found[key] = yaml.safe_load(value)
+        except yaml.YAMLError:
+            raise ConfigError(f"cannot read the value {value[:40]!r}", key=key,
+                              suggestion="a number, a name or a list like [1,8]") from None
+    return found
+
+
+def _fit(args: list[str]) -> None:
+    jobs = _int_option(args, "--jobs", os.cpu_count() or 1, limit=1024)
+    values = _command_values(args, ("fit",))
+    settings = {key.split(".", 1)[1] if "." in key else key: value
+                for key, value in values.items()}
+    if "fit" in settings:
+        raise ConfigError("fit needs a key", key="fit", suggestion="fit.states=40")
+    out = settings.pop("out", None)
+    if out is not None and not isinstance(out, str | int | float):
+        raise ConfigError("expected a folder", key="fit.out", suggestion="fit.out=DIR")
+    run_hydra("fit", args, lambda cfg: _fit_job(cfg, settings, out, jobs), QUIET)
+
+
+def _fit_job(cfg: Any, settings: dict[str, Any], out: Any, jobs: int) -> None:
+    from omegaconf import OmegaConf
+
+    from gutlab import fit
+    from gutlab.domain import domain
+    from gutlab.jobs import SweepProgress, check_root, choices_of, load_tree, source_file
+
+    check_root(cfg)
+    tree = load_tree(cfg)
+    choices = choices_of(cfg)
+    if tree.fit is None:
+        raise ConfigError("the game has no fit: section", file=tree.source, key="fit",
+                          suggestion="see conf/game/explore.yaml")
+    spec = fit.apply_overrides(tree.fit, settings)
+    game = OmegaConf.to_container(cfg.game, resolve=True)
+    scenario = OmegaConf.to_container(cfg.scenario, resolve=True)
+    profile = scenario.get("profile") if isinstance(scenario, dict) else None
+    if profile is None:
+        raise ConfigError("the scenario has no 'profile' key", key="profile",
+                          file=source_file(cfg, "scenario", choices.get("scenario", "")))
+    folder = Path(str(out)) if out is not None else Path("results/fit") / choices["game"]
+    names = {"game": choices["game"], "scenario": choices["scenario"]}
+    report = fit.run(tree, game, scenario, domain(str(profile)), out=folder, spec=spec,
+                     jobs=jobs, names=names,
+                     progress=lambda folders: SweepProgress("gutlab fit", folders))
+    for name, level in report["levels"].items():
+        print(f"{name} ({level['measure']}): r2 {level['r2']}, agreement "
+              f"{level['agreement']}")
+    print(f"wrote {folder / 'game' / (choices['game'] + '_fitted.yaml')}, report.json, "
+          f"report.md, fit.png and empirical.json in {folder}")
+
+
+def _atlas(args: list[str]) -> None:
+    empirical = _pop_option(args, "--empirical")
+    values = _command_values(args, ("x", "y", "out", "grid"))
+    unknown = sorted(set(values) - {"x", "y", "out", "grid", "x.range", "y.range"})
+    if unknown:
+        raise ConfigError(f"unknown key {unknown[0]!r}", key=unknown[0],
+                          suggestion="x=VAR y=VAR out=FILE.png x.range=[LO,HI] grid=N")
+    for key in ("x", "y", "out"):
+        if key not in values:
+            raise ConfigError(f"missing {key}=", key=key,
+                              suggestion="gutlab atlas game=explore x=n y=m out=atlas.png")
+    run_hydra("atlas", args, lambda cfg: _atlas_job(cfg, values, empirical), QUIET)
+
+
+def _atlas_job(cfg: Any, values: dict[str, Any], empirical: str | None) -> None:
+    from gutlab import atlas
+    from gutlab.jobs import check_count, check_root, load_tree
+
+    check_root(cfg)
+    tree = load_tree(cfg)
+    x = atlas.check_axis(tree, values["x"], "x")
+    y = atlas.check_axis(tree, values["y"], "y")
+    ranges = {}
+    for key in ("x.range", "y.range"):
+        value = values.get(key)
+        if value is not None and not (
+                isinstance(value, list) and len(value) == 2
+                and all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)
+                and value[0] < value[1]):
+            raise ConfigError(f"expected [low, high] with low < high, got {value!r:.40}",
+                              key=key, suggestion=f"{key}=[1,8]")
+        ranges[key] = value
+    grid = check_count(values.get("grid", atlas.DEFAULT_GRID), "grid", limit=atlas.MAX_GRID,
+                       minimum=2)
+    data = atlas.read_empirical(Path(empirical)) if empirical is not None else None
+    out = Path(str(values["out"]))
+    names = atlas.draw(tree, x, y, out=out, x_range=ranges["x.range"],
+                       y_range=ranges["y.range"], grid=grid, empirical=data)
+    print(f"wrote {out}: {len(names)} paths ({', '.join(names)})")
+
 
 # -- Hydra ----------------------------------------------------------------------------------
 
@@ -999,6 +1143,10 @@ def _main(args: list[str]) -> None:
             _write_outputs(**_output_args(rest, "figures"), tables=False)
         elif command == "calibrate":
             _calibrate(rest)
+        elif command == "fit":
+            _fit(rest)
+        elif command == "atlas":
+            _atlas(rest)
         else:
             raise GutlabError(f"unknown command {command!r}",
                               suggestion=did_you_mean(command, COMMANDS)

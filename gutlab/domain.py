@@ -70,6 +70,8 @@ class Domain:
     observables: ClassVar[Mapping[str, str]] = {}
     features: ClassVar[Mapping[str, str]] = {}
     actions: ClassVar[Mapping[str, str]] = {}
+    measures: ClassVar[Mapping[str, str]] = {}
+    """What :meth:`engage` returns, each with what it means (a level's ``measure:``)."""
 
     # -- configuration ----------------------------------------------------------------------
     def check(self, scenario: Mapping[str, Any], method: Mapping[str, Any], *, game: Any,
@@ -124,6 +126,24 @@ class Domain:
                rng: np.random.Generator, png: str, gif: str | None, frames: int) -> None:
         """Play one episode and draw it (``gutlab render``); optional."""
         raise NotImplementedError(f"the {self.name!r} domain cannot render yet")
+
+    # -- engagements (gutlab fit) -----------------------------------------------------------
+    def engage(self, scenario: Mapping[str, Any], state: Mapping[str, float],
+               ally_path: Sequence[str], adversary_path: Sequence[str],
+               rng: np.random.Generator, steps: int, *, game: Any) -> Mapping[str, float]:
+        """One short episode from a tree state, both sides playing fixed strategies.
+
+        ``state`` holds the tree's state variables (n, m, energies ...), ``ally_path`` and
+        ``adversary_path`` one strategy name per level of ``game`` (the tree); the world runs
+        at most ``steps`` steps. Returns the :attr:`measures` (what a level's payoff claims to
+        predict) and, under the tree's ``level.strategy.binding`` keys, the values of its
+        observed bindings measured at the start. ``gutlab fit`` estimates payoffs from them.
+        """
+        from gutlab.errors import ConfigError
+
+        raise ConfigError(f"domain {self.name!r} offers no engagements", key="profile",
+                          suggestion="gutlab fit needs a domain with engage(); "
+                          "gutlab list domain shows them")
 
     # -- running ----------------------------------------------------------------------------
     def run(self, scenario: Mapping[str, Any], method: Mapping[str, Any], *, game: Any,

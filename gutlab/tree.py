@@ -34,8 +34,12 @@ from gutlab.needs import NEED_LEVELS
 from gutlab.registry import registry
 from gutlab.solve import PROBABILITY_FLOOR, Solution, SolutionCache
 
-GAME_KEYS = ("name", "description", "params", "state", "derived", "levels")
-LEVEL_KEYS = ("question", "needs", "objective", "ally", "adversary", "observe", "payoff")
+GAME_KEYS = ("name", "description", "params", "state", "derived", "levels", "fit")
+LEVEL_KEYS = ("question", "needs", "objective", "ally", "adversary", "observe", "payoff",
+              "measure")
+"""A level's ``measure`` (what its payoff claims to predict, a domain's engagement measure)
+and the game's ``fit`` section are read by ``gutlab fit`` (:mod:`gutlab.fit`) only; solving
+ignores them."""
 ACTION_KEY = "action"
 """The key of a strategy's mapping that holds its actions: what the domain does when the
 strategy is chosen, in the domain's action vocabulary (see the domain's ``actions``). The
@@ -96,6 +100,7 @@ class Level:
     adversary: Side
     payoff: Formula | tuple[tuple[Formula, ...], ...]  # one formula, or one per cell
     observe: Mapping[str, str] = field(default_factory=dict)  # binding -> domain feature
+    measure: str | None = None  # what the payoff predicts (gutlab fit); solving ignores it
 
     def observed_key(self, strategy: str, binding: str) -> str:
         """The state key under which a domain hands over the measured value of an observed
@@ -183,6 +188,7 @@ class GameTree:
     derived: dict[str, Formula]
     levels: tuple[Level, ...]
     solver: str = "gambit"
+    fit: Any = None  # the checked ``fit:`` section (gutlab.fit.FitSpec), or None
     cache: SolutionCache = field(init=False)
     _memo: dict[tuple, tuple] = field(init=False, default_factory=dict)
     observed_keys: frozenset[str] = field(init=False, default=frozenset())
@@ -663,12 +669,19 @@ def load_game(config: Mapping[str, Any], *, source: str, solver: str = "gambit")
         inherited |= set(ally.bindings)
         level = Level(level_name, question, needs, objective, ally, adversary, payoff)
         observe = _observe(raw.get("observe"), level, file=file, key=f"{key}.observe")
+        measure = raw.get("measure")
+        if measure is not None:
+            _check_label(measure, file=file, key=f"{key}.measure", what="measure")
         levels.append(Level(level_name, question, needs, objective, ally, adversary, payoff,
-                            observe))
+                            observe, measure))
 
     tree = GameTree(_text(config.get("name"), file=file, key="name") or source,
                     _text(config.get("description"), file=file, key="description"),
                     source, params, state, derived, tuple(levels), solver)
+    if config.get("fit") is not None:
+        from gutlab.fit import check_fit_section
+
+        tree.fit = check_fit_section(config["fit"], tree)
     registry("solver").resolve(solver)
     tree.expand()  # the default state must give a finite, solvable tree: fail at load
     return tree

@@ -62,6 +62,7 @@ levels:
     question: attack or defend
     needs: teaming
     objective: max
+    measure: won           # gutlab fit: W predicts the engagement's win (0/1)
     ally:        # posture multipliers on the explorers' abilities [code]; action: how to move
       attack: {x_att: 4/3, x_def: 2/3, f_scale: 5/6, action: {mode: attack}}
       defend: {x_att: 2/3, x_def: 4/3, f_scale: 7/6, action: {mode: defend}}
@@ -74,6 +75,7 @@ levels:
     question: which alien to engage
     needs: basic
     objective: min
+    measure: energy_cost   # gutlab fit: E predicts the explorers' summed energy cost
     # action target: a score over each perceived alien (distance, energy, hp, attack_cost,
     # x, y); the lowest is engaged. ax, ay: where that alien is relative to the group; bx,
     # by: where the explorer the aliens' strategy goes for is. The domain measures them
@@ -97,6 +99,7 @@ levels:
     question: how many groups
     needs: safety
     objective: min
+    measure: hp_cost       # gutlab fit: H predicts the explorers' summed HP cost
     ally:
       one: {k: 1, action: {groups: 1}}
       two: {k: 2, action: {groups: 2}}
@@ -109,3 +112,32 @@ levels:
     payoff: >-
       c0 + c1 * rho * (k * phi_a * e_e * (gamma_e + delta_e)
       - g * phi_e * e_a * (gamma_a + delta_a))
+
+# `gutlab fit game=explore scenario=explore_25v25` (gutlab/fit.py): the coefficients below are
+# fitted to engagements of the world; the others keep their values. Of the scale-redundant
+# groups one member stays fixed (a5; b11, b12_*, b13; rho): a free one would only trade off
+# against its partner. Bounds are wide; W is a probability, so a1 starts from [code] 0.3.
+fit:
+  params:
+    a1: [0.0, 10.0]
+    a2: [0.0, 100.0]
+    a3: [0.0, 100.0]
+    a4: [0.01, 100.0]
+    b0: [-10000.0, 10000.0]
+    b1: [-100.0, 100.0]
+    b2: [-100.0, 100.0]
+    b3: [-100.0, 100.0]
+    c0: [-10000.0, 10000.0]
+    c1: [-100.0, 100.0]
+  ranges:                  # the encounters the design states are drawn from
+    n: [1, 8]
+    m: [1, 8]
+    e_e: [20.0, 100.0]
+    e_a: [20.0, 100.0]
+  integer: [n, m]
+  design: lhs
+  states: 24               # override: gutlab fit fit.states=40 fit.samples=8
+  samples: 4
+  seed: 0
+  steps: 300               # 30 s of world time per engagement
+  holdout: 0.25            # a quarter of the states is kept out of the fit (agreement)

@@ -19,12 +19,14 @@ counts the executed paths of fresh tree decisions (``decision_mix``, e.g.
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
 
 from gutlab.domain import Decider, Domain, Episode, Fresh
+from gutlab.errors import ConfigError
 from gutlab.explore import actions as vocabulary
 from gutlab.explore.metrics import episode_row
 from gutlab.explore.scenario import Scenario, scenario_from_mapping
@@ -42,6 +44,60 @@ ScriptedTeam = Callable[[WorldView, np.random.Generator], Sequence[GroupOrder]]
 it keeps an order by handing back the same object (a new object is a communication round)."""
 ScriptedAliens = Callable[[WorldView, np.random.Generator], Any]
 """A scripted alien side: per-alien actions in any shape the world accepts, or None to keep."""
+
+# -- engagements (gutlab fit) ---------------------------------------------------------------
+ENGAGE_GAP = 40.0
+"""[gutlab] An engagement's aliens start around a point this far from the explorers' start
+(toward the scenario's treasure), which becomes the treasure they guard: within the aliens'
+perception (30) of the front explorers, outside the explorers' attack range (12)."""
+ENGAGE_SPREAD = 10.0
+"""[gutlab] Half the side of the box an engagement's aliens start in, uniformly."""
+ENGAGE_MEASURES = {
+    "won": "1 if the explorers secured the treasure the aliens guard (the world's win), "
+           "else 0",
+    "energy_cost": "energy the explorers spent, summed over them (percent points)",
+    "hp_cost": "HP the explorers lost, summed over them (percent points)",
+    "aliens_out": "aliens put out of action (dead or retreated)",
+    "explorers_lost": "explorers lost (dead, retreated or out of energy)",
+    "steps": "steps the engagement lasted",
+}
+"""What an Explore engagement measures (:meth:`ExploreDomain.engage`)."""
+ALIEN_MODE_STRATEGIES = {"attack": "attack", "defend": "defend"}
+"""Adversary strategy names an engagement plays as the aliens' mode (the explore tree's
+level 1); the explore tree's adversary strategies carry no mode action, so the name says it."""
+ALIEN_FOLLOW_STRATEGIES = {"independent": False, "dependent": True}
+"""Adversary strategy names that say whether the aliens follow one leader (dependent: every
+alien but the first active one follows the nearest other, the world's follow mode)."""
+
+
+def _engagement_count(state: Mapping[str, float], name: str, file: str | None) -> int:
+    value = state.get(name)
+    if value is None or not float(value).is_integer() or not 1 <= value <= 10_000:
+        raise ConfigError(f"an Explore engagement needs a whole number {name} >= 1, got "
+                          f"{value!r}", file=file, key=f"state.{name}",
+                          suggestion=f"list {name} under fit.integer")
+    return int(value)
+
+
+def _alien_plan(game: Any, actions: Any, adversary_path: Sequence[str]
+                ) -> tuple[str, bool, str | None]:
+    """(mode, dependent, target strategy) of the aliens from their strategy per level."""
+    mode, dependent, target = "attack", False, None
+    scores = actions.adversary_scores
+    for level, name in zip(game.levels, adversary_path, strict=True):
+        if scores is not None and level.name == scores.level:
+            target = name
+        elif name in ALIEN_MODE_STRATEGIES:
+            mode = ALIEN_MODE_STRATEGIES[name]
+        elif name in ALIEN_FOLLOW_STRATEGIES:
+            dependent = ALIEN_FOLLOW_STRATEGIES[name]
+        else:
+            known = ", ".join([*ALIEN_MODE_STRATEGIES, *ALIEN_FOLLOW_STRATEGIES])
+            raise ConfigError(f"an Explore engagement cannot play adversary strategy {name!r}",
+                              file=game.source, key=f"levels.{level.name}.adversary.{name}",
+                              suggestion=f"it plays {known} and the strategies of the level "
+                              "whose adversary picks targets")
+    return mode, dependent, target
 
 
 @dataclass
@@ -79,6 +135,8 @@ class ExploreDomain(Domain):
     features = vocabulary.FEATURES
     actions = {**vocabulary.ALLY_ACTIONS,
                **{f"adversary {k}": v for k, v in vocabulary.ADVERSARY_ACTIONS.items()}}
+
+    measures = ENGAGE_MEASURES
 
     # -- configuration ----------------------------------------------------------------------
     def check(self, scenario: Mapping[str, Any], method: Mapping[str, Any], *, game: Any,
@@ -227,3 +285,108 @@ class ExploreDomain(Domain):
         every step (the renderer records it), ``source`` names the scenario file in errors."""
         world = self.make_world(scenario, method, game=game, rng=rng, source=source)
         return Episode(self, world, rng=rng).run(progress=progress, on_step=on_step)
+
+    # -- engagements ------------------------------------------------------------------------
+    def engage(self, scenario: Mapping[str, Any], state: Mapping[str, float],
+               ally_path: Sequence[str], adversary_path: Sequence[str],
+               rng: np.random.Generator, steps: int, *, game: Any) -> dict[str, float]:
+        """One engagement (see :meth:`gutlab.domain.Domain.engage`) in the scenario's world.
+
+        ``n`` explorers start in the scenario's patrol formation at its start, ``m`` aliens
+        uniformly in a box of half side :data:`ENGAGE_SPREAD` around a point
+        :data:`ENGAGE_GAP` ahead, which is the treasure (the aliens guard it); energies are
+        the state's ``e_e`` and ``e_a`` (the other state variables are the scenario's own).
+        The explorers act as one group on the fixed ally path (its actions; the target rule
+        is applied again whenever the set of active aliens changes); every alien plays the
+        fixed adversary strategies (mode, target rule, dependence: see
+        :data:`ALIEN_MODE_STRATEGIES`). The world's own step runs until its outcome or
+        ``steps`` steps.
+        """
+        from gutlab.explore.decide import check_tree, observe
+        from gutlab.explore.decide import order as order_of
+
+        sc = scenario_from_mapping(scenario, file=getattr(scenario, "file", None))
+        actions = check_tree(game)
+        file = game.source
+        if len(ally_path) != len(game.levels) or len(adversary_path) != len(game.levels):
+            raise ConfigError("an engagement needs one strategy per level for each side",
+                              file=file, key="levels")
+        mode, dependent, target_strategy = _alien_plan(game, actions, adversary_path)
+        n, m = (_engagement_count(state, "n", file), _engagement_count(state, "m", file))
+        heading = sc.treasure - sc.start
+        norm = float(np.hypot(*heading))
+        heading = heading / norm if norm > 0 else np.array([0.0, 1.0])
+        centre = np.clip(sc.start + heading * ENGAGE_GAP, 0.0, sc.arena)
+        sc = replace(sc, max_steps=int(steps), goal=replace(sc.goal, position=centre),
+                     explorers=replace(sc.explorers, count=n),
+                     aliens=replace(sc.aliens, count=m, spawn=replace(
+                         sc.aliens.spawn, center=centre,
+                         half_size=np.array([ENGAGE_SPREAD, ENGAGE_SPREAD]))))
+        world_rng, side_rng = rng.spawn(2)
+        world = ExploreWorld(sc, world_rng)
+        e, a = world.explorers, world.aliens
+        for team, key, full in ((e, "e_e", sc.explorers.energy), (a, "e_a", sc.aliens.energy)):
+            if key in state:
+                team.energy[:] = min(max(float(state[key]), 0.0), full)
+        energy0, hp0 = e.energy.copy(), e.hp.copy()
+        measured: dict[str, float] = {}
+        kept: dict[str, Any] = {}
+
+        def team(view: WorldView, _rng: np.random.Generator) -> list[GroupOrder]:
+            members = tuple(int(i) for i in np.flatnonzero(view.explorer_alive))
+            aliens = tuple(int(j) for j in np.flatnonzero(view.alien_alive))
+            key = (members, aliens)
+            if kept.get("team_key") != key and members and aliens:
+                seen = observe(game, actions, members, view, aliens)
+                if not measured:
+                    measured.update({k: v for k, v in seen.state.items() if "." in k})
+                kept["team_key"] = key
+                kept["orders"] = [order_of(game, actions, members, seen,
+                                           SimpleNamespace(path=tuple(ally_path)))]
+            return kept.get("orders", [])
+
+        def aliens(view: WorldView, _rng: np.random.Generator) -> Any:
+            active_e = np.flatnonzero(view.explorer_alive)
+            active_a = np.flatnonzero(view.alien_alive)
+            key = (tuple(active_e.tolist()), tuple(active_a.tolist()))
+            if kept.get("alien_key") == key or not active_e.size or not active_a.size:
+                return None
+            kept["alien_key"] = key
+            target = -1
+            if target_strategy is not None:
+                target = _aliens_target(view, actions.adversary_scores, target_strategy,
+                                        active_e, active_a, file)
+            modes = np.full(m, mode, dtype=object)
+            if dependent:
+                modes[active_a[1:]] = "follow"
+            return {"mode": list(modes), "target": [target] * m}
+
+        world.sides = Sides(team=team, aliens=aliens, alien_rng=side_rng)
+        Episode(self, world, rng=side_rng).run()
+        return {
+            "won": 1.0 if world.outcome == "win" else 0.0,
+            "energy_cost": float(np.sum(energy0 - e.energy)),
+            "hp_cost": float(np.sum(hp0 - e.hp)),
+            "aliens_out": float(np.sum(world.aliens_out)),
+            "explorers_lost": float(np.sum(world.explorers_lost)),
+            "steps": float(world.step_count),
+            **measured,
+        }
+
+
+def _aliens_target(view: WorldView, scores: Any, strategy: str, explorers: np.ndarray,
+                   aliens: np.ndarray, file: str | None) -> int:
+    """The explorer the aliens' target strategy picks among the active ones (the tree's
+    rule: scores over the explorers' features, seen from the explorers' centroid)."""
+    from gutlab.explore import actions as vocabulary
+
+    pos = view.explorer_pos[explorers]
+    centroid = pos.mean(axis=0)
+    gaps = np.linalg.norm(pos[:, None, :] - view.alien_pos[aliens][None, :, :],
+                          axis=2).min(axis=1)
+    members = vocabulary.candidates(explorers, pos, view.explorer_energy[explorers],
+                                    view.explorer_hp[explorers],
+                                    np.full(len(explorers), view.explorer_unit_attack_cost),
+                                    gaps, centroid)
+    picked = vocabulary.pick(scores, members, file=file)
+    return int(explorers[picked[strategy]]) if strategy in picked else -1

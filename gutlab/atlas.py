@@ -1,0 +1,189 @@
+"""``gutlab atlas``: which path a game tree executes over a grid of two state variables.
+
+The decision atlas is a heatmap, one colour per executed path (``attack>nearest>one``), of a
+game solved at every point of a grid over two of its state variables, the others at their
+defaults (or overridden). With a fit's folder (``--empirical DIR``) a second panel beside it
+shows, at the fit's design states, the path the empirical matrices give: each measured
+sub-game's most probable equilibrium strategy for the ally, level by level, as long as the
+sub-game of the chosen strategy was measured (the fit measures the sub-games on the source
+game's path; a path that leaves it ends in ``?``).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gutlab.errors import ConfigError, GutlabError, did_you_mean
+
+DEFAULT_GRID = 25
+"""Grid points per axis unless ``grid=`` says otherwise (625 tree solves, about a second)."""
+MAX_GRID = 200
+"""Most grid points per axis: 40 000 solves of the paper's tree take about a minute; a finer
+grid than a 200-pixel-wide heatmap shows nothing more."""
+DEFAULT_SPAN = (0.5, 2.0)
+"""Without a declared range (``x.range=`` or the game's ``fit.ranges``) an axis spans these
+multiples of the variable's default; a variable whose default is 0 or negative needs one."""
+UNKNOWN = "?"
+"""The end of an empirical path whose sub-game was not measured."""
+JITTER = 0.15
+"""Empirical points of a whole-numbered variable are spread by up to this share of a unit, so
+design states sharing (x, y) but differing elsewhere stay visible."""
+
+
+def axis_range(tree: Any, name: str, given: Sequence[float] | None) -> tuple[float, float]:
+    """The range of one axis: as given, else the game's fit range, else around the default."""
+    if given is not None:
+        return float(given[0]), float(given[1])
+    if tree.fit is not None and name in tree.fit.ranges:
+        return tree.fit.ranges[name]
+    default = tree.state[name]
+    if default <= 0:
+        raise ConfigError(f"state variable {name!r} has no range to draw", key=f"{name}.range",
+                          suggestion=f"give one: x.range=[0,10] (the axis of {name})")
+    return DEFAULT_SPAN[0] * default, DEFAULT_SPAN[1] * default
+
+
+def check_axis(tree: Any, name: Any, key: str) -> str:
+    """A state variable of the tree to draw along."""
+    if not isinstance(name, str) or name not in tree.state:
+        raise ConfigError(f"{str(name)[:40]!r} is not a state variable of the game", key=key,
+                          suggestion=did_you_mean(str(name), tree.state)
+                          or f"declared: {', '.join(tree.state)}")
+    return name
+
+
+def grid_paths(tree: Any, x: str, y: str, xs: np.ndarray, ys: np.ndarray,
+               state: Mapping[str, float]) -> tuple[list[str], np.ndarray]:
+    """The executed path at every grid point: the path names, and (len(ys), len(xs)) indices
+    into them."""
+    names: list[str] = []
+    index = np.zeros((len(ys), len(xs)), dtype=int)
+    for row, yv in enumerate(ys):
+        for col, xv in enumerate(xs):
+            path = ">".join(tree.solve({**state, x: float(xv), y: float(yv)}).path)
+            if path not in names:
+                names.append(path)
+            index[row, col] = names.index(path)
+    return names, index
+
+
+def empirical_paths(data: Mapping[str, Any]) -> list[tuple[dict[str, float], str]]:
+    """(state, path) per design state of a fit's ``empirical.json`` (see the docstring)."""
+    from gutlab.solve import SolutionCache
+
+    cache = SolutionCache("gambit")
+    out = []
+    for entry in data.get("states", []):
+        subgames = sorted(entry.get("subgames", []), key=lambda s: len(s["path"]))
+        path: list[str] = []
+        for sub in subgames:
+            if sub["path"] != path[:len(sub["path"])] or len(sub["path"]) != len(path):
+                path.append(UNKNOWN)
+                break
+            matrix = np.asarray(sub["mean"], dtype=float)
+            solution = cache.solve(matrix if sub["objective"] == "max" else -matrix)
+            path.append(sub["ally"][int(np.argmax(solution.ally))])
+        out.append((dict(entry.get("state", {})), ">".join(path) or UNKNOWN))
+    return out
+
+
+def read_empirical(folder: Path) -> dict[str, Any]:
+    """A fit's ``empirical.json``, as one clear error when it is missing or unreadable."""
+    path = Path(folder) / "empirical.json"
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except OSError as error:
+        raise GutlabError(f"cannot read {path}: {error.strerror}", key="--empirical",
+                          suggestion="give the fit.out folder of a finished gutlab fit") from None
+    except ValueError:
+        raise GutlabError(f"{path} is not JSON", key="--empirical",
+                          suggestion="give the fit.out folder of a finished gutlab fit") from None
+    if not isinstance(data, dict) or not isinstance(data.get("states"), list):
+        raise GutlabError(f"{path} holds no design states", key="--empirical",
+                          suggestion="give the fit.out folder of a finished gutlab fit")
+    return data
+
+
+def draw(tree: Any, x: str, y: str, *, out: Path, state: Mapping[str, float] | None = None,
+         x_range: Sequence[float] | None = None, y_range: Sequence[float] | None = None,
+         grid: int = DEFAULT_GRID, empirical: Mapping[str, Any] | None = None) -> list[str]:
+    """Draw the atlas into ``out`` (never over an existing file); the path names drawn."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import ListedColormap
+    from matplotlib.patches import Patch
+
+    out = Path(out)
+    if out.exists():
+        raise GutlabError(f"{out} exists; the atlas never overwrites a file", key="out",
+                          suggestion="choose another out=FILE.png")
+    state = dict(state or {})
+    (x0, x1), (y0, y1) = axis_range(tree, x, x_range), axis_range(tree, y, y_range)
+    whole = set(tree.fit.integer) if tree.fit is not None else set()
+    xs = _axis(x0, x1, grid, x in whole)
+    ys = _axis(y0, y1, grid, y in whole)
+    names, index = grid_paths(tree, x, y, xs, ys, state)
+    points = [] if empirical is None else empirical_paths(empirical)
+    for _, path in points:
+        if path not in names:
+            names.append(path)
+    colours = plt.get_cmap("tab20" if len(names) > 10 else "tab10")
+    palette = [colours(i % colours.N) for i in range(len(names))]
+    panels = 2 if empirical is not None else 1
+    fig, axes = plt.subplots(1, panels, figsize=(5.5 * panels + 2.5, 5), squeeze=False)
+    ax = axes[0][0]
+    ax.pcolormesh(_edges(xs), _edges(ys), index, cmap=ListedColormap(palette),
+                  vmin=-0.5, vmax=len(names) - 0.5, shading="flat")
+    ax.set_xlabel(x)
+    ax.set_ylabel(y)
+    ax.set_title(f"{tree.name}: executed path")
+    if empirical is not None:
+        ax2 = axes[0][1]
+        rng = np.random.default_rng(0)
+        for point, path in points:
+            if x not in point or y not in point:
+                continue
+            px = point[x] + (rng.uniform(-JITTER, JITTER) if x in whole else 0.0)
+            py = point[y] + (rng.uniform(-JITTER, JITTER) if y in whole else 0.0)
+            ax2.scatter(px, py, color=palette[names.index(path)], s=40, edgecolors="k",
+                        linewidths=0.4)
+        ax2.set_xlim(_edges(xs)[0], _edges(xs)[-1])
+        ax2.set_ylim(_edges(ys)[0], _edges(ys)[-1])
+        ax2.set_xlabel(x)
+        ax2.set_ylabel(y)
+        ax2.set_title(f"empirical ({empirical.get('scenario')}), design states")
+    handles = [Patch(color=palette[i], label=name) for i, name in enumerate(names)]
+    fig.legend(handles=handles, loc="center right", fontsize=8, title="path")
+    fig.tight_layout(rect=(0, 0, 1 - 2.5 / (5.5 * panels + 2.5), 1))
+    out.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        fig.savefig(out, dpi=100)
+    except OSError as error:
+        raise GutlabError(f"cannot write {out}: {error.strerror}", key="out",
+                          suggestion="choose a file you can write") from None
+    finally:
+        plt.close(fig)
+    return names
+
+
+def _axis(lo: float, hi: float, grid: int, whole: bool) -> np.ndarray:
+    if whole:
+        values = np.arange(np.ceil(lo), np.floor(hi) + 1)
+        if 1 <= len(values) <= grid:
+            return values
+    return np.linspace(lo, hi, grid)
+
+
+def _edges(centres: np.ndarray) -> np.ndarray:
+    """Cell edges around grid centres (a single centre gets a unit-wide cell)."""
+    if len(centres) == 1:
+        return np.array([centres[0] - 0.5, centres[0] + 0.5])
+    mids = (centres[1:] + centres[:-1]) / 2
+    return np.concatenate([[2 * centres[0] - mids[0]], mids, [2 * centres[-1] - mids[-1]]])

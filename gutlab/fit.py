@@ -1,0 +1,869 @@
+"""``gutlab fit``: the game's free coefficients fitted to the world (empirical game analysis).
+
+The paper gives each level's payoff *form* but not its coefficients. This module estimates
+every measured level's payoff matrix by simulating the world (the domain's engagements,
+:meth:`gutlab.domain.Domain.engage`) on a designed set of states, and fits the params the
+game's ``fit:`` section names to those estimates (Wellman 2006, "Methods for empirical
+game-theoretic analysis").
+
+The plan, per design state and per level with a ``measure:``:
+
+- *parent path*: the levels above are played as the source game decides at that state (the
+  ally's executed path, the adversary's most probable equilibrium strategy of each of those
+  sub-games);
+- *cells*: every (ally strategy, adversary strategy) pair of the level; the levels below are
+  played as the source game's sub-games under the cell's ally strategy say (both sides'
+  most probable equilibrium strategy);
+- ``samples`` engagements per cell, engagement ``s`` of cell ``(level, g, k)`` at state
+  ``i`` seeded by ``SeedSequence(seed, spawn_key=(i, level, g, k, s))``; the cell's mean and
+  standard error (SE) of the level's measure.
+
+The fit minimises the SE-weighted residuals (prediction - mean) / SE over the training states
+with ``scipy.optimize.least_squares`` within the declared bounds. A SE is floored at the
+median SE of its level's cells (a cell whose few samples agree by chance, SE 0, would
+otherwise weigh infinitely; see :func:`floored_se` when that median is 0). Held-out states
+(``holdout``) are not fitted: there the report's ``agreement`` is the share of sub-games
+where the fitted game's equilibrium support for the ally equals that of the empirical
+matrix. Observed bindings (a level's ``observe:``) take the mean of the values the
+engagements measured at their start.
+
+Files under ``fit.out`` (DIR): ``fit.json`` (the run's identity: a rerun with other inputs
+is refused), ``samples/<cell>/result.json`` (one per finished cell, written by atomic
+rename: a rerun reuses them), ``empirical.json``, ``game/<game>_fitted.yaml`` (never over an
+existing file; DIR works as a ``--config-dir``), ``report.json``, ``report.md``, ``fit.png``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gutlab.errors import ConfigError, GutlabError, did_you_mean
+
+FIT_KEYS = ("params", "ranges", "integer", "design", "states", "samples", "seed", "steps",
+            "holdout")
+"""The keys of a game's ``fit:`` section."""
+DESIGNS = ("lhs", "grid")
+"""How design states are drawn: a seeded Latin hypercube (scipy.stats.qmc), or a grid of
+``round(states ** (1/d))`` points per range (at least 2)."""
+OVERRIDE_KEYS = ("states", "samples", "seed", "steps", "holdout", "design", "out")
+"""What ``gutlab fit fit.KEY=VALUE`` may set (``out``: the output folder)."""
+MAX_FIT_STATES = 10_000
+"""Most design states (the issue's default design: 40); ten thousand states of the paper's
+19 cells are hours of simulation, not a failure."""
+MAX_FIT_SAMPLES = 10_000
+"""Most engagements per cell (the issue: 8)."""
+MAX_FIT_STEPS = 100_000
+"""Longest engagement in world steps (an Explore episode is at most 3000)."""
+MAX_ENGAGEMENTS = 10_000_000
+"""Most engagements one fit may ask for (states x cells x samples; the default about 2000)."""
+MAX_FIT_SEED = 2**63 - 1
+"""Largest fit seed, as for ``seed=`` of a run."""
+NONFINITE_RESIDUAL = 1e6
+"""The weighted residual of a cell whose prediction is not a finite number at some trial
+params: far beyond any real residual (they are in standard errors), so the optimiser leaves
+that region instead of failing."""
+MIN_SE = 1e-12
+"""A standard error at or below this counts as 0 (see :func:`floored_se`)."""
+SAMPLES_DIR = "samples"
+"""The folder of finished cells under ``fit.out``."""
+
+
+@dataclass(frozen=True)
+class FitSpec:
+    """A checked ``fit:`` section (with any command-line overrides applied)."""
+
+    params: Mapping[str, tuple[float, float]]
+    ranges: Mapping[str, tuple[float, float]]
+    integer: tuple[str, ...]
+    design: str = "lhs"
+    states: int = 24
+    samples: int = 4
+    seed: int = 0
+    steps: int = 300
+    holdout: float = 0.25
+    file: str | None = None
+
+
+def _count(value: Any, *, file: str | None, key: str, limit: int, minimum: int = 1) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or not minimum <= value <= limit:
+        raise ConfigError(f"expected a whole number in [{minimum}, {limit}], got {value!r:.40}",
+                          file=file, key=key, suggestion=f"for example {key.split('.')[-1]}=4")
+    return value
+
+
+def _bounds(value: Any, *, file: str | None, key: str) -> tuple[float, float]:
+    ok = (isinstance(value, Sequence) and not isinstance(value, str) and len(value) == 2
+          and all(not isinstance(v, bool) and isinstance(v, int | float) and math.isfinite(v)
+                  for v in value) and value[0] <= value[1])
+    if not ok:
+        raise ConfigError(f"expected [low, high] with low <= high, got {value!r:.60}",
+                          file=file, key=key, suggestion="for example [0.0, 10.0]")
+    return float(value[0]), float(value[1])
+
+
+def check_fit_section(raw: Any, tree: Any) -> FitSpec:
+    """The game's ``fit:`` section, checked against the tree's params and state variables."""
+    file = tree.source
+    if not isinstance(raw, Mapping):
+        raise ConfigError(f"expected a mapping, got {type(raw).__name__}", file=file,
+                          key="fit", suggestion="fit: {params: {a1: [0, 10]}, ranges: ...}")
+    for name in raw:
+        if name not in FIT_KEYS:
+            raise ConfigError(f"unknown key {str(name)[:40]!r}", file=file, key=f"fit.{name}",
+                              suggestion=did_you_mean(str(name), FIT_KEYS)
+                              or f"allowed keys: {', '.join(FIT_KEYS)}")
+    params = {}
+    for name, value in (raw.get("params") or {}).items():
+        if name not in tree.params:
+            raise ConfigError(f"{str(name)[:40]!r} is not a param of the game", file=file,
+                              key=f"fit.params.{name}",
+                              suggestion=did_you_mean(str(name), tree.params)
+                              or "fit the game's params only")
+        lo, hi = _bounds(value, file=file, key=f"fit.params.{name}")
+        if not lo <= tree.params[name] <= hi:
+            raise ConfigError(f"the game's value {tree.params[name]:g} is outside the bounds "
+                              f"[{lo:g}, {hi:g}]", file=file, key=f"fit.params.{name}",
+                              suggestion="the fit starts from the game's value")
+        params[name] = (lo, hi)
+    ranges = {}
+    for name, value in (raw.get("ranges") or {}).items():
+        if name not in tree.state:
+            raise ConfigError(f"{str(name)[:40]!r} is not a state variable of the game",
+                              file=file, key=f"fit.ranges.{name}",
+                              suggestion=did_you_mean(str(name), tree.state)
+                              or f"declared: {', '.join(tree.state)}")
+        ranges[name] = _bounds(value, file=file, key=f"fit.ranges.{name}")
+    integer = raw.get("integer") or []
+    if not isinstance(integer, Sequence) or isinstance(integer, str):
+        raise ConfigError("expected a list of state variables", file=file, key="fit.integer",
+                          suggestion="integer: [n, m]")
+    for name in integer:
+        if name not in ranges:
+            raise ConfigError(f"{str(name)[:40]!r} has no range", file=file,
+                              key="fit.integer", suggestion="list ranged variables only")
+    spec = FitSpec(params, ranges, tuple(integer), file=file)
+    return apply_overrides(spec, {k: v for k, v in raw.items()
+                                  if k not in ("params", "ranges", "integer")}, prefix="fit")
+
+
+def apply_overrides(spec: FitSpec, values: Mapping[str, Any], *, prefix: str = "fit"
+                    ) -> FitSpec:
+    """``spec`` with the scalar settings in ``values`` (design, states, ... holdout)."""
+    file, changes = spec.file if prefix == "fit" else None, {}
+    for name, value in values.items():
+        key = f"{prefix}.{name}"
+        if name == "design":
+            if value not in DESIGNS:
+                raise ConfigError(f"unknown design {str(value)[:40]!r}", file=file, key=key,
+                                  suggestion=f"one of {', '.join(DESIGNS)}")
+            changes[name] = value
+        elif name in ("states", "samples", "steps"):
+            limit = {"states": MAX_FIT_STATES, "samples": MAX_FIT_SAMPLES,
+                     "steps": MAX_FIT_STEPS}[name]
+            changes[name] = _count(value, file=file, key=key, limit=limit)
+        elif name == "seed":
+            changes[name] = _count(value, file=file, key=key, limit=MAX_FIT_SEED, minimum=0)
+        elif name == "holdout":
+            if (isinstance(value, bool) or not isinstance(value, int | float)
+                    or not 0 <= value < 1):
+                raise ConfigError(f"expected a share in [0, 1), got {value!r:.40}", file=file,
+                                  key=key, suggestion="holdout=0.25 keeps a quarter of the "
+                                  "states for the agreement")
+            changes[name] = float(value)
+        else:
+            raise ConfigError(f"unknown key {str(name)[:40]!r}", file=file, key=key,
+                              suggestion=did_you_mean(str(name), OVERRIDE_KEYS)
+                              or f"one of {', '.join(OVERRIDE_KEYS)}")
+    return replace(spec, **changes)
+
+
+# -- the design -------------------------------------------------------------------------------
+
+
+def design_states(spec: FitSpec) -> list[dict[str, float]]:
+    """The design states over the declared ranges (whole numbers for ``integer``), seeded."""
+    names = list(spec.ranges)
+    if not names:
+        return [{} for _ in range(spec.states)]
+    lows = np.array([spec.ranges[n][0] for n in names])
+    highs = np.array([spec.ranges[n][1] for n in names])
+    whole = np.array([n in spec.integer for n in names])
+    if spec.design == "grid":
+        per = max(2, round(spec.states ** (1 / len(names))))
+        axes = [np.linspace(0.0, 1.0, per)] * len(names)
+        unit = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(names))
+        values = lows + unit * (highs - lows)
+        values[:, whole] = np.round(values[:, whole])
+    else:
+        from scipy.stats import qmc
+
+        unit = qmc.LatinHypercube(d=len(names), seed=np.random.default_rng(spec.seed)
+                                  ).random(spec.states)
+        values = lows + unit * (highs - lows)
+        # whole numbers: lo .. hi, each about equally often
+        values[:, whole] = np.minimum(np.floor(lows + unit * (highs - lows + 1)),
+                                      highs)[:, whole]
+    return [{n: float(v) for n, v in zip(names, row, strict=True)} for row in values]
+
+
+def held_out(count: int, spec: FitSpec) -> frozenset[int]:
+    """The design states kept out of the fit (seeded), at least one when ``holdout`` > 0."""
+    if spec.holdout <= 0 or count < 2:
+        return frozenset()
+    k = min(count - 1, max(1, round(spec.holdout * count)))
+    order = np.random.default_rng([spec.seed, 1]).permutation(count)
+    return frozenset(int(i) for i in order[:k])
+
+
+def _child(level: Any, scope: Mapping[str, Any], g: int) -> dict[str, Any]:
+    """The scope below ``level`` when its ally plays strategy ``g`` (its bindings added)."""
+    child = dict(scope)
+    with np.errstate(all="ignore"):
+        for binding in level.ally.bindings:
+            child[binding] = level.binding_values(level.ally, binding, scope)[g]
+    return child
+
+
+def _environment(tree: Any, params: Mapping[str, float], state: Mapping[str, float]
+                 ) -> dict[str, Any]:
+    """The tree's environment at ``state`` with ``params`` in place of its own."""
+    env = {**tree.params, **params, **tree.state, **state}
+    with np.errstate(all="ignore"):
+        for name, formula in tree.derived.items():
+            env[name] = float(formula(env))
+    return env
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One engagement setting: state ``index``, level ``depth``, ally row ``g``, column ``k``,
+    and the strategies both sides play at every level."""
+
+    index: int
+    depth: int
+    g: int
+    k: int
+    ally_path: tuple[str, ...]
+    adversary_path: tuple[str, ...]
+
+    @property
+    def name(self) -> str:
+        return f"s{self.index:04d}_l{self.depth}_{self.g}_{self.k}"
+
+
+@dataclass(frozen=True)
+class Plan:
+    """The sub-game one state measures at one level: its parent path (ally indices)."""
+
+    index: int
+    depth: int
+    parent: tuple[int, ...]
+    cells: tuple[Cell, ...]
+
+
+def _most_likely(sub: Any) -> tuple[int, int]:
+    return int(np.argmax(sub.solution.ally)), int(np.argmax(sub.solution.adversary))
+
+
+def plan_state(tree: Any, index: int, state: Mapping[str, float]) -> list[Plan]:
+    """Every measured level's cells at one design state (see the module docstring)."""
+    decision = tree.solve(state)
+    levels = tree.levels
+    scope, path, ally, adversary = tree.environment(state), (), [], []
+    plans = []
+    for depth, level in enumerate(levels):
+        sub = tree.solve_level(level, scope, path)
+        if level.measure is not None:
+            cells = []
+            for g in range(len(level.ally.strategies)):
+                below_ally, below_adv = _below(tree, depth + 1, _child(level, scope, g),
+                                               (*path, level.ally.strategies[g]))
+                for k in range(len(level.adversary.strategies)):
+                    cells.append(Cell(
+                        index, depth, g, k,
+                        (*[lv.ally.strategies[i] for lv, i in zip(levels, ally, strict=False)],
+                         level.ally.strategies[g], *below_ally),
+                        (*[lv.adversary.strategies[i]
+                           for lv, i in zip(levels, adversary, strict=False)],
+                         level.adversary.strategies[k], *below_adv)))
+            plans.append(Plan(index, depth, tuple(ally), tuple(cells)))
+        g = level.ally.strategies.index(decision.path[depth])
+        ally.append(g)
+        adversary.append(_most_likely(sub)[1])
+        scope, path = _child(level, scope, g), (*path, decision.path[depth])
+    return plans
+
+
+def _below(tree: Any, depth: int, scope: Mapping[str, Any], path: tuple[str, ...]
+           ) -> tuple[list[str], list[str]]:
+    ally, adversary = [], []
+    for level in tree.levels[depth:]:
+        sub = tree.solve_level(level, scope, path)
+        g, k = _most_likely(sub)
+        ally.append(level.ally.strategies[g])
+        adversary.append(level.adversary.strategies[k])
+        scope, path = _child(level, scope, g), (*path, level.ally.strategies[g])
+    return ally, adversary
+
+
+def level_matrix(tree: Any, params: Mapping[str, float], state: Mapping[str, float],
+                 depth: int, parent: Sequence[int]) -> np.ndarray:
+    """The payoff matrix of level ``depth`` on the parent path, with ``params``."""
+    scope = _environment(tree, params, state)
+    for level, g in zip(tree.levels[:depth], parent, strict=True):
+        scope = _child(level, scope, g)
+    return tree.matrix(tree.levels[depth], scope)
+
+
+def ally_support(matrix: np.ndarray, objective: str, cache: Any) -> frozenset[int]:
+    """The ally strategies an equilibrium of the zero-sum game plays (``objective`` max:
+    the ally maximises the matrix, min: minimises it)."""
+    from gutlab.solve import PROBABILITY_FLOOR
+
+    matrix = np.asarray(matrix, dtype=float)
+    solution = cache.solve(matrix if objective == "max" else -matrix)
+    return frozenset(int(i) for i in np.flatnonzero(solution.ally > PROBABILITY_FLOOR))
+
+
+# -- engagements ------------------------------------------------------------------------------
+
+
+def cell_seed(seed: int, cell: Cell, sample: int) -> np.random.Generator:
+    """The generator of one engagement: (seed, state, cell, sample) via SeedSequence."""
+    ss = np.random.SeedSequence(seed, spawn_key=(cell.index, cell.depth, cell.g, cell.k,
+                                                 sample))
+    return np.random.default_rng(ss)
+
+
+@dataclass
+class Context:
+    """What every cell's engagements read (inherited by forked workers)."""
+
+    domain: Any
+    tree: Any
+    scenario: Mapping[str, Any]
+    spec: FitSpec
+    states: list[dict[str, float]]
+    out: Path
+
+
+_CONTEXT: Context | None = None  # set in the parent before the worker processes fork
+
+
+def _cell_file(out: Path, cell: Cell) -> Path:
+    return out / SAMPLES_DIR / cell.name / "result.json"
+
+
+def _stored(path: Path, cell: Cell, samples: int) -> list[dict[str, float]] | None:
+    """The cell's stored samples, if the file is this cell's and complete."""
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    if (not isinstance(data, dict) or data.get("ally_path") != list(cell.ally_path)
+            or data.get("adversary_path") != list(cell.adversary_path)
+            or not isinstance(data.get("samples"), list) or len(data["samples"]) != samples):
+        return None
+    return data["samples"]
+
+
+def run_cell(cell: Cell, context: Context | None = None) -> list[dict[str, float]]:
+    """The cell's engagements (stored ones reused), written to its file by atomic rename."""
+    ctx = context or _CONTEXT
+    path = _cell_file(ctx.out, cell)
+    found = _stored(path, cell, ctx.spec.samples)
+    if found is not None:
+        (path.parent / ".reused").touch()
+        return found
+    state = {**ctx.tree.state, **ctx.states[cell.index]}
+    samples = []
+    for s in range(ctx.spec.samples):
+        measured = ctx.domain.engage(ctx.scenario, state, cell.ally_path, cell.adversary_path,
+                                     cell_seed(ctx.spec.seed, cell, s), ctx.spec.steps,
+                                     game=ctx.tree)
+        samples.append({str(k): float(v) for k, v in measured.items()})
+    path.parent.mkdir(parents=True, exist_ok=True)
+    temporary = path.with_suffix(f".tmp{os.getpid()}")
+    temporary.write_text(json.dumps({"state": state, "level": cell.depth,
+                                     "ally_path": list(cell.ally_path),
+                                     "adversary_path": list(cell.adversary_path),
+                                     "samples": samples}), encoding="utf-8")
+    os.replace(temporary, path)
+    return samples
+
+
+def _run_cell_in_worker(cell: Cell) -> list[dict[str, float]]:
+    return run_cell(cell)
+
+
+# -- the fit ---------------------------------------------------------------------------------
+
+
+@dataclass
+class Estimate:
+    """One measured sub-game: the empirical matrix and what the model needs to predict it."""
+
+    index: int
+    depth: int
+    parent: tuple[int, ...]
+    state: dict[str, float]  # the design state plus the observed bindings' mean values
+    mean: np.ndarray
+    se: np.ndarray
+    count: int
+
+
+def estimates(tree: Any, plans: Sequence[Plan], results: Mapping[Cell, list],
+              states: Sequence[Mapping[str, float]]) -> list[Estimate]:
+    """Mean and standard error per cell of every planned sub-game."""
+    out = []
+    for plan in plans:
+        level = tree.levels[plan.depth]
+        shape = (len(level.ally.strategies), len(level.adversary.strategies))
+        mean, se = np.zeros(shape), np.zeros(shape)
+        observed: dict[str, list[float]] = {}
+        count = 0
+        for cell in plan.cells:
+            rows = results[cell]
+            try:
+                values = np.array([row[level.measure] for row in rows], dtype=float)
+            except KeyError:
+                names = sorted(rows[0]) if rows else []
+                raise ConfigError(f"the domain's engagements measure no {level.measure!r}",
+                                  file=tree.source, key=f"levels.{level.name}.measure",
+                                  suggestion=did_you_mean(level.measure, names)
+                                  or f"measured: {', '.join(names)}") from None
+            mean[cell.g, cell.k] = values.mean()
+            se[cell.g, cell.k] = (values.std(ddof=1) / math.sqrt(len(values))
+                                  if len(values) > 1 else 0.0)
+            count = len(values)
+            for row in rows:
+                for key, value in row.items():
+                    if key in tree.observed_keys:
+                        observed.setdefault(key, []).append(value)
+        state = {**states[plan.index], **{k: float(np.mean(v)) for k, v in observed.items()}}
+        out.append(Estimate(plan.index, plan.depth, plan.parent, state, mean, se, count))
+    return out
+
+
+def floored_se(found: Sequence[Estimate], depth: int) -> float:
+    """The SE floor of a level (see the module docstring): the median SE of its cells; if
+    that is 0, their root mean square SE; if every SE is 0, the spread of the cell means (or
+    1), which weighs the level's cells evenly at the scale of its measure."""
+    values = np.concatenate([e.se.ravel() for e in found if e.depth == depth] or [np.zeros(1)])
+    means = np.concatenate([e.mean.ravel() for e in found if e.depth == depth] or [np.ones(1)])
+    for floor in (float(np.median(values)), float(np.sqrt(np.mean(values ** 2))),
+                  float(np.std(means))):
+        if floor > MIN_SE:
+            return floor
+    return 1.0
+
+
+@dataclass
+class FitResult:
+    """The fitted params, their standard errors and the optimiser's summary."""
+
+    params: dict[str, float]
+    se: dict[str, float]
+    chi2: float
+    cells: int
+    status: str
+
+
+def fit_params(tree: Any, spec: FitSpec, training: Sequence[Estimate]) -> FitResult:
+    """Least squares of the SE-weighted residuals over the training sub-games."""
+    from scipy.optimize import least_squares
+
+    names = list(spec.params)
+    floors = {d: floored_se(training, d) for d in {e.depth for e in training}}
+    weights = [1.0 / np.maximum(e.se, floors[e.depth]) for e in training]
+
+    def residuals(theta: np.ndarray) -> np.ndarray:
+        params = dict(zip(names, theta, strict=True))
+        parts = []
+        for estimate, weight in zip(training, weights, strict=True):
+            try:
+                predicted = level_matrix(tree, params, estimate.state, estimate.depth,
+                                         estimate.parent)
+                part = ((predicted - estimate.mean) * weight).ravel()
+            except (GutlabError, FloatingPointError, OverflowError, ZeroDivisionError):
+                part = np.full(estimate.mean.size, NONFINITE_RESIDUAL)
+            parts.append(np.where(np.isfinite(part), part, NONFINITE_RESIDUAL))
+        return np.concatenate(parts) if parts else np.zeros(0)
+
+    start = np.array([tree.params[n] for n in names], dtype=float)
+    if not names or not training:
+        r = residuals(start)
+        return FitResult({}, {}, float(r @ r), int(r.size), "nothing to fit")
+    lows = np.array([spec.params[n][0] for n in names])
+    highs = np.array([spec.params[n][1] for n in names])
+    fixed = lows == highs
+    if fixed.all():
+        r = residuals(start)
+        return FitResult(dict(zip(names, start.tolist(), strict=True)),
+                         dict.fromkeys(names, 0.0), float(r @ r), int(r.size), "all fixed")
+    free = ~fixed
+
+    def free_residuals(x: np.ndarray) -> np.ndarray:
+        theta = start.copy()
+        theta[free] = x
+        return residuals(theta)
+
+    result = least_squares(free_residuals, start[free], bounds=(lows[free], highs[free]),
+                           x_scale="jac", method="trf")
+    theta = start.copy()
+    theta[free] = result.x
+    r = result.fun
+    dof = max(1, r.size - int(free.sum()))
+    jac = np.asarray(result.jac)
+    covariance = np.linalg.pinv(jac.T @ jac) * max(1.0, float(r @ r) / dof)
+    errors = np.zeros(len(names))
+    errors[free] = np.sqrt(np.clip(np.diag(covariance), 0.0, None))
+    return FitResult(dict(zip(names, theta.tolist(), strict=True)),
+                     dict(zip(names, errors.tolist(), strict=True)),
+                     float(r @ r), int(r.size), str(result.message))
+
+
+def r_squared(tree: Any, params: Mapping[str, float], found: Sequence[Estimate]) -> float | None:
+    """1 - SS_res / SS_tot of the cell means predicted with ``params`` (None: no spread)."""
+    if not found:
+        return None
+    predicted, observed = [], []
+    for e in found:
+        try:
+            matrix = level_matrix(tree, params, e.state, e.depth, e.parent)
+        except GutlabError:
+            matrix = np.full(e.mean.shape, np.nan)
+        predicted.append(matrix.ravel())
+        observed.append(e.mean.ravel())
+    p, o = np.concatenate(predicted), np.concatenate(observed)
+    total = float(np.sum((o - o.mean()) ** 2))
+    if total == 0 or not np.all(np.isfinite(p)):
+        return None
+    return 1.0 - float(np.sum((p - o) ** 2)) / total
+
+
+def agreement(tree: Any, params: Mapping[str, float], found: Sequence[Estimate]
+              ) -> float | None:
+    """The share of sub-games whose ally equilibrium support under ``params`` equals the
+    empirical matrix's (None: no sub-game)."""
+    if not found:
+        return None
+    same = 0
+    for e in found:
+        objective = tree.levels[e.depth].objective
+        try:
+            model = level_matrix(tree, params, e.state, e.depth, e.parent)
+        except GutlabError:
+            continue
+        same += ally_support(model, objective, tree.cache) == ally_support(e.mean, objective,
+                                                                             tree.cache)
+    return same / len(found)
+
+
+# -- running ---------------------------------------------------------------------------------
+
+
+def identity(tree: Any, game: Mapping[str, Any], scenario: Mapping[str, Any], spec: FitSpec,
+             names: Mapping[str, str]) -> dict[str, Any]:
+    """What a fit's samples depend on: a rerun into the same folder must match it."""
+    digest = hashlib.sha256(json.dumps([game, scenario], sort_keys=True, default=str)
+                            .encode()).hexdigest()[:16]
+    return {"game": names.get("game"), "scenario": names.get("scenario"), "inputs": digest,
+            "design": spec.design, "states": spec.states, "samples": spec.samples,
+            "seed": spec.seed, "steps": spec.steps,
+            "ranges": {k: list(v) for k, v in spec.ranges.items()},
+            "integer": list(spec.integer)}
+
+
+def _claim(out: Path, ident: dict[str, Any]) -> None:
+    path = out / "fit.json"
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        if path.exists():
+            stored = json.loads(path.read_text(encoding="utf-8"))
+            if stored != ident:
+                changed = sorted(k for k in ident if stored.get(k) != ident[k])
+                raise GutlabError(f"{out} holds the samples of another fit (differs in "
+                                  f"{', '.join(changed) or 'its format'})", key="fit.out",
+                                  suggestion="choose another fit.out, or repeat that fit's "
+                                  "settings to resume it")
+        else:
+            path.write_text(json.dumps(ident, indent=1) + "\n", encoding="utf-8")
+    except OSError as error:
+        raise GutlabError(f"cannot write {error.filename or path}: {error.strerror}",
+                          key="fit.out", suggestion="choose a folder you can write") from None
+    except ValueError:
+        raise GutlabError(f"{path} is not readable JSON", key="fit.out",
+                          suggestion="choose another fit.out") from None
+
+
+def run(tree: Any, game: Mapping[str, Any], scenario: Mapping[str, Any], domain: Any, *,
+        out: Path, spec: FitSpec | None = None, jobs: int = 1,
+        names: Mapping[str, str] | None = None,
+        progress: Callable[[Sequence[Path]], Any] | None = None) -> dict[str, Any]:
+    """Estimate, fit and write everything under ``out``; the report as a mapping.
+
+    ``game`` is the game's mapping (what the fitted file is written from), ``names`` the
+    game's and scenario's names for the files; ``progress(folders)`` is a context manager
+    watching the cells' folders (the CLI's :class:`gutlab.jobs.SweepProgress`).
+    """
+    global _CONTEXT
+    from gutlab.domain import Domain
+
+    names = dict(names or {})
+    game_name = str(names.get("game") or tree.name)
+    spec = spec or tree.fit
+    if spec is None:
+        raise ConfigError("the game has no fit: section", file=tree.source, key="fit",
+                          suggestion="declare fit: {params: ..., ranges: ...}; see "
+                          "conf/game/explore.yaml")
+    measured = [level for level in tree.levels if level.measure is not None]
+    if not measured:
+        raise ConfigError("no level declares a measure", file=tree.source, key="levels",
+                          suggestion="add measure: won (or another engagement measure) to a "
+                          "level")
+    if type(domain).engage is Domain.engage:
+        Domain.engage(domain, scenario, {}, (), (), np.random.default_rng(0), 1, game=tree)
+    known = getattr(domain, "measures", {}) or {}
+    for level in measured:
+        if known and level.measure not in known:
+            raise ConfigError(f"the {domain.name!r} domain measures no {level.measure!r}",
+                              file=tree.source, key=f"levels.{level.name}.measure",
+                              suggestion=did_you_mean(level.measure, known)
+                              or f"measures: {', '.join(known)}")
+    fitted_file = out / "game" / f"{game_name}_fitted.yaml"
+    if fitted_file.exists():
+        raise GutlabError(f"{fitted_file} exists; a fit never overwrites a game",
+                          key="fit.out", suggestion="choose another fit.out")
+    states = design_states(spec)
+    cells_per_state = sum(len(lv.ally.strategies) * len(lv.adversary.strategies)
+                          for lv in measured)
+    total = len(states) * cells_per_state * spec.samples
+    if total > MAX_ENGAGEMENTS:
+        raise ConfigError(f"the fit asks for {total} engagements, the limit is "
+                          f"{MAX_ENGAGEMENTS}", key="fit.states",
+                          suggestion="fewer states or samples")
+    _claim(out, identity(tree, game, scenario, spec, names))
+    plans = [p for i, s in enumerate(states) for p in plan_state(tree, i, s)]
+    cells = [c for p in plans for c in p.cells]
+    context = Context(domain, tree, scenario, spec, states, out)
+    start = time.perf_counter()
+    results: dict[Cell, list] = {}
+    folders = [_cell_file(out, c).parent for c in cells]
+    for folder in folders:
+        folder.mkdir(parents=True, exist_ok=True)
+    watcher = progress(folders) if progress is not None else None
+    if watcher is not None:
+        watcher.__enter__()
+    try:
+        results[cells[0]] = run_cell(cells[0], context)  # here: a config error is one line
+        rest = cells[1:]
+        if jobs > 1 and len(rest) > 1:
+            import multiprocessing
+            from concurrent.futures import ProcessPoolExecutor
+
+            _CONTEXT = context
+            try:
+                with ProcessPoolExecutor(max_workers=jobs,
+                                         mp_context=multiprocessing.get_context("fork")
+                                         ) as pool:
+                    for cell, found in zip(rest, pool.map(_run_cell_in_worker, rest,
+                                                          chunksize=1), strict=True):
+                        results[cell] = found
+            finally:
+                _CONTEXT = None
+        else:
+            for cell in rest:
+                results[cell] = run_cell(cell, context)
+    finally:
+        if watcher is not None:
+            watcher.__exit__(None, None, None)
+    seconds = time.perf_counter() - start
+    found = estimates(tree, plans, results, states)
+    hold = held_out(len(states), spec)
+    training = [e for e in found if e.index not in hold]
+    testing = [e for e in found if e.index in hold]
+    result = fit_params(tree, spec, training)
+    fitted = {**tree.params, **result.params}
+    report = _report(tree, spec, names, found, training, testing, result, fitted,
+                     len(states), total, seconds, hold)
+    _write_outputs(out, tree, game, game_name, spec, names, states, plans, found, hold,
+                   result, fitted, report)
+    return report
+
+
+def _report(tree, spec, names, found, training, testing, result, fitted, states, total,
+            seconds, hold) -> dict[str, Any]:
+    levels = {}
+    for depth, level in enumerate(tree.levels):
+        if level.measure is None:
+            continue
+        train = [e for e in training if e.depth == depth]
+        test = [e for e in testing if e.depth == depth]
+        levels[level.name] = {
+            "measure": level.measure,
+            "cells": int(sum(e.mean.size for e in train)),
+            "se_floor": floored_se(train, depth) if train else None,
+            "r2": r_squared(tree, fitted, train),
+            "r2_held_out": r_squared(tree, fitted, test),
+            "r2_source": r_squared(tree, tree.params, train),
+            "agreement": agreement(tree, fitted, test),
+            "agreement_source": agreement(tree, tree.params, test),
+            "held_out_subgames": len(test),
+        }
+    return {
+        "game": names.get("game") or tree.name, "scenario": names.get("scenario"),
+        "design": spec.design, "states": states, "held_out_states": sorted(hold),
+        "samples": spec.samples, "seed": spec.seed, "steps": spec.steps,
+        "engagements": total, "simulation_seconds": round(seconds, 2),
+        "seeds": f"SeedSequence({spec.seed}, spawn_key=(state, level, row, column, sample))",
+        "chi2": result.chi2, "residual_cells": result.cells, "optimizer": result.status,
+        "params": {n: {"source": tree.params[n], "fitted": result.params.get(n),
+                       "se": result.se.get(n), "bounds": list(spec.params[n])}
+                   for n in spec.params},
+        "levels": levels,
+    }
+
+
+def _rounded(value: Any) -> Any:
+    if isinstance(value, float):
+        return float(f"{value:.6g}")
+    if isinstance(value, dict):
+        return {k: _rounded(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_rounded(v) for v in value]
+    return value
+
+
+def fitted_text(game: Mapping[str, Any], game_name: str, fitted: Mapping[str, float],
+                report: Mapping[str, Any]) -> str:
+    """The source game with the fitted params and a provenance header, as YAML text."""
+    import yaml
+
+    mapping = dict(game)
+    mapping["name"] = f"{game_name}_fitted"
+    mapping["params"] = {k: (float(f"{fitted[k]:.8g}") if k in report["params"] else v)
+                         for k, v in dict(game.get("params") or {}).items()}
+    header = [
+        f"# Fitted by `gutlab fit` from game {game_name!r} against scenario "
+        f"{report['scenario']!r}.",
+        f"# Design: {report['design']}, {report['states']} states (held out: "
+        f"{len(report['held_out_states'])}), {report['samples']} samples per cell, "
+        f"{report['steps']} steps per engagement, {report['engagements']} engagements.",
+        f"# Seeds: {report['seeds']}.",
+        f"# Residuals: chi2 {report['chi2']:.4g} over {report['residual_cells']} cells "
+        f"(in standard errors); per level:",
+    ]
+    for name, level in report["levels"].items():
+        r2 = "n/a" if level["r2"] is None else f"{level['r2']:.3f}"
+        agree = "n/a" if level["agreement"] is None else f"{level['agreement']:.2f}"
+        header.append(f"#   {name} ({level['measure']}): r2 {r2}, agreement {agree}")
+    header.append("# Fitted params: " + ", ".join(
+        f"{n} {p['source']:g} -> {p['fitted']:.4g} (se {p['se']:.2g})"
+        for n, p in report["params"].items() if p["fitted"] is not None))
+    body = yaml.safe_dump(mapping, sort_keys=False, width=100, allow_unicode=False)
+    return "\n".join(line[:200] for line in header) + "\n" + body
+
+
+def _write_outputs(out, tree, game, game_name, spec, names, states, plans, found, hold,
+                   result, fitted, report) -> None:
+    from gutlab.config_guard import check_config_text
+    from gutlab.tree import load_game
+
+    by_state: dict[int, list] = {}
+    for e in found:
+        level = tree.levels[e.depth]
+        by_state.setdefault(e.index, []).append({
+            "level": level.name, "measure": level.measure,
+            "path": [tree.levels[d].ally.strategies[g] for d, g in enumerate(e.parent)],
+            "ally": list(level.ally.strategies), "adversary": list(level.adversary.strategies),
+            "objective": level.objective, "samples": e.count,
+            "mean": e.mean.tolist(), "se": e.se.tolist()})
+    empirical = {"game": report["game"], "scenario": report["scenario"],
+                 "ranges": {k: list(v) for k, v in spec.ranges.items()},
+                 "states": [{"index": i, "state": states[i], "held_out": i in hold,
+                             "subgames": by_state.get(i, [])} for i in range(len(states))]}
+    text = fitted_text(game, game_name, fitted, report)
+    fitted_file = out / "game" / f"{game_name}_fitted.yaml"
+    check_config_text(text, file=str(fitted_file), group="game")  # what --config-dir reads
+    import yaml
+
+    load_game(yaml.safe_load(text), source=str(fitted_file), solver=tree.solver)
+    fitted_file.parent.mkdir(parents=True, exist_ok=True)
+    with open(fitted_file, "x", encoding="utf-8") as stream:
+        stream.write(text)
+    for name, content in (("empirical.json", empirical), ("report.json", _rounded(report))):
+        temporary = out / f".{name}.tmp"
+        temporary.write_text(json.dumps(content, indent=1) + "\n", encoding="utf-8")
+        os.replace(temporary, out / name)
+    (out / "report.md").write_text(report_markdown(report), encoding="utf-8")
+    plot(tree, fitted, found, out / "fit.png")
+
+
+def report_markdown(report: Mapping[str, Any]) -> str:
+    """The report as a short Markdown page."""
+    lines = [f"# Fit of {report['game']} against {report['scenario']}", "",
+             f"{report['states']} design states ({report['design']}), "
+             f"{len(report['held_out_states'])} held out; {report['samples']} samples per cell "
+             f"of {report['steps']} steps; {report['engagements']} engagements in "
+             f"{report['simulation_seconds']} s. Seeds: {report['seeds']}.", "",
+             "| level | measure | cells | R² | R² held out | R² source | agreement | "
+             "agreement source |", "|---|---|---|---|---|---|---|---|"]
+
+    def shown(value: Any) -> str:
+        return "n/a" if value is None else f"{value:.3f}"
+
+    for name, lv in report["levels"].items():
+        lines.append(f"| {name} | {lv['measure']} | {lv['cells']} | {shown(lv['r2'])} | "
+                     f"{shown(lv['r2_held_out'])} | {shown(lv['r2_source'])} | "
+                     f"{shown(lv['agreement'])} | {shown(lv['agreement_source'])} |")
+    lines += ["", "| param | source | fitted | se | bounds |", "|---|---|---|---|---|"]
+    for name, p in report["params"].items():
+        lines.append(f"| {name} | {p['source']:g} | {shown(p['fitted'])} | {shown(p['se'])} | "
+                     f"[{p['bounds'][0]:g}, {p['bounds'][1]:g}] |")
+    lines += ["", f"chi² {report['chi2']:.4g} over {report['residual_cells']} cells; "
+              f"optimiser: {report['optimizer']}", ""]
+    return "\n".join(lines)
+
+
+def plot(tree: Any, fitted: Mapping[str, float], found: Sequence[Estimate], png: Path) -> None:
+    """Predicted against empirical cell means per level, with the standard errors."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    depths = sorted({e.depth for e in found})
+    fig, axes = plt.subplots(1, max(1, len(depths)), figsize=(4 * max(1, len(depths)), 4),
+                             squeeze=False)
+    for ax, depth in zip(axes[0], depths, strict=False):
+        level = tree.levels[depth]
+        xs, ys, errs = [], [], []
+        for e in (e for e in found if e.depth == depth):
+            try:
+                model = level_matrix(tree, fitted, e.state, e.depth, e.parent)
+            except GutlabError:
+                continue
+            xs += e.mean.ravel().tolist()
+            errs += e.se.ravel().tolist()
+            ys += model.ravel().tolist()
+        ax.errorbar(xs, ys, xerr=errs, fmt="o", ms=3, alpha=0.6, elinewidth=0.5)
+        if xs:
+            lo, hi = min(xs + ys), max(xs + ys)
+            ax.plot([lo, hi], [lo, hi], "k--", lw=0.8)
+        ax.set_xlabel(f"empirical {level.measure}")
+        ax.set_ylabel("fitted game's payoff")
+        ax.set_title(level.name)
+    fig.tight_layout()
+    fig.savefig(png, dpi=100)
+    plt.close(fig)
