@@ -28,6 +28,8 @@ grid than a 200-pixel-wide heatmap shows nothing more."""
 DEFAULT_SPAN = (0.5, 2.0)
 """Without a declared range (``x.range=`` or the game's ``fit.ranges``) an axis spans these
 multiples of the variable's default; a variable whose default is 0 or negative needs one."""
+LEGEND_COLUMNS = 3
+"""Path names per legend row, below the panels."""
 UNKNOWN = "?"
 """The end of an empirical path whose sub-game was not measured."""
 JITTER = 0.15
@@ -137,7 +139,10 @@ def draw(tree: Any, x: str, y: str, *, out: Path, state: Mapping[str, float] | N
     colours = plt.get_cmap("tab20" if len(names) > 10 else "tab10")
     palette = [colours(i % colours.N) for i in range(len(names))]
     panels = 2 if empirical is not None else 1
-    fig, axes = plt.subplots(1, panels, figsize=(5.5 * panels + 2.5, 5), squeeze=False)
+    rows = -(-len(names) // LEGEND_COLUMNS)
+    legend_height = 0.3 * rows + 0.4
+    fig, axes = plt.subplots(1, panels, figsize=(5.5 * panels, 4.6 + legend_height),
+                             squeeze=False)
     ax = axes[0][0]
     ax.pcolormesh(_edges(xs), _edges(ys), index, cmap=ListedColormap(palette),
                   vmin=-0.5, vmax=len(names) - 0.5, shading="flat")
@@ -160,8 +165,9 @@ def draw(tree: Any, x: str, y: str, *, out: Path, state: Mapping[str, float] | N
         ax2.set_ylabel(y)
         ax2.set_title(f"empirical ({empirical.get('scenario')}), design states")
     handles = [Patch(color=palette[i], label=name) for i, name in enumerate(names)]
-    fig.legend(handles=handles, loc="center right", fontsize=8, title="path")
-    fig.tight_layout(rect=(0, 0, 1 - 2.5 / (5.5 * panels + 2.5), 1))
+    fig.legend(handles=handles, loc="lower center", ncol=min(LEGEND_COLUMNS, len(names)),
+               fontsize=8, title="executed path (level by level)")
+    fig.tight_layout(rect=(0, legend_height / (4.6 + legend_height), 1, 1))
     out.parent.mkdir(parents=True, exist_ok=True)
     try:
         fig.savefig(out, dpi=100)

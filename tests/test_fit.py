@@ -1,0 +1,256 @@
+"""gutlab fit: engagements, the design, the SE-weighted fit, agreement, resume, CLI errors."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from gutlab import fit
+from gutlab.domain import Domain
+from gutlab.errors import ConfigError
+from gutlab.solve import SolutionCache
+from gutlab.tree import load_game
+
+TRUE_P, TRUE_Q, NOISE = 2.5, -1.0, 0.5
+ALLY_U = {"low": 1.0, "high": 2.0}
+ADVERSARY_W = {"plus": 1.0, "minus": -1.0}
+
+
+def synthetic_game(**fit_section):
+    """One 2x2 level whose payoff is p * x * u * w + q; the fit frees p and q."""
+    section = {"params": {"p": [-10.0, 10.0], "q": [-10.0, 10.0]},
+               "ranges": {"x": [0.5, 4.0]}, "states": 12, "samples": 8, "seed": 0,
+               "steps": 1, "holdout": 0.25, **fit_section}
+    return {
+        "name": "synthetic", "params": {"p": 1.0, "q": 0.0}, "state": {"x": 1.0},
+        "levels": {"only": {
+            "objective": "max", "measure": "payoff",
+            "ally": {"low": {"u": 1.0}, "high": {"u": 2.0}},
+            "adversary": {"plus": {"w": 1.0}, "minus": {"w": -1.0}},
+            "payoff": "p * x * u * w + q"}},
+        "fit": section,
+    }
+
+
+class Interrupted(Exception):
+    """Raised by the synthetic domain to stand for a killed fit."""
+
+
+class SyntheticDomain(Domain):
+    """The true payoff plus Gaussian noise; counts its engagements."""
+
+    name = "synthetic"
+    measures = {"payoff": "the true payoff plus noise"}
+
+    def __init__(self, fail_after: int | None = None) -> None:
+        self.calls = 0
+        self.fail_after = fail_after
+
+    def engage(self, scenario, state, ally_path, adversary_path, rng, steps, *, game):
+        if self.fail_after is not None and self.calls >= self.fail_after:
+            raise Interrupted
+        self.calls += 1
+        true = TRUE_P * state["x"] * ALLY_U[ally_path[0]] * ADVERSARY_W[adversary_path[0]]
+        return {"payoff": true + TRUE_Q + NOISE * rng.standard_normal()}
+
+
+def run_fit(tmp_path, domain, game=None, **kwargs):
+    game = game or synthetic_game()
+    tree = load_game(game, source="synthetic.yaml")
+    return fit.run(tree, game, {}, domain, out=tmp_path, names={"game": "synthetic",
+                                                                "scenario": "none"}, **kwargs)
+
+
+def test_the_fit_recovers_the_coefficients_within_three_standard_errors(tmp_path):
+    domain = SyntheticDomain()
+    report = run_fit(tmp_path, domain)
+    for name, true in (("p", TRUE_P), ("q", TRUE_Q)):
+        found = report["params"][name]
+        assert 0 < found["se"] < 0.5, found
+        assert abs(found["fitted"] - true) <= 3 * found["se"], (name, found)
+    assert report["levels"]["only"]["r2"] > 0.95
+    assert domain.calls == 12 * 4 * 8  # states x cells x samples
+    fitted = (tmp_path / "game" / "synthetic_fitted.yaml").read_text()
+    assert fitted.startswith("# Fitted by `gutlab fit`")
+    assert "name: synthetic_fitted" in fitted
+    loaded = load_game(__import__("yaml").safe_load(fitted), source="fitted")
+    assert loaded.params["p"] == pytest.approx(report["params"]["p"]["fitted"], rel=1e-6)
+    for name in ("report.json", "report.md", "fit.png", "empirical.json"):
+        assert (tmp_path / name).stat().st_size > 0
+    empirical = json.loads((tmp_path / "empirical.json").read_text())
+    assert len(empirical["states"]) == 12
+    sub = empirical["states"][0]["subgames"][0]
+    assert np.shape(sub["mean"]) == (2, 2) and np.shape(sub["se"]) == (2, 2)
+
+
+def test_a_rerun_never_overwrites_the_fitted_game(tmp_path):
+    run_fit(tmp_path, SyntheticDomain(), game=synthetic_game(states=2, samples=2))
+    with pytest.raises(Exception, match="never overwrites"):
+        run_fit(tmp_path, SyntheticDomain(), game=synthetic_game(states=2, samples=2))
+
+
+def test_an_interrupted_fit_resumes_without_recomputing_finished_samples(tmp_path):
+    game = synthetic_game(states=4, samples=3)
+    total = 4 * 4 * 3
+    with pytest.raises(Interrupted):
+        run_fit(tmp_path, SyntheticDomain(fail_after=20), game=game)
+    finished = list((tmp_path / fit.SAMPLES_DIR).glob("*/result.json"))
+    assert len(finished) == 20 // 3  # whole cells only; the interrupted one left no file
+    again = SyntheticDomain()
+    run_fit(tmp_path, again, game=game)
+    assert again.calls == total - 3 * len(finished)
+
+
+def test_a_folder_of_another_fit_is_refused(tmp_path):
+    with pytest.raises(Interrupted):
+        run_fit(tmp_path, SyntheticDomain(fail_after=1), game=synthetic_game(states=3))
+    with pytest.raises(Exception, match="another fit .*states"):
+        run_fit(tmp_path, SyntheticDomain(), game=synthetic_game(states=5))
+
+
+def test_engagement_seeds_differ_by_state_cell_and_sample():
+    cells = [fit.Cell(0, 0, 0, 0, (), ()), fit.Cell(1, 0, 0, 0, (), ()),
+             fit.Cell(0, 0, 1, 0, (), ()), fit.Cell(0, 0, 0, 1, (), ())]
+    draws = {float(fit.cell_seed(7, c, s).random()) for c in cells for s in (0, 1)}
+    assert len(draws) == 8
+    assert fit.cell_seed(7, cells[0], 0).random() == fit.cell_seed(7, cells[0], 0).random()
+
+
+def test_ally_support_on_constructed_matrices():
+    cache = SolutionCache("gambit")
+    assert fit.ally_support(np.array([[3.0, 2.0], [1.0, 0.0]]), "max", cache) == {0}
+    assert fit.ally_support(np.array([[3.0, 2.0], [1.0, 0.0]]), "min", cache) == {1}
+    pennies = np.array([[1.0, -1.0], [-1.0, 1.0]])
+    assert fit.ally_support(pennies, "max", cache) == {0, 1}
+
+
+def test_agreement_counts_the_sub_games_with_the_same_support():
+    tree = load_game(synthetic_game(), source="synthetic.yaml")
+    params = {"p": 1.0, "q": 0.0}
+    model = fit.level_matrix(tree, params, {"x": 2.0}, 0, ())  # [[2, -2], [4, -4]]: row 0
+    same = fit.Estimate(0, 0, (), {"x": 2.0}, model.copy(), np.zeros((2, 2)), 1)
+    pennies = fit.Estimate(1, 0, (), {"x": 2.0}, np.array([[1.0, -1.0], [-1.0, 1.0]]),
+                           np.zeros((2, 2)), 1)
+    assert fit.agreement(tree, params, [same]) == 1.0
+    assert fit.agreement(tree, params, [pennies]) == 0.0
+    assert fit.agreement(tree, params, [same, pennies]) == 0.5
+
+
+def test_the_se_floor_is_the_median_then_the_spread():
+    def estimate(se, mean=0.0):
+        return fit.Estimate(0, 0, (), {}, np.full((1, 2), mean), np.array([se]), 2)
+
+    assert fit.floored_se([estimate([0.0, 0.2]), estimate([0.4, 0.6])], 0) == pytest.approx(0.3)
+    zero = [estimate([0.0, 0.0]), estimate([0.0, 0.0], mean=2.0)]
+    assert fit.floored_se(zero, 0) == pytest.approx(1.0)  # std of 0, 0, 2, 2
+
+
+def test_design_states_are_seeded_whole_where_declared_and_inside_the_ranges():
+    spec = fit.FitSpec({}, {"n": (1, 8), "e": (20.0, 100.0)}, ("n",), states=40, seed=5)
+    states = fit.design_states(spec)
+    assert states == fit.design_states(spec)
+    assert len(states) == 40
+    ns = [s["n"] for s in states]
+    assert all(float(n).is_integer() and 1 <= n <= 8 for n in ns)
+    assert set(ns) == set(range(1, 9))  # a Latin hypercube covers every whole value
+    assert all(20 <= s["e"] <= 100 for s in states)
+    grid = fit.design_states(fit.FitSpec({}, {"n": (1, 8), "e": (20.0, 100.0)}, ("n",),
+                                         design="grid", states=9))
+    assert len(grid) == 9 and {s["e"] for s in grid} == {20.0, 60.0, 100.0}
+
+
+@pytest.mark.parametrize(("section", "key", "text"), [
+    ({"bogus": 1}, "fit.bogus", "unknown key"),
+    ({"params": {"nope": [0, 1]}}, "fit.params.nope", "not a param"),
+    ({"params": {"p": [2, 1]}}, "fit.params.p", "low <= high"),
+    ({"params": {"p": [2, 3]}}, "fit.params.p", "outside the bounds"),
+    ({"ranges": {"y": [0, 1]}}, "fit.ranges.y", "not a state variable"),
+    ({"integer": ["p"]}, "fit.integer", "has no range"),
+    ({"states": 0}, "fit.states", "whole number"),
+    ({"samples": 2.5}, "fit.samples", "whole number"),
+    ({"holdout": 1}, "fit.holdout", "share"),
+    ({"design": "sobol"}, "fit.design", "unknown design"),
+])
+def test_a_bad_fit_section_is_one_line_naming_its_key(section, key, text):
+    game = synthetic_game()
+    game["fit"] = {**game["fit"], **section}
+    with pytest.raises(ConfigError, match=text) as caught:
+        load_game(game, source="g.yaml")
+    assert caught.value.key == key and "\n" not in str(caught.value)
+
+
+def test_a_bad_measure_is_refused_at_load():
+    game = synthetic_game()
+    game["levels"]["only"]["measure"] = ["won"]
+    with pytest.raises(ConfigError, match="measure"):
+        load_game(game, source="g.yaml")
+
+
+def test_a_measure_the_domain_lacks_is_one_line(tmp_path):
+    game = synthetic_game()
+    game["levels"]["only"]["measure"] = "paypff"
+    with pytest.raises(ConfigError, match="measures no 'paypff'.*payoff"):
+        run_fit(tmp_path, SyntheticDomain(), game=game)
+
+
+def test_a_domain_without_engagements_is_one_line(tmp_path):
+    class Plain(Domain):
+        name = "plain"
+
+    with pytest.raises(ConfigError, match="domain 'plain' offers no engagements"):
+        run_fit(tmp_path, Plain())
+
+
+def test_an_explore_engagement_runs_the_world_with_fixed_strategies():
+    from gutlab.explore.decide import load_named_game
+    from gutlab.explore.domain import ExploreDomain
+    from gutlab.explore.scenario import compose_file
+    from gutlab.paths import config_file
+
+    scenario = compose_file(config_file("scenario", "explore_25v25"))
+    tree = load_named_game("explore")
+    state = {"n": 3, "m": 2, "e_e": 60.0, "e_a": 90.0}
+    domain = ExploreDomain()
+    measured = domain.engage(scenario, state, ("attack", "nearest", "one"),
+                             ("attack", "nearest", "independent"),
+                             np.random.default_rng(0), 60, game=tree)
+    assert set(ExploreDomain.measures) <= set(measured)
+    assert measured["won"] in (0.0, 1.0) and 1 <= measured["steps"] <= 60
+    assert measured["energy_cost"] > 0  # the explorers moved and fought
+    assert "who.nearest.ax" in measured  # the observed bindings, measured at the start
+    again = domain.engage(scenario, state, ("attack", "nearest", "one"),
+                          ("attack", "nearest", "independent"),
+                          np.random.default_rng(0), 60, game=tree)
+    assert again == measured
+    with pytest.raises(ConfigError, match="cannot play adversary strategy 'charge'"):
+        domain.engage(scenario, state, ("attack", "nearest", "one"),
+                      ("charge", "nearest", "independent"), np.random.default_rng(0), 5,
+                      game=tree)
+    with pytest.raises(ConfigError, match="whole number n"):
+        domain.engage(scenario, {**state, "n": 2.5}, ("attack", "nearest", "one"),
+                      ("attack", "nearest", "independent"), np.random.default_rng(0), 5,
+                      game=tree)
+
+
+def gutlab(*args, cwd):
+    return subprocess.run([sys.executable, "-m", "gutlab", *args], capture_output=True,
+                          text=True, cwd=cwd, timeout=120)
+
+
+@pytest.mark.parametrize(("args", "text"), [
+    (("fit.states=abc",), "fit.states: expected a whole number"),
+    (("fit.bogus=1",), "fit.bogus: unknown key"),
+    (("fit.states",), "needs a value"),
+    (("game=explore_code",), "the game has no fit: section"),
+    (("scenario=robotarium_1v1", "game=explore"), "domain 'robotarium' offers no engagements"),
+])
+def test_cli_errors_are_one_line_and_exit_2(tmp_path, args, text):
+    result = gutlab("fit", *args, f"fit.out={tmp_path / 'out'}", cwd=tmp_path)
+    assert result.returncode == 2, result.stderr
+    assert "Traceback" not in result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and text in lines[0], result.stderr
