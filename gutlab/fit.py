@@ -585,10 +585,10 @@ def identity(tree: Any, game: Mapping[str, Any], scenario: Mapping[str, Any], sp
             "integer": list(spec.integer)}
 
 
-def _claim(out: Path, ident: dict[str, Any]) -> None:
+def _claim(out: Path, ident: dict[str, Any], *, write: bool) -> None:
+    """Refuse a folder holding another fit's samples; with ``write``, record this fit's."""
     path = out / "fit.json"
     try:
-        out.mkdir(parents=True, exist_ok=True)
         if path.exists():
             stored = json.loads(path.read_text(encoding="utf-8"))
             if stored != ident:
@@ -597,7 +597,8 @@ def _claim(out: Path, ident: dict[str, Any]) -> None:
                                   f"{', '.join(changed) or 'its format'})", key="fit.out",
                                   suggestion="choose another fit.out, or repeat that fit's "
                                   "settings to resume it")
-        else:
+        elif write:
+            out.mkdir(parents=True, exist_ok=True)
             path.write_text(json.dumps(ident, indent=1) + "\n", encoding="utf-8")
     except OSError as error:
         raise GutlabError(f"cannot write {error.filename or path}: {error.strerror}",
@@ -653,20 +654,21 @@ def run(tree: Any, game: Mapping[str, Any], scenario: Mapping[str, Any], domain:
         raise ConfigError(f"the fit asks for {total} engagements, the limit is "
                           f"{MAX_ENGAGEMENTS}", key="fit.states",
                           suggestion="fewer states or samples")
-    _claim(out, identity(tree, game, scenario, spec, names))
+    ident = identity(tree, game, scenario, spec, names)
+    _claim(out, ident, write=False)
     plans = [p for i, s in enumerate(states) for p in plan_state(tree, i, s)]
     cells = [c for p in plans for c in p.cells]
     context = Context(domain, tree, scenario, spec, states, out)
     start = time.perf_counter()
-    results: dict[Cell, list] = {}
     folders = [_cell_file(out, c).parent for c in cells]
+    watcher = progress(folders) if progress is not None else None  # counts from here
+    results: dict[Cell, list] = {cells[0]: run_cell(cells[0], context)}  # errors: one line
+    _claim(out, ident, write=True)
     for folder in folders:
         folder.mkdir(parents=True, exist_ok=True)
-    watcher = progress(folders) if progress is not None else None
     if watcher is not None:
         watcher.__enter__()
     try:
-        results[cells[0]] = run_cell(cells[0], context)  # here: a config error is one line
         rest = cells[1:]
         if jobs > 1 and len(rest) > 1:
             import multiprocessing

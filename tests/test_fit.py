@@ -107,7 +107,7 @@ def test_an_interrupted_fit_resumes_without_recomputing_finished_samples(tmp_pat
 
 def test_a_folder_of_another_fit_is_refused(tmp_path):
     with pytest.raises(Interrupted):
-        run_fit(tmp_path, SyntheticDomain(fail_after=1), game=synthetic_game(states=3))
+        run_fit(tmp_path, SyntheticDomain(fail_after=10), game=synthetic_game(states=3))
     with pytest.raises(Exception, match="another fit .*states"):
         run_fit(tmp_path, SyntheticDomain(), game=synthetic_game(states=5))
 
@@ -246,7 +246,7 @@ def gutlab(*args, cwd):
     (("fit.bogus=1",), "fit.bogus: unknown key"),
     (("fit.states",), "needs a value"),
     (("game=explore_code",), "the game has no fit: section"),
-    (("scenario=robotarium_1v1", "game=explore"), "domain 'robotarium' offers no engagements"),
+    (("scenario=robotarium_1v1", "game=explore"), "a Robotarium game has two levels"),
 ])
 def test_cli_errors_are_one_line_and_exit_2(tmp_path, args, text):
     result = gutlab("fit", *args, f"fit.out={tmp_path / 'out'}", cwd=tmp_path)
@@ -254,3 +254,28 @@ def test_cli_errors_are_one_line_and_exit_2(tmp_path, args, text):
     assert "Traceback" not in result.stderr
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and text in lines[0], result.stderr
+
+
+def test_a_robotarium_engagement_plays_the_fixed_modes_from_the_state():
+    import yaml
+
+    from gutlab.paths import config_file
+    from gutlab.robotarium.domain import RobotariumDomain
+    from gutlab.tree import load_game_file
+
+    scenario = yaml.safe_load(config_file("scenario", "robotarium_1v1").read_text())
+    scenario.pop("defaults")
+    tree = load_game_file(config_file("game", "robotarium_single"))
+    domain = RobotariumDomain()
+    state = {"n": 1, "m": 1, "e_e": 50.0, "hp_e": 40.0, "hp_a": 150.0}
+    measured = domain.engage(scenario, state, ("attack", "change_speed"),
+                             ("attack", "follow"), np.random.default_rng(0), 40, game=tree)
+    assert set(RobotariumDomain.measures) <= set(measured)
+    assert measured["steps"] == 40 and measured["won_percent"] == 100 * measured["won"]
+    assert measured["hp_kept"] + measured["hp_cost"] == pytest.approx(40.0)  # from hp_e
+    with pytest.raises(ConfigError, match="scenario's 1 aliens, the state says m=2"):
+        domain.engage(scenario, {**state, "m": 2}, ("attack", "change_speed"),
+                      ("attack", "follow"), np.random.default_rng(0), 5, game=tree)
+    with pytest.raises(ConfigError, match="cannot play adversary strategy 'charge'"):
+        domain.engage(scenario, state, ("attack", "change_speed"), ("attack", "charge"),
+                      np.random.default_rng(0), 5, game=tree)

@@ -70,6 +70,7 @@ levels:
     question: attack or defend
     needs: teaming
     objective: max
+    measure: won_percent   # gutlab fit: W predicts the engagement's win, in percent (0 or 100)
     ally:        # action: where the leader heads, and whether it keeps away from the aliens
       attack: {action: {heading: weakest}}
       defend: {action: {heading: treasure, avoid: true}}
@@ -83,6 +84,7 @@ levels:
     question: triangle or diamond
     needs: safety
     objective: max
+    measure: hp_kept       # gutlab fit: the HP the explorers keep
     ally:
       triangle: {k: n, v_f: v, action: {formation: triangle}}
       diamond: {k: (n + 1) / 2, v_f: v_diamond, action: {formation: diamond, speed: pace}}
@@ -92,3 +94,25 @@ levels:
     payoff: >-
       n * hp_e - u_e * m * k * min(s / (dt * max(v_f + sigma * v_a, v_min)),
       hp_a / (k * u_a), hp_e / (m * u_e))
+
+# `gutlab fit scenario=robotarium_4v3 game.state.m=3` (gutlab/fit.py; an engagement has the scenario's robot
+# counts, so the state's n and m must be them): the level-1 coefficients are fitted to
+# engagements of the world (w_scale stays: it only scales them); level 2 has no free
+# coefficient, its measure gives the report's R² and agreement.
+fit:
+  params:
+    a_aa: [0.0, 10.0]
+    a_ad: [0.0, 10.0]
+    a_da: [0.0, 10.0]
+    a_dd: [0.0, 10.0]
+  ranges:                  # the start's levels the design states are drawn from
+    e_e: [20.0, 100.0]
+    e_a: [30.0, 150.0]
+    hp_e: [20.0, 100.0]
+    hp_a: [30.0, 150.0]
+  design: lhs
+  states: 12
+  samples: 4
+  seed: 0
+  steps: 2000              # 66 s of robot time per engagement (an episode: at most 5000)
+  holdout: 0.25
