@@ -20,8 +20,9 @@ The plan, per design state and per level with a ``measure:``:
 
 The fit minimises the SE-weighted residuals (prediction - mean) / SE over the training states
 with ``scipy.optimize.least_squares`` within the declared bounds. A SE is floored at the
-median SE of its level's cells (a cell whose few samples agree by chance, SE 0, would
-otherwise weigh infinitely; see :func:`floored_se` when that median is 0). Held-out states
+pooled SE of its level's cells, their root mean square (a cell whose few samples agree by
+chance, SE 0, would otherwise weigh infinitely, and with few samples many do: a fight both
+sides avoid costs nothing every time; see :func:`floored_se` when every SE is 0). Held-out states
 (``holdout``) are not fitted: there the report's ``agreement`` is the share of sub-games
 where the fitted game's equilibrium support for the ally equals that of the empirical
 matrix. Observed bindings (a level's ``observe:``) take the mean of the values the
@@ -456,13 +457,12 @@ def estimates(tree: Any, plans: Sequence[Plan], results: Mapping[Cell, list],
 
 
 def floored_se(found: Sequence[Estimate], depth: int) -> float:
-    """The SE floor of a level (see the module docstring): the median SE of its cells; if
-    that is 0, their root mean square SE; if every SE is 0, the spread of the cell means (or
-    1), which weighs the level's cells evenly at the scale of its measure."""
+    """The SE floor of a level (see the module docstring): the root mean square SE of its
+    cells (the pooled SE); if every SE is 0, the spread of the cell means (or 1), which
+    weighs the level's cells evenly at the scale of its measure."""
     values = np.concatenate([e.se.ravel() for e in found if e.depth == depth] or [np.zeros(1)])
     means = np.concatenate([e.mean.ravel() for e in found if e.depth == depth] or [np.ones(1)])
-    for floor in (float(np.median(values)), float(np.sqrt(np.mean(values ** 2))),
-                  float(np.std(means))):
+    for floor in (float(np.sqrt(np.mean(values ** 2))), float(np.std(means))):
         if floor > MIN_SE:
             return floor
     return 1.0

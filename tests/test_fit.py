@@ -140,11 +140,12 @@ def test_agreement_counts_the_sub_games_with_the_same_support():
     assert fit.agreement(tree, params, [same, pennies]) == 0.5
 
 
-def test_the_se_floor_is_the_median_then_the_spread():
+def test_the_se_floor_is_the_pooled_se_then_the_spread():
     def estimate(se, mean=0.0):
         return fit.Estimate(0, 0, (), {}, np.full((1, 2), mean), np.array([se]), 2)
 
-    assert fit.floored_se([estimate([0.0, 0.2]), estimate([0.4, 0.6])], 0) == pytest.approx(0.3)
+    pooled = fit.floored_se([estimate([0.0, 0.2]), estimate([0.4, 0.6])], 0)
+    assert pooled == pytest.approx(np.sqrt((0.04 + 0.16 + 0.36) / 4))
     zero = [estimate([0.0, 0.0]), estimate([0.0, 0.0], mean=2.0)]
     assert fit.floored_se(zero, 0) == pytest.approx(1.0)  # std of 0, 0, 2, 2
 
