@@ -715,9 +715,11 @@ def _list_methods(registry: Any, names: Sequence[str]) -> None:
     if not names:
         print("  (none)")
 
-def _command_values(args: list[str], prefixes: Sequence[str]) -> dict[str, Any]:
+def _command_values(args: list[str], prefixes: Sequence[str],
+                    text: Sequence[str] = ()) -> dict[str, Any]:
     """Pop ``KEY=VALUE`` arguments whose key is or starts with one of ``prefixes``; the
-    values read as YAML scalars or lists (``fit.states=40``, ``x.range=[1,8]``)."""
+    values read as YAML scalars or lists (``fit.states=40``, ``x.range=[1,8]``), those of
+    the ``text`` keys (names, paths) as given."""
     import yaml
 
     found: dict[str, Any] = {}
@@ -729,6 +731,9 @@ def _command_values(args: list[str], prefixes: Sequence[str]) -> dict[str, Any]:
         if not sep or not value:
             raise ConfigError(f"{item[:40]} needs a value", key=key,
                               suggestion=f"{key}=VALUE")
+        if key in text:
+            found[key] = value
+            continue
         try:
             found[key] = yaml.safe_load(value)
         except yaml.YAMLError:
@@ -739,14 +744,12 @@ def _command_values(args: list[str], prefixes: Sequence[str]) -> dict[str, Any]:
 
 def _fit(args: list[str]) -> None:
     jobs = _int_option(args, "--jobs", os.cpu_count() or 1, limit=1024)
-    values = _command_values(args, ("fit",))
+    values = _command_values(args, ("fit",), text=("fit.out",))
     settings = {key.split(".", 1)[1] if "." in key else key: value
                 for key, value in values.items()}
     if "fit" in settings:
         raise ConfigError("fit needs a key", key="fit", suggestion="fit.states=40")
     out = settings.pop("out", None)
-    if out is not None and not isinstance(out, str | int | float):
-        raise ConfigError("expected a folder", key="fit.out", suggestion="fit.out=DIR")
     run_hydra("fit", args, lambda cfg: _fit_job(cfg, settings, out, jobs), QUIET)
 
 
@@ -784,7 +787,7 @@ def _fit_job(cfg: Any, settings: dict[str, Any], out: Any, jobs: int) -> None:
 
 def _atlas(args: list[str]) -> None:
     empirical = _pop_option(args, "--empirical")
-    values = _command_values(args, ("x", "y", "out", "grid"))
+    values = _command_values(args, ("x", "y", "out", "grid"), text=("x", "y", "out"))
     unknown = sorted(set(values) - {"x", "y", "out", "grid", "x.range", "y.range"})
     if unknown:
         raise ConfigError(f"unknown key {unknown[0]!r}", key=unknown[0],
@@ -804,6 +807,9 @@ def _atlas_job(cfg: Any, values: dict[str, Any], empirical: str | None) -> None:
     tree = load_tree(cfg)
     x = atlas.check_axis(tree, values["x"], "x")
     y = atlas.check_axis(tree, values["y"], "y")
+    if x == y:
+        raise ConfigError(f"x and y are both {x!r}", key="y",
+                          suggestion="two different state variables")
     ranges = {}
     for key in ("x.range", "y.range"):
         value = values.get(key)

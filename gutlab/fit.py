@@ -123,6 +123,11 @@ def check_fit_section(raw: Any, tree: Any) -> FitSpec:
             raise ConfigError(f"unknown key {str(name)[:40]!r}", file=file, key=f"fit.{name}",
                               suggestion=did_you_mean(str(name), FIT_KEYS)
                               or f"allowed keys: {', '.join(FIT_KEYS)}")
+    for section in ("params", "ranges"):
+        if not isinstance(raw.get(section) or {}, Mapping):
+            raise ConfigError(f"expected a mapping of names to [low, high], got "
+                              f"{type(raw[section]).__name__}", file=file, key=f"fit.{section}",
+                              suggestion="for example {a1: [0.0, 10.0]}")
     params = {}
     for name, value in (raw.get("params") or {}).items():
         if name not in tree.params:
@@ -473,7 +478,7 @@ class FitResult:
     """The fitted params, their standard errors and the optimiser's summary."""
 
     params: dict[str, float]
-    se: dict[str, float]
+    se: dict[str, float | None]  # None: no measured cell depends on the param
     chi2: float
     cells: int
     status: str
@@ -528,8 +533,13 @@ def fit_params(tree: Any, spec: FitSpec, training: Sequence[Estimate]) -> FitRes
     covariance = np.linalg.pinv(jac.T @ jac) * max(1.0, float(r @ r) / dof)
     errors = np.zeros(len(names))
     errors[free] = np.sqrt(np.clip(np.diag(covariance), 0.0, None))
+    # a param no measured cell depends on is not determined by the data: no SE
+    unseen = np.zeros(len(names), dtype=bool)
+    unseen[free] = ~np.any(jac != 0, axis=0)
+    shown = [None if u or not math.isfinite(e) else float(e)
+             for u, e in zip(unseen, errors, strict=True)]
     return FitResult(dict(zip(names, theta.tolist(), strict=True)),
-                     dict(zip(names, errors.tolist(), strict=True)),
+                     dict(zip(names, shown, strict=True)),
                      float(r @ r), int(r.size), str(result.message))
 
 
@@ -771,7 +781,8 @@ def fitted_text(game: Mapping[str, Any], game_name: str, fitted: Mapping[str, fl
         agree = "n/a" if level["agreement"] is None else f"{level['agreement']:.2f}"
         header.append(f"#   {name} ({level['measure']}): r2 {r2}, agreement {agree}")
     header.append("# Fitted params: " + ", ".join(
-        f"{n} {p['source']:g} -> {p['fitted']:.4g} (se {p['se']:.2g})"
+        f"{n} {p['source']:g} -> {p['fitted']:.4g} (se "
+        f"{'n/a' if p['se'] is None else format(p['se'], '.2g')})"
         for n, p in report["params"].items() if p["fitted"] is not None))
     body = yaml.safe_dump(mapping, sort_keys=False, width=100, allow_unicode=False)
     return "\n".join(line[:200] for line in header) + "\n" + body

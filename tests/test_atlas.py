@@ -103,6 +103,7 @@ def test_the_command_writes_the_png_and_refuses_bad_axes_in_one_line(tmp_path):
     assert (tmp_path / "atlas.png").stat().st_size > 0
     for args, text in ((("x=nn", "y=m", "out=b.png"), "'nn' is not a state variable"),
                        (("x=n", "y=m"), "missing out="),
+                       (("x=n", "y=n", "out=d.png"), "x and y are both 'n'"),
                        (("x=n", "y=m", "out=c.png", "grid=1"), "grid"),
                        (("x=n", "y=m", "out=atlas.png"), "never overwrites")):
         result = gutlab("atlas", *args, cwd=tmp_path)

@@ -87,6 +87,16 @@ def test_the_fit_recovers_the_coefficients_within_three_standard_errors(tmp_path
     assert np.shape(sub["mean"]) == (2, 2) and np.shape(sub["se"]) == (2, 2)
 
 
+def test_a_param_no_measured_cell_reads_gets_no_standard_error(tmp_path):
+    game = synthetic_game(states=3, samples=2)
+    game["params"]["unused"] = 1.0
+    game["fit"]["params"]["unused"] = [0.0, 2.0]
+    report = run_fit(tmp_path, SyntheticDomain(), game=game)
+    assert report["params"]["unused"]["se"] is None
+    assert report["params"]["p"]["se"] > 0
+    assert "unused 1 -> 1 (se n/a)" in (tmp_path / "game" / "synthetic_fitted.yaml").read_text()
+
+
 def test_a_rerun_never_overwrites_the_fitted_game(tmp_path):
     run_fit(tmp_path, SyntheticDomain(), game=synthetic_game(states=2, samples=2))
     with pytest.raises(Exception, match="never overwrites"):
@@ -166,6 +176,7 @@ def test_design_states_are_seeded_whole_where_declared_and_inside_the_ranges():
 
 @pytest.mark.parametrize(("section", "key", "text"), [
     ({"bogus": 1}, "fit.bogus", "unknown key"),
+    ({"params": [["p", 0, 1]]}, "fit.params", "expected a mapping"),
     ({"params": {"nope": [0, 1]}}, "fit.params.nope", "not a param"),
     ({"params": {"p": [2, 1]}}, "fit.params.p", "low <= high"),
     ({"params": {"p": [2, 3]}}, "fit.params.p", "outside the bounds"),
