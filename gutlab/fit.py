@@ -757,15 +757,20 @@ def _rounded(value: Any) -> Any:
     return value
 
 
-def fitted_text(game: Mapping[str, Any], game_name: str, fitted: Mapping[str, float],
-                report: Mapping[str, Any]) -> str:
-    """The source game with the fitted params and a provenance header, as YAML text."""
-    import yaml
-
+def fitted_mapping(game: Mapping[str, Any], game_name: str, fitted: Mapping[str, float],
+                   fitted_names: Sequence[str]) -> dict[str, Any]:
+    """The source game's mapping with the fitted params (8 significant digits) and name."""
     mapping = dict(game)
     mapping["name"] = f"{game_name}_fitted"
-    mapping["params"] = {k: (float(f"{fitted[k]:.8g}") if k in report["params"] else v)
+    mapping["params"] = {k: (float(f"{fitted[k]:.8g}") if k in fitted_names else v)
                          for k, v in dict(game.get("params") or {}).items()}
+    return mapping
+
+
+def fitted_text(mapping: Mapping[str, Any], game_name: str, report: Mapping[str, Any]) -> str:
+    """The fitted game as YAML text with a provenance header."""
+    import yaml
+
     header = [
         f"# Fitted by `gutlab fit` from game {game_name!r} against scenario "
         f"{report['scenario']!r}.",
@@ -784,15 +789,33 @@ def fitted_text(game: Mapping[str, Any], game_name: str, fitted: Mapping[str, fl
         f"{n} {p['source']:g} -> {p['fitted']:.4g} (se "
         f"{'n/a' if p['se'] is None else format(p['se'], '.2g')})"
         for n, p in report["params"].items() if p["fitted"] is not None))
-    body = yaml.safe_dump(mapping, sort_keys=False, width=100, allow_unicode=False)
+    body = yaml.safe_dump(dict(mapping), sort_keys=False, width=100, allow_unicode=False)
     return "\n".join(line[:200] for line in header) + "\n" + body
+
+
+def check_fitted(text: str, mapping: Mapping[str, Any], tree: Any, file: Path) -> None:
+    """What ``gutlab solve --config-dir DIR game=<game>_fitted`` will check, before the file
+    is written: the config guard, the YAML reading back to the fitted mapping (so the source
+    game's checks hold for it), and the fitted params' tree finite and solvable at its
+    default state (:func:`gutlab.tree.load_game`'s last check)."""
+    import yaml
+
+    from gutlab.config_guard import check_config_text
+
+    check_config_text(text, file=str(file), group="game")
+    if yaml.safe_load(text) != mapping:
+        raise GutlabError(f"{file} would not read back as the fitted game",
+                          suggestion="report this: the game's values do not survive YAML")
+    try:
+        replace(tree, params={**tree.params, **mapping["params"]}).expand()
+    except GutlabError as error:
+        raise GutlabError(f"the fitted params leave the game unsolvable at its default state "
+                          f"({error.message})", key="fit.params",
+                          suggestion="narrow the bounds of fit.params") from None
 
 
 def _write_outputs(out, tree, game, game_name, spec, names, states, plans, found, hold,
                    result, fitted, report) -> None:
-    from gutlab.config_guard import check_config_text
-    from gutlab.tree import load_game
-
     by_state: dict[int, list] = {}
     for e in found:
         level = tree.levels[e.depth]
@@ -806,12 +829,10 @@ def _write_outputs(out, tree, game, game_name, spec, names, states, plans, found
                  "ranges": {k: list(v) for k, v in spec.ranges.items()},
                  "states": [{"index": i, "state": states[i], "held_out": i in hold,
                              "subgames": by_state.get(i, [])} for i in range(len(states))]}
-    text = fitted_text(game, game_name, fitted, report)
+    mapping = fitted_mapping(game, game_name, fitted, list(report["params"]))
+    text = fitted_text(mapping, game_name, report)
     fitted_file = out / "game" / f"{game_name}_fitted.yaml"
-    check_config_text(text, file=str(fitted_file), group="game")  # what --config-dir reads
-    import yaml
-
-    load_game(yaml.safe_load(text), source=str(fitted_file), solver=tree.solver)
+    check_fitted(text, mapping, tree, fitted_file)
     fitted_file.parent.mkdir(parents=True, exist_ok=True)
     with open(fitted_file, "x", encoding="utf-8") as stream:
         stream.write(text)

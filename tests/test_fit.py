@@ -291,3 +291,19 @@ def test_a_robotarium_engagement_plays_the_fixed_modes_from_the_state():
     with pytest.raises(ConfigError, match="cannot play adversary strategy 'charge'"):
         domain.engage(scenario, state, ("attack", "change_speed"), ("attack", "charge"),
                       np.random.default_rng(0), 5, game=tree)
+
+
+def test_fitted_params_that_break_the_default_state_are_refused_before_writing(tmp_path):
+    import yaml
+
+    game = synthetic_game()
+    game["levels"]["only"]["payoff"] = "u * w * x / p + q"
+    tree = load_game(game, source="synthetic.yaml")
+    mapping = fit.fitted_mapping(game, "synthetic", {"p": 0.0, "q": 0.0}, ["p", "q"])
+    with pytest.raises(Exception, match="unsolvable at its default state"):
+        fit.check_fitted(yaml.safe_dump(mapping), mapping, tree, tmp_path / "f.yaml")
+    fine = fit.fitted_mapping(game, "synthetic", {"p": 2.0, "q": 0.0}, ["p", "q"])
+    fit.check_fitted(yaml.safe_dump(fine), fine, tree, tmp_path / "f.yaml")
+    with pytest.raises(Exception, match="interpolation|\\$\\{"):
+        bad = {**fine, "description": "${oc.env:HOME}"}
+        fit.check_fitted(yaml.safe_dump(bad), bad, tree, tmp_path / "f.yaml")
