@@ -103,14 +103,17 @@ def test_literal_power_chain_is_still_bounded():
 
 
 def test_compile_time_is_linear_in_length():
+    """A guard against a quadratic blow-up on long hostile input, not a performance figure: CPU
+    time (not wall time, so a busy machine cannot fail it); 300 terms compile in about 5 ms, a
+    quadratic compiler would take seconds."""
     def seconds(terms: int) -> float:
         text = " + ".join(f"{i % 7} * x ** 2" for i in range(terms))
-        started = time.perf_counter()
+        started = time.process_time()
         compile_formula(text, NAMES)
-        return time.perf_counter() - started
+        return time.process_time() - started
 
     seconds(10)  # warm up
-    assert seconds(300) < 0.25
+    assert seconds(300) < 1.0
 
 
 # -- 2. depth is real nesting, not length --------------------------------------------------
