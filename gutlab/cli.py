@@ -781,8 +781,10 @@ def _fit_job(cfg: Any, settings: dict[str, Any], out: Any, jobs: int) -> None:
                      jobs=jobs, names=names,
                      progress=lambda folders: SweepProgress("gutlab fit", folders))
     for name, level in report["levels"].items():
-        print(f"{name} ({level['measure']}): r2 {level['r2']}, agreement "
-              f"{level['agreement']}")
+        r2, agreement = level["r2"], level["agreement"]
+        print(f"{name} ({level['measure']}): r2 "
+              f"{'n/a' if r2 is None else f'{r2:.3f}'}, agreement "
+              f"{'n/a' if agreement is None else f'{agreement:.2f}'}")
     print(f"wrote {folder / 'game' / (choices['game'] + '_fitted.yaml')}, report.json, "
           f"report.md, fit.png and empirical.json in {folder}")
 

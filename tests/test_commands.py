@@ -67,7 +67,8 @@ def test_a_closed_pipe_ends_quietly(tmp_path):
 # folder shown as <conf>).
 BAD = [
     (["game=explor"],
-     "game: unknown game 'explor' (did you mean 'explore' or 'explore_code'?)"),
+     "game: unknown game 'explor' (did you mean 'explore' or 'explore_code' or "
+     "'explore_fitted'?)"),
     (["method=gut_fcc"],
      "method: unknown method 'gut_fcc' (did you mean 'gut_fc' or 'gut_pc' or 'gut_nc'?)"),
     (["scenario=explore_25v52"],
