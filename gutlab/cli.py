@@ -11,7 +11,6 @@ exit status is 2; set ``GUTLAB_TRACEBACK=1`` to see the traceback instead.
 from __future__ import annotations
 
 import os
-import stat
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -20,6 +19,7 @@ from typing import Any
 
 from gutlab import __version__
 from gutlab.errors import ConfigError, GutlabError, did_you_mean
+from gutlab.jobs import JobLock as _JobLock  # noqa: F401 - the name the lock tests use
 from gutlab.paths import config_dir
 
 EXIT_USAGE = 2
@@ -264,73 +264,118 @@ def _progress(label: str):
 
 
 def _run(cfg: Any) -> None:
-    """Run the job's episodes; in a sweep (``-m``) each job is one episode, seed ``seed``."""
-    import numpy as np
+    """Run the job's episodes: ``trials`` consecutive seeds from ``seed``; in a sweep (``-m``)
+    the rows the sweeper planned for the job (one configuration, its seeds), else its seed."""
     from hydra.core.hydra_config import HydraConfig
     from hydra.types import RunMode
 
-    from gutlab.jobs import verbose
     from gutlab.results import config_hash, write_row
 
     sweep = HydraConfig.get().mode == RunMode.MULTIRUN
     out = Path(HydraConfig.get().runtime.output_dir)
     job = _prepared(cfg, out, sweep)
-    episodes = 1 if sweep else job.trials
-    if not sweep:
-        names = ["result.json"] if episodes == 1 else [f"result_seed{job.seed + i}.json"
-                                                       for i in range(min(episodes, 3))]
-        taken = [name for name in names if (out / name).exists()]
-        if taken:
-            raise GutlabError(f"{out / taken[0]} exists; a run never writes over a row",
-                              suggestion="choose another hydra.run.dir")
-    digest = config_hash(cfg)
-    talk = verbose() or not sweep
-    lock = None
     if sweep:
-        reason = _skip_reason(out / "result.json", digest)
+        _run_sweep_job(cfg, job, out)
+        return
+    episodes = job.trials
+    names = ["result.json"] if episodes == 1 else [f"result_seed{job.seed + i}.json"
+                                                   for i in range(min(episodes, 3))]
+    taken = [name for name in names if (out / name).exists()]
+    if taken:
+        raise GutlabError(f"{out / taken[0]} exists; a run never writes over a row",
+                          suggestion="choose another hydra.run.dir")
+    digest = config_hash(cfg)
+    for trial in range(episodes):
+        seed = job.seed + trial
+        name = "result.json" if episodes == 1 else f"result_seed{seed}.json"
+        label = _label(job, seed)
+        row = _episode(cfg, job, seed, digest, progress=_progress(label))
+        if sys.stderr.isatty():
+            print(file=sys.stderr)
+        path = out / name
+        if path.exists():
+            raise GutlabError(f"{path} exists; a run never writes over a row",
+                              suggestion="choose another hydra.run.dir")
+        write_row(path, row)
+        _report(label, row, path)
+
+
+def _label(job: Any, seed: int) -> str:
+    return f"{job.choices.get('scenario')} {job.choices.get('method')} seed {seed}"
+
+
+def _report(label: str, row: dict[str, Any], path: Path) -> None:
+    summary = ", ".join(f"{k}={row[k]}" for k in ("outcome", "steps") if k in row)
+    print(f"{label}: {summary} -> {path}")
+
+
+def _episode(cfg: Any, job: Any, seed: int, digest: str, *,
+             progress: Callable[[int, int], None] | None) -> dict[str, Any]:
+    """One episode of the checked job with ``seed``, as its row."""
+    import numpy as np
+
+    start = time.perf_counter()
+    row = job.domain.run(job.scenario, job.method, game=job.tree,
+                         rng=np.random.default_rng(seed), progress=progress)
+    return {"experiment": cfg.experiment_name, "scenario": job.choices.get("scenario"),
+            "method": job.choices.get("method"), "seed": seed, **row,
+            "config_hash": digest, "gutlab_version": __version__,
+            "timing": {"wall_seconds": round(time.perf_counter() - start, 3)}}
+
+
+def _run_sweep_job(cfg: Any, job: Any, out: Path) -> None:
+    """A sweep job: each planned row (seed, folder) is kept if it exists with this config,
+    skipped if another process holds its folder's lock, else played and written. A failing
+    episode does not stop the job's other seeds; the first failure is raised at the end."""
+    from hydra.core.hydra_config import HydraConfig
+
+    from gutlab.jobs import (
+        PLAN_KEY,
+        JobLock,
+        mark_reused,
+        planned_rows,
+        row_hash,
+        skip_reason,
+        verbose,
+    )
+    from gutlab.results import write_row
+
+    hydra_cfg = HydraConfig.get()
+    planned = planned_rows(hydra_cfg.job.env_set.get(PLAN_KEY), Path(hydra_cfg.sweep.dir))
+    rows = planned or [(job.seed, out)]
+    talk = verbose()
+    failure: BaseException | None = None
+    for seed, folder in rows:
+        digest = row_hash(cfg, seed)
+        reason = skip_reason(folder / "result.json", digest)
         if reason is not None:
-            _mark_reused(out)
+            mark_reused(folder)
             if talk:
-                print(f"{out}: {reason}, skipped")
-            return
-        lock = _JobLock(out)
+                print(f"{folder}: {reason}, skipped")
+            continue
+        lock = JobLock(folder)
         holder = lock.acquire()
         if holder is not None:
             if talk:
-                print(f"{out}: running in another process ({holder}), skipped")
-            return
-        if _skip_reason(out / "result.json", digest, report=False) is not None:  # meanwhile
-            _mark_reused(out)
-            lock.release()
-            if talk:
-                print(f"{out}: row exists, skipped")
-            return
-    try:
-        for trial in range(episodes):
-            seed = job.seed + trial
-            name = "result.json" if episodes == 1 else f"result_seed{seed}.json"
-            label = f"{job.choices.get('scenario')} {job.choices.get('method')} seed {seed}"
-            start = time.perf_counter()
-            row = job.domain.run(job.scenario, job.method, game=job.tree,
-                              rng=np.random.default_rng(seed),
-                              progress=None if sweep else _progress(label))
-            if sys.stderr.isatty() and not sweep:
-                print(file=sys.stderr)
-            row = {"experiment": cfg.experiment_name, "scenario": job.choices.get("scenario"),
-                   "method": job.choices.get("method"), "seed": seed, **row,
-                   "config_hash": digest, "gutlab_version": __version__,
-                   "timing": {"wall_seconds": round(time.perf_counter() - start, 3)}}
-            path = out / name
-            if not sweep and path.exists():
-                raise GutlabError(f"{path} exists; a run never writes over a row",
-                                  suggestion="choose another hydra.run.dir")
+                print(f"{folder}: running in another process ({holder}), skipped")
+            continue
+        try:
+            if skip_reason(folder / "result.json", digest, report=False) is not None:
+                mark_reused(folder)  # written meanwhile by another sweep
+                if talk:
+                    print(f"{folder}: row exists, skipped")
+                continue
+            row = _episode(cfg, job, seed, digest, progress=None)
+            path = folder / "result.json"
             write_row(path, row)
             if talk:
-                summary = ", ".join(f"{k}={row[k]}" for k in ("outcome", "steps") if k in row)
-                print(f"{label}: {summary} -> {path}")
-    finally:
-        if lock is not None:
+                _report(_label(job, seed), row, path)
+        except Exception as error:  # noqa: BLE001 - the other seeds still run; raised below
+            failure = failure or error
+        finally:
             lock.release()
+    if failure is not None:
+        raise failure
 
 
 def _prepared(cfg: Any, out: Path, sweep: bool):
@@ -347,95 +392,6 @@ def _prepared(cfg: Any, out: Path, sweep: bool):
                 for p in out.iterdir()):
             shutil.rmtree(out, ignore_errors=True)
         raise
-
-
-def _mark_reused(folder: Path) -> None:
-    """Say that this sweep kept the folder's stored row (its progress counts the job done; see
-    :class:`gutlab.jobs.SweepProgress`): touch the empty marker file, never the row."""
-    from gutlab.jobs import REUSED_MARK
-
-    try:
-        handle = os.open(folder / REUSED_MARK, os.O_WRONLY | os.O_CREAT | os.O_NOFOLLOW, 0o666)
-        os.close(handle)
-        os.utime(folder / REUSED_MARK, follow_symlinks=False)
-    except OSError:
-        pass  # a folder we may not mark still has its row: only the progress line is affected
-
-
-def _skip_reason(path: Path, digest: str, *, report: bool = True) -> str | None:
-    """Why a sweep job need not run (its row exists, complete, same config), else None."""
-
-    from gutlab.jobs import verbose
-    from gutlab.results import read_row, row_problem
-
-    try:
-        info = path.lstat()
-    except OSError:
-        return None
-    if not stat.S_ISREG(info.st_mode) or info.st_size > 1 << 20:
-        return None  # not a row this job wrote: running it again replaces it
-    try:
-        row = read_row(path)
-    except (OSError, ValueError):
-        return None  # unreadable: run the job again
-    if not isinstance(row, dict):
-        return None
-    if row.get("config_hash") != digest:
-        if report and verbose():
-            print(f"{path.parent}: the stored row was made with another config; running again")
-        return None
-    problem = row_problem(row)
-    if problem is not None:
-        if report and verbose():
-            print(f"{path.parent}: the stored row is not usable ({problem})")
-        return None
-    return "row exists"
-
-
-class _JobLock:
-    """A lock per job folder, so two sweeps on one results folder never run a job twice.
-
-    An advisory ``flock`` on ``.lock`` in the job's folder: the system releases it when its
-    process ends however it ends, so a dead process's lock is never stale. The file holds
-    ``host pid`` of the last holder, for the message; it is left in place (removing it would
-    let a waiting process lock a file nobody else sees).
-    """
-
-    NAME = ".lock"
-
-    def __init__(self, folder: Path) -> None:
-        self.path = folder / self.NAME
-        self.handle: int | None = None
-
-    def acquire(self) -> str | None:
-        """Take the lock; return a description of its holder if another process has it."""
-        import fcntl
-        import socket
-
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        try:  # never through a link: a planted .lock symlink must not truncate its target
-            handle = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o666)
-        except OSError:
-            return "an unusable .lock (a link or no permission)"
-        if not stat.S_ISREG(os.fstat(handle).st_mode):
-            os.close(handle)
-            return "an unusable .lock (not a regular file)"
-        try:
-            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            holder = os.read(handle, 200).decode("utf-8", "replace").split()
-            os.close(handle)
-            return (f"pid {holder[1]} on {holder[0]}" if len(holder) == 2
-                    else "another process")
-        os.ftruncate(handle, 0)
-        os.write(handle, f"{socket.gethostname()} {os.getpid()}".encode())
-        self.handle = handle
-        return None
-
-    def release(self) -> None:
-        if self.handle is not None:
-            os.close(self.handle)  # closing the descriptor releases the flock
-            self.handle = None
 
 
 def _render(cfg: Any) -> None:
@@ -470,9 +426,10 @@ def _validate(cfg: Any) -> None:
 
 
 def _paper(args: list[str]) -> None:
-    """Run the three experiment sweeps on the local cores, then write their tables/figures."""
-    import subprocess
+    """Run the three experiment sweeps on the local cores, then write their tables/figures.
 
+    The sweeps run in this process one after the other, so the launcher's worker processes
+    start once for all of them (joblib keeps its workers between sweeps)."""
     from gutlab.jobs import check_count
 
     jobs = _int_option(args, "--jobs", os.cpu_count() or 1, limit=1024)
@@ -491,18 +448,18 @@ def _paper(args: list[str]) -> None:
     launcher = (["hydra/launcher=joblib", f"hydra.launcher.n_jobs={jobs}"] if jobs > 1
                 else [])
     start = time.perf_counter()
-    codes = {}
+    failed = []
     for index, name in enumerate(chosen, start=1):
         print(f"[{index}/{len(chosen)}] experiment {name} on {jobs} worker(s)", flush=True)
-        # -P: never put the current folder on sys.path (a shared folder's hydra.py or
-        # numpy.py would run)
-        command = [sys.executable, "-P", "-m", "gutlab", "run", "-m", f"experiment={name}",
-                   f"hydra.sweep.dir={results}/runs/{name}", *launcher, *args,
-                   *(["-v"] if talk else [])]
-        codes[name] = subprocess.run(command).returncode
-        if codes[name] == EXIT_USAGE:
-            raise SystemExit(EXIT_USAGE)  # a config error, already reported in one line
-    failed = [name for name, code in codes.items() if code != 0]
+        try:
+            _hydra_command("run", ["-m", f"experiment={name}",
+                                   f"hydra.sweep.dir={results}/runs/{name}", *launcher,
+                                   *args, *(["-v"] if talk else [])])
+        except SystemExit as stop:
+            if stop.code == EXIT_USAGE:
+                raise  # a config error or a failed job, already reported in one line
+            if stop.code not in (0, None):
+                failed.append(name)
     for name in failed:
         print(f"experiment {name} failed; its finished rows are kept", file=sys.stderr)
     print(f"sweeps done in {time.perf_counter() - start:.1f} s", flush=True)
@@ -904,7 +861,10 @@ QUIET = ("hydra.output_subdir=null", "hydra.run.dir=.", "hydra/job_logging=disab
          "hydra/hydra_logging=disabled")
 """Overrides for commands that write nothing: no outputs/ directory, no log files."""
 SWEEP_QUIET = ("hydra/job_logging=disabled", "hydra/hydra_logging=disabled")
-"""A sweep without -v: no job listing, no per-job log files (rows and .hydra/ are kept)."""
+"""A sweep without -v: no job listing, no per-job log files."""
+SWEEP_FILES = ("hydra.output_subdir=null",)
+"""A sweep writes no ``.hydra/`` folder per job (its row holds the config hash); a user who
+wants them asks with ``hydra.output_subdir=.hydra``."""
 
 
 def _pop_option(args: list[str], flag: str) -> str | None:
@@ -942,7 +902,8 @@ def _hydra_command(command: str, rest: list[str]) -> None:
         if talk:
             os.environ["GUTLAB_VERBOSE"] = "1"
         sweep = "-m" in rest or "--multirun" in rest
-        run_hydra("run", rest, _run, () if talk or not sweep else SWEEP_QUIET)
+        extra = (*SWEEP_FILES, *(() if talk else SWEEP_QUIET)) if sweep else ()
+        run_hydra("run", rest, _run, extra)
     else:
         run_hydra("render", rest, _render)
 

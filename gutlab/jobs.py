@@ -328,3 +328,216 @@ def verbose() -> bool:
     """``-v``: Hydra's job listing and one line per episode (set by the CLI for its jobs)."""
     return os.environ.get("GUTLAB_VERBOSE") == "1"
 
+
+
+# -- sweep jobs: which rows a job writes, which it keeps -------------------------------------
+
+
+PLAN_KEY = "GUTLAB_SWEEP_ROWS"
+"""The ``hydra.job.env_set`` entry in which gutlab's sweeper hands a job its rows: the seeds of
+one configuration and each seed's row folder, ``seed@subdir:seed@subdir`` (one composition
+and one check serve them all; a job without it writes its own seed's row in its folder)."""
+MAX_SEEDS_PER_JOB = 5
+"""Most seeds (episodes) one sweep job runs: a configuration's seeds share the job's
+composition and checks, while the launcher still gets enough jobs to balance its workers (the
+paper's presets have 10 seeds per configuration, so 2 jobs each)."""
+
+
+def plan_text(rows: Sequence[tuple[Any, str]]) -> str:
+    """A job's rows as the :data:`PLAN_KEY` value (seeds and subdirs are plain names)."""
+    return ":".join(f"{seed}@{subdir}" for seed, subdir in rows)
+
+
+def planned_rows(text: str | None, sweep_dir: Path) -> list[tuple[int, Path]] | None:
+    """The (seed, row folder) pairs of a :data:`PLAN_KEY` value, or None when there is none."""
+    if not text:
+        return None
+    rows = []
+    for item in text.split(":"):
+        seed, _, subdir = item.partition("@")
+        if not seed.isdigit() or not subdir or ".." in Path(subdir).parts \
+                or Path(subdir).is_absolute():
+            raise GutlabError(f"a sweep job's {PLAN_KEY} entry {item[:60]!r} is not seed@folder",
+                              suggestion="let gutlab's sweeper set it")
+        rows.append((int(seed), sweep_dir / subdir))
+    return rows
+
+
+def row_hash(cfg: Any, seed: int) -> str:
+    """The config hash of ``cfg``'s episode with ``seed`` (what that row stores): the composed
+    config without its ``hydra`` node and with only the seed replaced, so that one
+    composition serves every seed of a configuration."""
+    from omegaconf import open_dict, read_write
+
+    from gutlab.results import config_hash
+
+    task = cfg.copy()
+    with read_write(task), open_dict(task):
+        task.pop("hydra", None)
+        task.seed = seed
+    return config_hash(task)
+
+
+def mark_reused(folder: Path) -> None:
+    """Say that this sweep kept the folder's stored row (its progress counts the job done; see
+    :class:`SweepProgress`): touch the empty marker file, never the row."""
+    try:
+        handle = os.open(folder / REUSED_MARK, os.O_WRONLY | os.O_CREAT | os.O_NOFOLLOW, 0o666)
+        os.close(handle)
+        os.utime(folder / REUSED_MARK, follow_symlinks=False)
+    except OSError:
+        pass  # a folder we may not mark still has its row: only the progress line is affected
+
+
+def skip_reason(path: Path, digest: str, *, report: bool = True) -> str | None:
+    """Why a sweep job need not run (its row exists, complete, same config), else None."""
+    from gutlab.results import read_row, row_problem
+
+    if not _small_file(path):
+        return None  # no row, or not one this job wrote: running it again replaces it
+    try:
+        row = read_row(path)
+    except (OSError, ValueError):
+        return None  # unreadable: run the job again
+    if not isinstance(row, dict):
+        return None
+    if row.get("config_hash") != digest:
+        if report and verbose():
+            print(f"{path.parent}: the stored row was made with another config; running again")
+        return None
+    problem = row_problem(row)
+    if problem is not None:
+        if report and verbose():
+            print(f"{path.parent}: the stored row is not usable ({problem})")
+        return None
+    return "row exists"
+
+
+def stored_seconds(path: Path) -> float | None:
+    """The episode wall time a stored row records (to hand the longest jobs out first)."""
+    from gutlab.results import read_row
+
+    try:
+        seconds = read_row(path).get("timing", {}).get("wall_seconds")
+    except (OSError, ValueError, AttributeError):
+        return None
+    return float(seconds) if isinstance(seconds, int | float) and seconds >= 0 else None
+
+
+class JobLock:
+    """A lock per job folder, so two sweeps on one results folder never run a job twice.
+
+    An advisory ``flock`` on ``.lock`` in the job's folder: the system releases it when its
+    process ends however it ends, so a dead process's lock is never stale. The file holds
+    ``host pid`` of the last holder, for the message; it is left in place (removing it would
+    let a waiting process lock a file nobody else sees).
+    """
+
+    NAME = ".lock"
+
+    def __init__(self, folder: Path) -> None:
+        self.path = folder / self.NAME
+        self.handle: int | None = None
+
+    def acquire(self) -> str | None:
+        """Take the lock; return a description of its holder if another process has it."""
+        import fcntl
+        import socket
+        import stat
+
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        try:  # never through a link: a planted .lock symlink must not truncate its target
+            handle = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o666)
+        except OSError:
+            return "an unusable .lock (a link or no permission)"
+        if not stat.S_ISREG(os.fstat(handle).st_mode):
+            os.close(handle)
+            return "an unusable .lock (not a regular file)"
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            holder = os.read(handle, 200).decode("utf-8", "replace").split()
+            os.close(handle)
+            return (f"pid {holder[1]} on {holder[0]}" if len(holder) == 2
+                    else "another process")
+        os.ftruncate(handle, 0)
+        os.write(handle, f"{socket.gethostname()} {os.getpid()}".encode())
+        self.handle = handle
+        return None
+
+    def release(self) -> None:
+        if self.handle is not None:
+            os.close(self.handle)  # closing the descriptor releases the flock
+            self.handle = None
+
+
+INPUTS_MARK = ".inputs"
+"""The file in a row's folder that names the inputs its row was checked against: a digest of
+the config files, the versions and the job's overrides, then the row's config hash. A rerun
+whose inputs are unchanged keeps the row without composing its configuration again."""
+
+
+def inputs_digest(sources: Sequence[str], *versions: str) -> str:
+    """A digest of every config file under the file ``sources`` and of ``versions``: what a
+    composition reads besides its overrides (config files are data: no interpolation reads
+    the machine, see :mod:`gutlab.config_guard`)."""
+    import hashlib
+
+    digest = hashlib.sha256("\0".join(versions).encode())
+    for source in sources:
+        root = Path(source)
+        files = sorted(p for p in root.rglob("*") if p.suffix in (".yaml", ".yml")
+                       and p.is_file()) if root.is_dir() else []
+        digest.update(f"\0{root.resolve()}".encode())
+        for path in files:
+            digest.update(f"\0{path.relative_to(root)}\0".encode())
+            digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
+def row_inputs(inputs: str, overrides: Sequence[str], seed: int) -> str:
+    """The inputs of one row: the config files' digest, the job's own overrides, the seed."""
+    import hashlib
+    import json
+
+    text = json.dumps([inputs, sorted(overrides), seed])
+    return hashlib.sha256(text.encode()).hexdigest()[:32]
+
+
+def kept_by_inputs(folder: Path, inputs: str) -> bool:
+    """Whether ``folder``'s row was checked against these very inputs and is still usable."""
+    from gutlab.results import read_row, row_problem
+
+    note, path = folder / INPUTS_MARK, folder / "result.json"
+    if not (_small_file(note) and _small_file(path)):
+        return False
+    try:
+        stored = note.read_text(encoding="utf-8").split()
+        if len(stored) != 2 or stored[0] != inputs:
+            return False
+        row = read_row(path)
+    except (OSError, ValueError):
+        return False
+    return (isinstance(row, dict) and row.get("config_hash") == stored[1]
+            and row_problem(row) is None)
+
+
+def _small_file(path: Path) -> bool:
+    """A regular file of at most a row's size (never a link, a FIFO or a device: no hang)."""
+    import stat
+
+    try:
+        info = path.lstat()
+    except OSError:
+        return False
+    return stat.S_ISREG(info.st_mode) and info.st_size <= 1 << 20
+
+
+def note_inputs(folder: Path, inputs: str, digest: str) -> None:
+    """Record that ``folder``'s row (config hash ``digest``) was checked against ``inputs``."""
+    from gutlab.results import write_atomic
+
+    try:
+        write_atomic(folder / INPUTS_MARK, f"{inputs} {digest}\n".encode())
+    except OSError:
+        pass  # without the note a rerun composes the configuration again: only slower

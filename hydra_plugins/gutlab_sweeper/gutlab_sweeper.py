@@ -3,14 +3,21 @@
 An experiment preset (``conf/experiment/<name>.yaml``) is a data file like any other: it names
 the sweep's ``axes`` (config keys and their values), its ``trials`` and the ``path`` of each
 row's folder below ``results/runs/<name>/``. This sweeper, the root config's default, turns
-that into Hydra's sweep: the seeds ``0 .. trials-1`` outermost (so long and short episodes
-interleave), then the axes in their order; a command-line value of an axis replaces the
-preset's. Each job gets its row folder as a literal ``hydra.sweep.subdir``.
+that into Hydra's sweep: the seeds ``0 .. trials-1`` and the axes in their order; a
+command-line value of an axis replaces the preset's. Each seed's row folder is a literal
+``hydra.sweep.subdir``.
 
-Before launching it composes one job per distinct configuration (seeds cannot break
-composition) and runs gutlab's own checks on it, the ones ``gutlab validate`` runs, so a
-sweep fails before its first job, not in its hundredth. While the launcher runs, a progress
-line counts the rows that appear (any launcher: local cores, Slurm, Ray), skips included.
+A job is one configuration and up to ``gutlab.jobs.MAX_SEEDS_PER_JOB`` of its seeds: one
+composition and one check serve them all, and each seed keeps its own row folder, row, lock
+and resumption (the job reads its rows' plan from ``hydra.job.env_set``, see
+``gutlab.jobs.PLAN_KEY``). Before launching, the sweeper composes every job and runs gutlab's
+own checks on it, the ones ``gutlab validate`` runs, so a sweep fails before its first job,
+not in its hundredth; a job whose rows all exist with its config hash is not launched at all,
+and a row whose folder notes the very inputs it was checked against (``.inputs``: the config
+files' digest, the versions, the job's overrides) is kept without even composing. Jobs with
+stored timings are handed out longest first. Hydra's local launcher is given the configs
+already composed. While the launcher runs, a progress line counts the rows that appear (any
+launcher: local cores, Slurm, Ray), kept rows included.
 (No ``from __future__ import annotations`` here: Hydra executes plugin modules without
 registering them, and dataclasses then cannot resolve string types.)
 """
@@ -18,7 +25,7 @@ registering them, and dataclasses then cannot resolve string types.)
 import os
 import re
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -76,7 +83,8 @@ class GutlabSweeper(BasicSweeper):
         self.path = preset["path"]
 
     def sweep(self, arguments: list[str]) -> Any:
-        """Hydra's basic sweep, with every job checked first and a progress line per batch."""
+        """Hydra's basic sweep in jobs of one configuration's seeds, each composed and checked
+        before any runs; the jobs whose rows all exist are not launched; a progress line."""
         from hydra.core.override_parser.overrides_parser import OverridesParser
 
         from gutlab.jobs import SweepProgress
@@ -85,26 +93,161 @@ class GutlabSweeper(BasicSweeper):
         overrides = parser.parse_overrides([*self._parse_config(), *arguments])
         self.overrides = self.split_arguments(overrides, self.max_batch_size)
         returns: list = []
-        if os.environ.get("GUTLAB_VALIDATE_ONLY") == "1":  # gutlab validate -m: check, run none
-            while not self.is_done():
-                self.validate_batch_is_legal(self.get_job_batch())
-            return returns
+        validate_only = os.environ.get("GUTLAB_VALIDATE_ONLY") == "1"  # gutlab validate -m
         sweep_dir = Path(self.sweep_dir)
-        sweep_dir.mkdir(parents=True, exist_ok=True)
-        OmegaConf.save(self.config, sweep_dir / "multirun.yaml")
+        if not validate_only:
+            sweep_dir.mkdir(parents=True, exist_ok=True)
+            OmegaConf.save(self.config, sweep_dir / "multirun.yaml")
         name = str(OmegaConf.select(self.config, "experiment.name") or "sweep")
+        self.inputs = None if validate_only else self._inputs()
         first = 0
         while not self.is_done():
             batch = self.get_job_batch()
-            self.validate_batch_is_legal(batch)
-            folders = [sweep_dir / job[-1].split("=", 1)[1] for job in batch]
+            jobs = self._composed_jobs(batch)  # every configuration checked before any runs
+            if validate_only:
+                continue
+            folders = [sweep_dir / _value(job, "hydra.sweep.subdir") for job in batch]
             with SweepProgress(name, folders):
-                results = self.launcher.launch(batch, initial_job_idx=first)
+                launched = self._unfinished(jobs, sweep_dir)
+                results = self._launch(launched, first) if launched else []
+            self._note_written(launched, sweep_dir)
             for result in results:
                 _ = result.return_value  # raises if the job failed
-            first += len(batch)
+            first += len(launched)
             returns.append(results)
         return returns
+
+    def _composed_jobs(self, batch: Sequence[Sequence[str]]) -> list["_Job"]:
+        """One job per configuration and up to MAX_SEEDS_PER_JOB of its seeds, each composed
+        once and checked as ``gutlab validate`` checks; its rows' (seed, folder) plan."""
+        from gutlab.jobs import (
+            MAX_SEEDS_PER_JOB,
+            PLAN_KEY,
+            check_job,
+            check_seed,
+            kept_by_inputs,
+            plan_text,
+        )
+
+        by_configuration: dict[tuple[str, ...], list[Sequence[str]]] = {}
+        for overrides in batch:
+            key = tuple(item for item in overrides
+                        if not item.startswith(("seed=", "hydra.sweep.subdir=")))
+            by_configuration.setdefault(key, []).append(overrides)
+        loader = self.hydra_context.config_loader
+        jobs = []
+        for members in by_configuration.values():
+            for start in range(0, len(members), MAX_SEEDS_PER_JOB):
+                chunk = members[start:start + MAX_SEEDS_PER_JOB]
+                seeds = [_value(job, "seed") for job in chunk]
+                subdirs = [str(_value(job, "hydra.sweep.subdir")) for job in chunk]
+                overrides = list(chunk[0])
+                if None not in seeds:  # (else one job per configuration: its own seed)
+                    plan = plan_text(list(zip(seeds, subdirs, strict=True)))
+                    overrides.append(f"+hydra.job.env_set.{PLAN_KEY}={plan}")
+                notes = self._notes(overrides, seeds)
+                if notes and all(kept_by_inputs(self._folder(subdir), note)
+                                 for note, subdir in zip(notes, subdirs, strict=True)):
+                    jobs.append(_Job(overrides, None, list(zip(seeds, subdirs, strict=True))))
+                    continue  # its rows were checked against these very inputs: kept
+                cfg = loader.load_sweep_config(self.config, overrides)
+                check_job(cfg)
+                rows = [(check_seed(cfg.seed if seed is None else _seed(seed)), subdir)
+                        for seed, subdir in zip(seeds, subdirs, strict=True)]
+                jobs.append(_Job(overrides, cfg, rows, notes))
+        return jobs
+
+    def _unfinished(self, jobs: list["_Job"], sweep_dir: Path) -> list["_Job"]:
+        """The jobs with a row to write, longest first (by the stored rows' episode times);
+        the folders of the others are marked as kept (the progress line counts them)."""
+        from gutlab.jobs import (
+            mark_reused,
+            note_inputs,
+            row_hash,
+            skip_reason,
+            stored_seconds,
+            verbose,
+        )
+
+        talk = verbose()
+        todo = []
+        for job in jobs:
+            missing, seconds = 0, []
+            for index, (seed, subdir) in enumerate(job.rows if job.cfg is not None else ()):
+                row = sweep_dir / subdir / "result.json"
+                digest = row_hash(job.cfg, seed)
+                job.digests.append(digest)
+                if skip_reason(row, digest, report=False) is None:
+                    missing += 1
+                else:
+                    seconds.append(stored_seconds(row))
+                    if job.notes:
+                        note_inputs(row.parent, job.notes[index], digest)
+            if missing:
+                known = [s for s in seconds if s is not None]
+                job.estimate = len(job.rows) * (sum(known) / len(known) if known else 0.0)
+                todo.append(job)
+                continue
+            for _, subdir in job.rows:
+                mark_reused(sweep_dir / subdir)
+                if talk:
+                    print(f"{sweep_dir / subdir}: row exists, skipped")
+        unknown = [job for job in todo if not job.estimate]
+        if unknown and len(unknown) < len(todo):  # a never-timed job counts as the longest
+            longest = max(job.estimate for job in todo)
+            for job in unknown:
+                job.estimate = longest
+        return sorted(todo, key=lambda job: -job.estimate)
+
+    def _inputs(self) -> str:
+        """The digest of what every composition of this sweep reads besides its overrides."""
+        import hydra
+
+        from gutlab import __version__
+        from gutlab.jobs import inputs_digest
+
+        sources = [str(s.path) for s in self.config.hydra.runtime.config_sources
+                   if s.schema == "file" and s.path]
+        return inputs_digest(sources, __version__, hydra.__version__)
+
+    def _notes(self, overrides: Sequence[str], seeds: Sequence[str | None]) -> list[str]:
+        """Each row's inputs (:func:`gutlab.jobs.row_inputs`); none without swept seeds."""
+        from gutlab.jobs import row_inputs
+
+        if self.inputs is None or None in seeds:
+            return []
+        own = [item for item in overrides if not item.startswith(
+            ("seed=", "hydra.sweep.", "+hydra.job.env_set."))]
+        return [row_inputs(self.inputs, own, _seed(str(seed))) for seed in seeds]
+
+    def _folder(self, subdir: str) -> Path:
+        return Path(self.sweep_dir) / subdir
+
+    def _note_written(self, jobs: list["_Job"], sweep_dir: Path) -> None:
+        """Note the inputs of every row the launched jobs wrote with the expected config."""
+        from gutlab.jobs import note_inputs, skip_reason
+
+        for job in jobs:
+            for (_, subdir), note, digest in zip(job.rows, job.notes, job.digests,
+                                                 strict=False):
+                folder = sweep_dir / subdir
+                if skip_reason(folder / "result.json", digest, report=False) is not None:
+                    note_inputs(folder, note, digest)
+
+    def _launch(self, jobs: list["_Job"], first: int) -> Any:
+        """Launch the jobs; Hydra's local launcher gets the configs already composed."""
+        from hydra._internal.core_plugins.basic_launcher import BasicLauncher
+
+        context = self.hydra_context
+        if type(self.launcher) is not BasicLauncher:  # composed again where the job runs
+            return self.launcher.launch([job.overrides for job in jobs], initial_job_idx=first)
+        loader = context.config_loader
+        context.config_loader = _ComposedOnce(loader, {tuple(job.overrides): job.cfg
+                                                       for job in jobs})
+        try:
+            return self.launcher.launch([job.overrides for job in jobs], initial_job_idx=first)
+        finally:
+            context.config_loader = loader
 
     def get_job_batch(self) -> Sequence[Sequence[str]]:
         from gutlab.errors import ConfigError
@@ -143,17 +286,55 @@ class GutlabSweeper(BasicSweeper):
         return "/".join(parts)
 
     def validate_batch_is_legal(self, batch: Sequence[Sequence[str]]) -> None:
-        """Compose one job per distinct non-seed override set and run gutlab's checks on it."""
-        from gutlab.jobs import check_job
+        """Compose and check every configuration of the batch (see :meth:`sweep`)."""
+        self._composed_jobs(batch)
 
-        distinct: dict[tuple[str, ...], Sequence[str]] = {}
-        for overrides in batch:
-            key = tuple(item for item in overrides
-                        if not item.startswith(("seed=", "hydra.sweep.subdir=")))
-            distinct.setdefault(key, overrides)
-        loader = self.hydra_context.config_loader
-        for overrides in distinct.values():
-            check_job(loader.load_sweep_config(self.config, list(overrides)))
+
+@dataclass
+class _Job:
+    """One launched job: its overrides, its composed and checked config, its rows' (seed,
+    subdir), and its expected seconds (to hand the longest out first)."""
+
+    overrides: list[str]
+    cfg: Any  # None: kept whole, its rows checked against the same inputs before
+    rows: list[tuple[Any, str]]
+    notes: list[str] = field(default_factory=list)  # each row's inputs
+    digests: list[str] = field(default_factory=list)  # each row's config hash
+    estimate: float = 0.0
+
+
+class _ComposedOnce:
+    """The config loader as Hydra's local launcher sees it during a gutlab sweep: a job's
+    config is the one the sweeper composed and checked, not composed a second time."""
+
+    def __init__(self, loader: Any, composed: dict[tuple[str, ...], Any]) -> None:
+        self._loader = loader
+        self._composed = composed
+
+    def load_sweep_config(self, master_config: DictConfig, sweep_overrides: list[str]) -> Any:
+        found = self._composed.pop(tuple(sweep_overrides), None)
+        if found is None:
+            return self._loader.load_sweep_config(master_config, sweep_overrides)
+        return found
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._loader, name)
+
+
+def _value(job: Sequence[str], key: str) -> str | None:
+    """The value a job's override list gives ``key`` (``seed=3`` -> ``'3'``), or None."""
+    for item in job:
+        if item.startswith(key + "="):
+            return item.split("=", 1)[1]
+    return None
+
+
+def _seed(text: str) -> Any:
+    """A swept seed's text as Hydra reads it (an integer where it is one, for the check)."""
+    try:
+        return int(text)
+    except ValueError:
+        return text
 
 
 def _preset(experiment: DictConfig, trials: int) -> dict:
