@@ -58,6 +58,8 @@ class Sides:
     aliens: ScriptedAliens | None = None
     alien_rng: np.random.Generator | None = None  # the aliens' own stream (None: the loop's)
     explorer_rng: np.random.Generator | None = None  # the explorers' decisions' own stream
+    grouper: Callable[[WorldView], Sequence[tuple[int, ...]]] | None = None  # the method's
+    #   groups for this episode (Method.grouper), or None: method.groups each step
     row_extra: dict[str, Any] = field(default_factory=dict)
     view: WorldView | None = None  # this step's view, shared by its deciders
 
@@ -130,7 +132,9 @@ class ExploreDomain(Domain):
         world_rng, alien_rng, predictor_rng, explorer_rng = rng.spawn(4)
         bound = self._bind(sc, method, game, predictor_rng)
         world = ExploreWorld(sc, world_rng)
-        world.sides = Sides(**bound, alien_rng=alien_rng, explorer_rng=explorer_rng)
+        grouper = getattr(bound["method"], "grouper", None)
+        world.sides = Sides(**bound, alien_rng=alien_rng, explorer_rng=explorer_rng,
+                            grouper=grouper() if grouper is not None else None)
         return world
 
     # -- the decision loop ------------------------------------------------------------------
@@ -151,7 +155,7 @@ class ExploreDomain(Domain):
             out.append(Decider("team", None, EVERY_STEP))
             return out
         sensed = perceived(view)
-        groups = world.sides.method.groups(view)
+        groups = (world.sides.grouper or world.sides.method.groups)(view)
         world.deciding_groups += len(groups)
         for members in groups:
             aliens = tuple(int(j) for j in np.flatnonzero(sensed[list(members)].any(axis=0)))

@@ -117,10 +117,113 @@ class Method:
         """The deciding groups this step."""
         return communication_groups(self.communication, view)
 
+    def grouper(self) -> Callable[[WorldView], list[tuple[int, ...]]]:
+        """:meth:`groups` for one episode: partial communication keeps its sensing-graph
+        groups while no link can have changed (:class:`SensingGroups`)."""
+        return SensingGroups() if self.communication == "partial" else self.groups
+
     def order(self, members: tuple[int, ...], aliens: tuple[int, ...], view: WorldView, *,
               rng: np.random.Generator, context: DecisionContext) -> GroupOrder:
         """One group's order, given the aliens it perceives (at least one)."""
         return DECIDE_GROUP[self.decision](members, aliens, view, rng=rng, context=context)
+
+
+LINK_SLACK = 1e-9
+"""Relative distance from a link's edge (``|distance - radius|``, per unit of radius) under
+which a pair's link is not trusted to a numpy distance (the sensing graph's own comparison
+may round the other way there): the groups are then searched afresh."""
+
+
+class SensingGroups:
+    """The partial-communication groups of one episode (components of the sensing graph,
+    :func:`~gutlab.explore.decide.subgroups`), without a graph search on most steps; the
+    groups are the very same as a search every step would give.
+
+    A search notes the alive explorers, their positions, and the pairs closer than twice the
+    radius with whether each is linked. On a later step with the same explorers alive and
+    the same radius, while each explorer's displacement from the team's mean displacement is
+    under half the radius, no pair noted as far apart can have come within the radius, so
+    the links are the noted pairs' links now: when every one is clear of the radius by
+    :data:`LINK_SLACK` (so no rounding can decide it), the groups are those links'
+    components, unchanged when the links are. Anything else searches afresh.
+    """
+
+    def __init__(self) -> None:
+        self._groups: list[tuple[int, ...]] | None = None
+        self._alive = np.zeros(0, dtype=bool)
+        self._anchor = np.zeros((0, 2))
+        self._radius = -1.0
+        self._pairs = np.zeros((0, 2), dtype=int)
+        self._linked = np.zeros(0, dtype=bool)
+        self._trusted = False  # every noted pair was clear of the radius at the search
+        self.searches = 0  # graph searches made (the benchmark reports them)
+
+    def __call__(self, view: WorldView) -> list[tuple[int, ...]]:
+        alive = np.asarray(view.explorer_alive, dtype=bool)
+        positions = np.asarray(view.explorer_pos, dtype=float)[alive]
+        radius = float(min(view.perception, view.communication))
+        linked = self._links_now(alive, positions, radius)
+        if linked is None:
+            self._groups = communication_groups("partial", view)
+            self._note(alive, positions, radius)
+            self.searches += 1
+        elif self._groups is None or not np.array_equal(linked, self._linked):
+            self._groups = _components(np.flatnonzero(alive), self._pairs[linked])
+            self._linked = linked
+        return self._groups
+
+    def _links(self, positions: np.ndarray) -> np.ndarray | None:
+        """The noted pairs' links at ``positions``; None if one is too close to call."""
+        gaps = positions[self._pairs[:, 0]] - positions[self._pairs[:, 1]]
+        distances = np.sqrt(np.einsum("ij,ij->i", gaps, gaps))
+        if np.any(np.abs(distances - self._radius) <= LINK_SLACK * max(1.0, self._radius)):
+            return None
+        return distances <= self._radius
+
+    def _note(self, alive: np.ndarray, positions: np.ndarray, radius: float) -> None:
+        from scipy.spatial import cKDTree
+
+        self._alive, self._anchor, self._radius = alive.copy(), positions.copy(), radius
+        self._pairs = (cKDTree(positions).query_pairs(2.0 * radius, output_type="ndarray")
+                       if len(positions) > 1 else np.zeros((0, 2), dtype=int))
+        linked = self._links(positions)
+        self._linked = linked if linked is not None else np.zeros(0, dtype=bool)
+        self._trusted = linked is not None
+
+    def _links_now(self, alive: np.ndarray, positions: np.ndarray,
+                   radius: float) -> np.ndarray | None:
+        """The links of the noted pairs now, or None when a graph search is needed."""
+        if self._groups is None or not self._trusted or radius != self._radius \
+                or not np.array_equal(alive, self._alive):
+            return None
+        if len(positions) > 1:
+            moved = positions - self._anchor
+            spread = moved - moved.mean(axis=0)
+            if float(np.einsum("ij,ij->i", spread, spread).max()) >= (0.5 * radius) ** 2:
+                return None  # a pair noted as far apart may have come within the radius
+        return self._links(positions)
+
+
+def _components(ids: np.ndarray, links: np.ndarray) -> list[tuple[int, ...]]:
+    """The connected components of ``ids`` (indexed 0..len-1) under ``links`` (index pairs),
+    as :func:`~gutlab.explore.decide.subgroups` gives them: sorted tuples of ids, ordered by
+    their smallest id."""
+    parent = list(range(len(ids)))
+
+    def root(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    for a, b in links.tolist():
+        ra, rb = root(a), root(b)
+        if ra != rb:
+            parent[max(ra, rb)] = min(ra, rb)
+    members: dict[int, list[int]] = {}
+    for index, agent in enumerate(ids.tolist()):
+        members.setdefault(root(index), []).append(agent)
+    return sorted((tuple(group) for group in members.values()), key=lambda g: g[0])
 
 
 GUT_NC = Method("none", "gut", "GUT (NC): each explorer runs GUT alone on its own perception.")
