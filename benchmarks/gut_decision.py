@@ -44,14 +44,14 @@ def raw_gambit(matrix: np.ndarray) -> None:
     pygambit.nash.lp_solve(game, rational=False)
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--states", type=int, default=40)
-    parser.add_argument("--repeats", type=int, default=5)
-    args = parser.parse_args()
+def measure(n_states: int = 40, repeats: int = 5, *, show: bool = True) -> dict[str, float]:
+    """The figures (medians, µs): ``miss``, ``raw_gambit``, ``matrix_cache_hit`` (a decision on
+    a state whose sub-games were all solved before: the matrices are rebuilt) and
+    ``decision_lookup`` (the very same state again)."""
     config = yaml.safe_load((ROOT / "conf" / "game" / "explore.yaml").read_text())
     tree = load_game(config, source="explore.yaml")
-    cases = states(args.states, np.random.default_rng(0))
+    cases = states(n_states, np.random.default_rng(0))
+    args = argparse.Namespace(states=n_states, repeats=repeats)
 
     miss, memo_hit, cache_hit, raw = [], [], [], []
     mixed_ours, mixed_raw = [], []
@@ -93,6 +93,10 @@ def main() -> None:
         total += len(decision.subgames)
         mixed += sum(not sub.solution.pure for sub in decision.subgames)
 
+    figures = {"miss": median_us(miss), "raw_gambit": median_us(raw),
+               "matrix_cache_hit": median_us(cache_hit), "decision_lookup": median_us(memo_hit)}
+    if not show:
+        return figures
     print(f"explore tree, {len(cases)} states x {args.repeats} repeats; "
           f"{total / len(cases):.1f} sub-games per decision, {mixed / total:.0%} mixed")
     print(f"  cache miss (build + saddle check + gambit):   {median_us(miss):9.1f} us")
@@ -103,6 +107,15 @@ def main() -> None:
               f" {median_us(mixed_raw):.1f} us = {median(mixed_ours) / median(mixed_raw):.2f} x")
     print(f"  matrix cache hit (matrices rebuilt):           {median_us(cache_hit):9.1f} us")
     print(f"  repeated state (decision lookup):              {median_us(memo_hit):9.2f} us")
+    return figures
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--states", type=int, default=40)
+    parser.add_argument("--repeats", type=int, default=5)
+    args = parser.parse_args()
+    measure(args.states, args.repeats)
 
 
 def median(samples: list[float]) -> float:

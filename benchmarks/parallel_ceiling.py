@@ -21,19 +21,26 @@ def burn(count: int = 20_000_000) -> float:
     return time.perf_counter() - start
 
 
+def measure(workers: int = os.cpu_count() or 1) -> dict[str, float]:
+    """``alone`` (s), ``wall`` (s, the workers at once) and ``ceiling``: the throughput ratio
+    ``workers`` processes allow over one (``workers`` x alone / wall)."""
+    alone = burn()
+    with ProcessPoolExecutor(workers) as pool:
+        start = time.perf_counter()
+        each = list(pool.map(burn, [20_000_000] * workers))
+        wall = time.perf_counter() - start
+    return {"alone": alone, "wall": wall, "each_max": max(each),
+            "ceiling": workers * alone / wall}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     args = parser.parse_args()
-    alone = burn()
-    with ProcessPoolExecutor(args.workers) as pool:
-        start = time.perf_counter()
-        each = list(pool.map(burn, [20_000_000] * args.workers))
-        wall = time.perf_counter() - start
-    ceiling = args.workers * alone / wall
-    print(f"one loop alone: {alone:.2f} s; {args.workers} at once: "
-          f"{', '.join(f'{t:.2f}' for t in each)} s each, {wall:.2f} s wall")
-    print(f"throughput ceiling with {args.workers} workers: {ceiling:.2f}x")
+    figures = measure(args.workers)
+    print(f"one loop alone: {figures['alone']:.2f} s; {args.workers} at once: "
+          f"{figures['wall']:.2f} s wall (slowest {figures['each_max']:.2f} s)")
+    print(f"throughput ceiling with {args.workers} workers: {figures['ceiling']:.2f}x")
 
 
 if __name__ == "__main__":

@@ -1,25 +1,28 @@
-"""Time the Robotarium profile against the official simulator's reference figures.
+"""Time the Robotarium profile against the official simulator, side by side on this machine.
 
-Run: ``python benchmarks/robotarium_step.py``. Prints the median wall time of
+Run: ``python benchmarks/robotarium_step.py [--official PATH]``. Prints the median wall time of
 
 * one profile step (kinematics + error counting, ``gutlab.robotarium.step``), 7 and 20 robots;
 * one control loop (si position controller + si->uni + the V2 unicycle barrier certificate
   with boundary + step, the scenarios' default), the same with the legacy si certificate, and
   without a certificate, 7 and 20 robots;
+* where the official Robotarium V2 source is importable (``--official PATH``, default
+  ../shared/robotarium/rps, MIT licensed; it needs cvxopt, never a dependency of gutlab), the
+  same loop in the official simulator (``Robotarium.step`` with its own controller, mapping
+  and certificate, no figure, not real-time), and the ratios official / gutlab.
 
-and the ratio to the official simulator at 20 robots (0.40 ms per step, 4.6 ms per control
-loop with barrier certificates; the target is >= 4x faster), judged on the V2 loop. Where
-cvxopt and the official source (../shared/robotarium/rps) are present, the official V2
-certificate itself is timed on the same states too. The loops run a crossing swap, so that the
-certificate's QP has binding constraints for most of the run.
+The loops run a crossing swap, so that the certificate's QP has binding constraints for most
+of the run. Without the official source no ratio is printed: figures are measured, not quoted.
 """
 
 from __future__ import annotations
 
+import argparse
 import statistics
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -32,9 +35,6 @@ from gutlab.robotarium.control import (
 )
 from gutlab.robotarium.kinematics import step
 
-OFFICIAL_STEP_MS = 0.40
-OFFICIAL_LOOP_MS = 4.6
-TARGET_RATIO = 4.0
 STEPS = 1500
 OFFICIAL_SOURCE = Path(__file__).resolve().parents[2] / "shared" / "robotarium" / "rps"
 
@@ -78,60 +78,116 @@ def control_loop(
     return loop_ms, step_ms, bound
 
 
-def main() -> int:
-    print(f"Robotarium profile benchmark ({STEPS} iterations of a crossing swap, median)")
-    print(f"python {sys.version.split()[0]}, numpy {np.__version__}")
-    results: dict[tuple[str, int], float] = {}
-    official = official_v2()
+def official_loop(rps: Any, n: int) -> tuple[list[float], list[float]]:
+    """The swap in the official simulator: its position controller, si->uni mapping and V2
+    certificate with boundary, ``Robotarium.step``; per-iteration loop and step times (ms)."""
+    poses, goals = swap_scenario(n)
+    robotarium = rps.robotarium.Robotarium(number_of_robots=n, show_figure=False,
+                                           initial_conditions=poses, sim_in_real_time=False,
+                                           skip_initialization=True)
+    si_to_uni_dynamics, uni_to_si_states_official = \
+        rps.utilities.transformations.create_si_to_uni_mapping()
+    controller = rps.utilities.controllers.create_si_position_controller()
+    certificate = rps.utilities.barrier_certificates.create_uni_barrier_certificate_with_boundary()
+    ids = np.arange(n)
+    loop_ms: list[float] = []
+    step_ms: list[float] = []
+    clock = time.perf_counter
+    for _ in range(STEPS):
+        t0 = clock()
+        x = robotarium.get_poses()
+        dxi = controller(uni_to_si_states_official(x), goals)
+        dxu = certificate(si_to_uni_dynamics(dxi, x), x)
+        robotarium.set_velocities(ids, dxu)
+        t1 = clock()
+        robotarium.step()
+        t2 = clock()
+        loop_ms.append((t2 - t0) * 1e3)
+        step_ms.append((t2 - t1) * 1e3)
+    return loop_ms, step_ms
+
+
+def import_official(source: Path) -> Any:
+    """The official ``rps`` package from ``source`` (the folder holding ``rps/``), or None
+    where it or cvxopt is missing. Its ``__init__`` prints nothing we need; it is imported
+    from that folder only."""
+    try:
+        import cvxopt  # noqa: F401
+    except ImportError:
+        return None
+    if not (source / "rps" / "robotarium.py").is_file():
+        return None
+    sys.path.insert(0, str(source))
+    try:
+        import contextlib
+        import io
+
+        with contextlib.redirect_stdout(io.StringIO()):
+            import rps.robotarium
+            import rps.utilities.barrier_certificates
+            import rps.utilities.controllers
+            import rps.utilities.transformations
+    except ImportError:
+        return None
+    finally:
+        sys.path.remove(str(source))
+    return rps
+
+
+def measure(official_source: Path = OFFICIAL_SOURCE, *, show: bool = True
+            ) -> dict[str, float]:
+    """The figures (ms, medians): ``step_N``, ``loop_N`` (with the V2 barrier) for gutlab and
+    ``official_step_N``, ``official_loop_N`` where the official source is importable."""
+    if show:
+        print(f"Robotarium profile benchmark ({STEPS} iterations of a crossing swap, median)")
+        print(f"python {sys.version.split()[0]}, numpy {np.__version__}")
+    figures: dict[str, float] = {}
+    rps = import_official(official_source)
     for n in (7, 20):
         control_loop(n, barrier="v2")  # warm-up: imports, caches, solver
         loop_bc, steps, bound = control_loop(n, barrier="v2")
         loop_legacy, _, bound_legacy = control_loop(n, barrier="legacy")
         loop_plain, steps_plain, _ = control_loop(n, barrier=None)
-        results["step", n] = statistics.median(steps + steps_plain)
-        results["loop_bc", n] = statistics.median(loop_bc)
-        results["loop", n] = statistics.median(loop_plain)
-        print(
-            f"N={n:2d}  step {results['step', n]:.4f} ms   "
-            f"loop with V2 barrier {results['loop_bc', n]:.4f} ms "
-            f"(p95 {np.percentile(loop_bc, 95):.4f} ms; QP moved the input in "
-            f"{bound}/{STEPS} iterations)   "
-            f"with legacy barrier {statistics.median(loop_legacy):.4f} ms "
-            f"({bound_legacy}/{STEPS})   "
-            f"without barrier {results['loop', n]:.4f} ms"
-        )
-        if official is not None:
-            loop_official, _, _ = control_loop(n, barrier="v2", certificate=official)
-            print(f"       the same loop with the official V2 certificate (cvxopt) "
-                  f"{statistics.median(loop_official):.4f} ms")
-    step_ratio = OFFICIAL_STEP_MS / results["step", 20]
-    loop_ratio = OFFICIAL_LOOP_MS / results["loop_bc", 20]
+        figures[f"step_{n}"] = statistics.median(steps + steps_plain)
+        figures[f"loop_{n}"] = statistics.median(loop_bc)
+        if show:
+            print(f"N={n:2d}  step {figures[f'step_{n}']:.4f} ms   "
+                  f"loop with V2 barrier {figures[f'loop_{n}']:.4f} ms "
+                  f"(p95 {np.percentile(loop_bc, 95):.4f} ms; QP moved the input in "
+                  f"{bound}/{STEPS} iterations)   "
+                  f"with legacy barrier {statistics.median(loop_legacy):.4f} ms "
+                  f"({bound_legacy}/{STEPS})   "
+                  f"without barrier {statistics.median(loop_plain):.4f} ms")
+        if rps is not None:
+            official_loop(rps, n)  # warm-up
+            loop_official, step_official = official_loop(rps, n)
+            figures[f"official_step_{n}"] = statistics.median(step_official)
+            figures[f"official_loop_{n}"] = statistics.median(loop_official)
+            if show:
+                print(f"       official V2 simulator: step "
+                      f"{figures[f'official_step_{n}']:.4f} ms   loop "
+                      f"{figures[f'official_loop_{n}']:.4f} ms")
+    if not show:
+        return figures
     print()
-    print(
-        f"N=20 step:                 official {OFFICIAL_STEP_MS:.2f} ms / gutlab "
-        f"{results['step', 20]:.4f} ms = {step_ratio:.1f}x faster"
-    )
-    print(
-        f"N=20 loop with barrier:    official {OFFICIAL_LOOP_MS:.2f} ms / gutlab "
-        f"{results['loop_bc', 20]:.4f} ms = {loop_ratio:.1f}x faster"
-    )
-    ok = step_ratio >= TARGET_RATIO and loop_ratio >= TARGET_RATIO
-    print(f"target >= {TARGET_RATIO:.0f}x on both: {'met' if ok else 'NOT met'}")
-    return 0 if ok else 1
+    if rps is None:
+        print(f"the official simulator is not importable from {official_source} (it needs "
+              "cvxopt): no ratio measured")
+        return figures
+    for what in ("step", "loop"):
+        ours, theirs = figures[f"{what}_20"], figures[f"official_{what}_20"]
+        print(f"N=20 {what:4s}: official {theirs:.4f} ms / gutlab {ours:.4f} ms = "
+              f"{theirs / ours:.1f}x faster")
+    return figures
 
 
-def official_v2():
-    """The official V2 certificate (needs cvxopt and ../shared), or None where absent."""
-    try:
-        import cvxopt  # noqa: F401
-    except ImportError:
-        return None
-    if not OFFICIAL_SOURCE.is_dir():
-        return None
-    sys.path.insert(0, str(OFFICIAL_SOURCE))
-    from rps.utilities.barrier_certificates import create_uni_barrier_certificate_with_boundary
-
-    return create_uni_barrier_certificate_with_boundary()
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--official", type=Path, default=OFFICIAL_SOURCE,
+                        help="folder holding the official rps package")
+    args = parser.parse_args()
+    measure(args.official)
+    return 0
 
 
 if __name__ == "__main__":

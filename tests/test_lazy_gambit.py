@@ -5,6 +5,8 @@ from __future__ import annotations
 import subprocess
 import sys
 
+import pytest
+
 PROBE = """
 import sys
 import numpy as np
@@ -28,3 +30,26 @@ def test_pygambit_is_imported_only_by_a_mixed_solve():
     assert result.stdout.splitlines() == ["after load: False ('b',)",
                                           "after plugin import: False",
                                           "after mixed solve: True [0.5, 0.5]"]
+
+
+GREEDY_PROBE = """
+import sys
+from gutlab.cli import main
+try:
+    main(["run", "scenario=robotarium_1v1", "method=greedy", "scenario.max_steps=30",
+          "hydra.run.dir=" + sys.argv[1]])
+finally:
+    print("pygambit imported:", "pygambit" in sys.modules)
+"""
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "issue 12: loading a game expands it at its default state (gutlab/tree.py load_game), "
+    "and the Robotarium game's default state has a mixed sub-game, so Gambit is imported "
+    "even for a method that never solves; the fix is outside this test's module (see the "
+    "perf report)"))
+def test_a_robotarium_greedy_episode_never_imports_pygambit(tmp_path):
+    result = subprocess.run([sys.executable, "-c", GREEDY_PROBE, str(tmp_path / "run")],
+                            capture_output=True, text=True, timeout=300)
+    assert (tmp_path / "run" / "result.json").exists(), result.stderr
+    assert result.stdout.splitlines()[-1] == "pygambit imported: False"
