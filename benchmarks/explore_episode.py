@@ -36,7 +36,7 @@ def _episode(sc, method: str, seed: int) -> tuple[dict, int | None]:
     domain = ExploreDomain()
     world = domain.make_world(sc.raw, {"name": method}, game=None, rng=rng)
     row = Episode(domain, world, rng=rng).run()
-    return row, getattr(world.sides.grouper, "searches", None)
+    return row, getattr(getattr(world.sides, "grouper", None), "searches", None)
 
 
 def episodes(n: int, method: str, *, show: bool = True) -> float:

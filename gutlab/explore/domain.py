@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
+from itertools import chain
 from typing import Any
 
 import numpy as np
@@ -70,6 +71,19 @@ def _aliens_sense(view: WorldView, perception: float) -> np.ndarray:
     d = np.sqrt(np.einsum("ijk,ijk->ij", diff, diff))
     both = view.explorer_alive[:, None] & view.alien_alive[None, :]
     return ((d <= perception) & both).T
+
+
+def _sensed_by(groups: Sequence[tuple[int, ...]], sensed: np.ndarray) -> list[tuple[int, ...]]:
+    """The aliens each group perceives (any member senses them), ascending ids: one reduction
+    over every group at once rather than one per group."""
+    if not groups:
+        return []
+    members = np.fromiter(chain.from_iterable(groups), dtype=int)
+    sizes = np.fromiter(map(len, groups), dtype=int, count=len(groups))
+    starts = np.concatenate(([0], np.cumsum(sizes)[:-1]))
+    which, aliens = np.nonzero(np.logical_or.reduceat(sensed[members], starts, axis=0))
+    cuts = np.searchsorted(which, np.arange(1, len(groups)))
+    return [tuple(part.tolist()) for part in np.split(aliens, cuts)]
 
 
 class ExploreDomain(Domain):
@@ -157,8 +171,7 @@ class ExploreDomain(Domain):
         sensed = perceived(view)
         groups = (world.sides.grouper or world.sides.method.groups)(view)
         world.deciding_groups += len(groups)
-        for members in groups:
-            aliens = tuple(int(j) for j in np.flatnonzero(sensed[list(members)].any(axis=0)))
+        for members, aliens in zip(groups, _sensed_by(groups, sensed), strict=True):
             out.append(Decider(members, aliens, world.sides.explorer_schedule, idle=not aliens))
         return out
 
