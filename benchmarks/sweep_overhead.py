@@ -51,14 +51,18 @@ def _episode_seconds(results: Path) -> tuple[int, float]:
 def _paper(results: Path, *, trials: int, jobs: int, only: str | None,
            pythonpath: str | None) -> tuple[float, float]:
     """Run `gutlab paper`; (the sweeps' seconds it reports, the command's wall seconds)."""
+    results = results.resolve()
+    results.parent.mkdir(parents=True, exist_ok=True)
     env = os.environ.copy()
     if pythonpath:
         env["PYTHONPATH"] = pythonpath
     command = [sys.executable, "-m", "gutlab", "paper", "--jobs", str(jobs), f"trials={trials}",
                "--results", str(results), *(["--only", only] if only else [])]
     start = time.perf_counter()
+    # run from the results' parent: `python -m` puts the current folder first on sys.path,
+    # which would shadow --pythonpath with a checkout the benchmark happens to run in
     done = subprocess.run(command, capture_output=True, text=True, env=env,
-                          timeout=SWEEP_TIMEOUT_SECONDS)
+                          cwd=results.parent, timeout=SWEEP_TIMEOUT_SECONDS)
     wall = time.perf_counter() - start
     if done.returncode != 0:
         raise SystemExit(f"gutlab paper failed ({done.returncode}): {done.stderr[-2000:]}")
