@@ -28,3 +28,21 @@ def test_pygambit_is_imported_only_by_a_mixed_solve():
     assert result.stdout.splitlines() == ["after load: False ('b',)",
                                           "after plugin import: False",
                                           "after mixed solve: True [0.5, 0.5]"]
+
+
+GREEDY_PROBE = """
+import sys
+from gutlab.cli import main
+try:
+    main(["run", "scenario=robotarium_1v1", "method=greedy", "scenario.max_steps=30",
+          "hydra.run.dir=" + sys.argv[1]])
+finally:
+    print("pygambit imported:", "pygambit" in sys.modules)
+"""
+
+
+def test_a_robotarium_greedy_episode_never_imports_pygambit(tmp_path):
+    result = subprocess.run([sys.executable, "-c", GREEDY_PROBE, str(tmp_path / "run")],
+                            capture_output=True, text=True, timeout=300)
+    assert (tmp_path / "run" / "result.json").exists(), result.stderr
+    assert result.stdout.splitlines()[-1] == "pygambit imported: False"

@@ -24,9 +24,10 @@ except ImportError:
 SWEEP = ["experiment=interaction", "trials=2", "scenario=explore_25v25",
          "method=gut_nc,gut_fc", "scenario.explorers.count=4", "scenario.aliens.count=4",
          "scenario.max_steps=60"]
-"""Two methods x two seeds of the smallest world: four jobs, two at a time on two CPUs."""
+"""Two methods x two seeds of the smallest world: two jobs (a configuration's seeds run in one
+job), four rows, two jobs at a time on two CPUs."""
 
-JOBS = 4
+JOBS = 2
 
 
 @pytest.fixture
@@ -50,5 +51,5 @@ def test_ray_launcher_gives_the_basic_launchers_rows(tmp_path: Path, ray_cluster
     assert f"Ray Launcher is launching {JOBS} jobs" in log
     assert f"Connecting to existing Ray cluster at address: {ray_cluster.address}" in log
     expected = rows(tmp_path / "basic")
-    assert len(expected) == JOBS
+    assert len(expected) == 2 * JOBS
     assert rows(tmp_path / "ray") == expected

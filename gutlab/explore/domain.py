@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
+from itertools import chain
 from types import SimpleNamespace
 from typing import Any
 
@@ -114,6 +115,8 @@ class Sides:
     aliens: ScriptedAliens | None = None
     alien_rng: np.random.Generator | None = None  # the aliens' own stream (None: the loop's)
     explorer_rng: np.random.Generator | None = None  # the explorers' decisions' own stream
+    grouper: Callable[[WorldView], Sequence[tuple[int, ...]]] | None = None  # the method's
+    #   groups for this episode (Method.grouper), or None: method.groups each step
     row_extra: dict[str, Any] = field(default_factory=dict)
     view: WorldView | None = None  # this step's view, shared by its deciders
 
@@ -124,6 +127,19 @@ def _aliens_sense(view: WorldView, perception: float) -> np.ndarray:
     d = np.sqrt(np.einsum("ijk,ijk->ij", diff, diff))
     both = view.explorer_alive[:, None] & view.alien_alive[None, :]
     return ((d <= perception) & both).T
+
+
+def _sensed_by(groups: Sequence[tuple[int, ...]], sensed: np.ndarray) -> list[tuple[int, ...]]:
+    """The aliens each group perceives (any member senses them), ascending ids: one reduction
+    over every group at once rather than one per group."""
+    if not groups:
+        return []
+    members = np.fromiter(chain.from_iterable(groups), dtype=int)
+    sizes = np.fromiter(map(len, groups), dtype=int, count=len(groups))
+    starts = np.concatenate(([0], np.cumsum(sizes)[:-1]))
+    which, aliens = np.nonzero(np.logical_or.reduceat(sensed[members], starts, axis=0))
+    cuts = np.searchsorted(which, np.arange(1, len(groups)))
+    return [tuple(part.tolist()) for part in np.split(aliens, cuts)]
 
 
 class ExploreDomain(Domain):
@@ -188,7 +204,9 @@ class ExploreDomain(Domain):
         world_rng, alien_rng, predictor_rng, explorer_rng = rng.spawn(4)
         bound = self._bind(sc, method, game, predictor_rng)
         world = ExploreWorld(sc, world_rng)
-        world.sides = Sides(**bound, alien_rng=alien_rng, explorer_rng=explorer_rng)
+        grouper = getattr(bound["method"], "grouper", None)
+        world.sides = Sides(**bound, alien_rng=alien_rng, explorer_rng=explorer_rng,
+                            grouper=grouper() if grouper is not None else None)
         return world
 
     # -- the decision loop ------------------------------------------------------------------
@@ -209,10 +227,9 @@ class ExploreDomain(Domain):
             out.append(Decider("team", None, EVERY_STEP))
             return out
         sensed = perceived(view)
-        groups = world.sides.method.groups(view)
+        groups = (world.sides.grouper or world.sides.method.groups)(view)
         world.deciding_groups += len(groups)
-        for members in groups:
-            aliens = tuple(int(j) for j in np.flatnonzero(sensed[list(members)].any(axis=0)))
+        for members, aliens in zip(groups, _sensed_by(groups, sensed), strict=True):
             out.append(Decider(members, aliens, world.sides.explorer_schedule, idle=not aliens))
         return out
 
