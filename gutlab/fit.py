@@ -157,6 +157,17 @@ def check_fit_section(raw: Any, tree: Any) -> FitSpec:
         if name not in ranges:
             raise ConfigError(f"{str(name)[:40]!r} has no range", file=file,
                               key="fit.integer", suggestion="list ranged variables only")
+        if any(bound != round(bound) for bound in ranges[name]):
+            raise ConfigError(f"a whole-number variable needs whole bounds, got "
+                              f"[{ranges[name][0]:g}, {ranges[name][1]:g}]", file=file,
+                              key=f"fit.ranges.{name}", suggestion="for example [1, 8]")
+    for depth, level in enumerate(tree.levels):
+        below_cell = any(lv.branch == "cell" for lv in tree.levels[:depth + 1])
+        if level.measure is not None and below_cell:
+            raise ConfigError("a level at or below a 'branch: cell' level cannot be fitted yet "
+                              "(its sub-games depend on the parent's adversary strategy)",
+                              file=file, key=f"levels.{level.name}.measure",
+                              suggestion="fit the levels above it, or drop its measure")
     spec = FitSpec(params, ranges, tuple(integer), file=file)
     return apply_overrides(spec, {k: v for k, v in raw.items()
                                   if k not in ("params", "ranges", "integer")}, prefix="fit")
@@ -206,6 +217,11 @@ def design_states(spec: FitSpec) -> list[dict[str, float]]:
     whole = np.array([n in spec.integer for n in names])
     if spec.design == "grid":
         per = max(2, round(spec.states ** (1 / len(names))))
+        if per ** len(names) > MAX_FIT_STATES:  # checked before anything is allocated
+            raise ConfigError(f"a grid over {len(names)} ranged variables has at least "
+                              f"{per}^{len(names)} states, the limit is {MAX_FIT_STATES}",
+                              file=spec.file, key="fit.design",
+                              suggestion="design: lhs, or range fewer state variables")
         axes = [np.linspace(0.0, 1.0, per)] * len(names)
         unit = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(names))
         values = lows + unit * (highs - lows)
@@ -243,7 +259,8 @@ def _child(level: Any, scope: Mapping[str, Any], g: int) -> dict[str, Any]:
 def _environment(tree: Any, params: Mapping[str, float], state: Mapping[str, float]
                  ) -> dict[str, Any]:
     """The tree's environment at ``state`` with ``params`` in place of its own."""
-    env = {**tree.params, **params, **tree.state, **state}
+    draws = {d.name: d.mean for d in getattr(tree, "draws", ())}  # a fit sees draws at their means
+    env = {**tree.params, **params, **draws, **tree.state, **state}
     with np.errstate(all="ignore"):
         for name, formula in tree.derived.items():
             env[name] = float(formula(env))
@@ -370,13 +387,17 @@ def _cell_file(out: Path, cell: Cell) -> Path:
     return out / SAMPLES_DIR / cell.name / "result.json"
 
 
-def _stored(path: Path, cell: Cell, samples: int) -> list[dict[str, float]] | None:
-    """The cell's stored samples, if the file is this cell's and complete."""
+def _stored(path: Path, cell: Cell, samples: int, played: Mapping[str, Any]
+            ) -> list[dict[str, float]] | None:
+    """The cell's stored samples, if the file is this cell's (same state, level, paths, seed
+    and steps: ``played``) and complete."""
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return None
-    if (not isinstance(data, dict) or data.get("ally_path") != list(cell.ally_path)
+    if (not isinstance(data, dict)
+            or any(data.get(key) != value for key, value in played.items())
+            or data.get("ally_path") != list(cell.ally_path)
             or data.get("adversary_path") != list(cell.adversary_path)
             or not isinstance(data.get("samples"), list) or len(data["samples"]) != samples):
         return None
@@ -387,11 +408,13 @@ def run_cell(cell: Cell, context: Context | None = None) -> list[dict[str, float
     """The cell's engagements (stored ones reused), written to its file by atomic rename."""
     ctx = context or _CONTEXT
     path = _cell_file(ctx.out, cell)
-    found = _stored(path, cell, ctx.spec.samples)
+    state = {**ctx.tree.state, **ctx.states[cell.index]}
+    played = {"state": state, "level": cell.depth, "seed": ctx.spec.seed,
+              "steps": ctx.spec.steps}
+    found = _stored(path, cell, ctx.spec.samples, json.loads(json.dumps(played)))
     if found is not None:
         (path.parent / ".reused").touch()
         return found
-    state = {**ctx.tree.state, **ctx.states[cell.index]}
     samples = []
     for s in range(ctx.spec.samples):
         measured = ctx.domain.engage(ctx.scenario, state, cell.ally_path, cell.adversary_path,
@@ -400,7 +423,7 @@ def run_cell(cell: Cell, context: Context | None = None) -> list[dict[str, float
         samples.append({str(k): float(v) for k, v in measured.items()})
     path.parent.mkdir(parents=True, exist_ok=True)
     temporary = path.with_suffix(f".tmp{os.getpid()}")
-    temporary.write_text(json.dumps({"state": state, "level": cell.depth,
+    temporary.write_text(json.dumps({**played,
                                      "ally_path": list(cell.ally_path),
                                      "adversary_path": list(cell.adversary_path),
                                      "samples": samples}), encoding="utf-8")
@@ -607,6 +630,10 @@ def _claim(out: Path, ident: dict[str, Any], *, write: bool) -> None:
                                   f"{', '.join(changed) or 'its format'})", key="fit.out",
                                   suggestion="choose another fit.out, or repeat that fit's "
                                   "settings to resume it")
+        elif not write and out.is_dir() and any(out.iterdir()):
+            raise GutlabError(f"{out} holds files but no fit (no fit.json): a fit writes "
+                              "report.md, report.json, fit.png and empirical.json there",
+                              key="fit.out", suggestion="choose a new or empty folder")
         elif write:
             out.mkdir(parents=True, exist_ok=True)
             path.write_text(json.dumps(ident, indent=1) + "\n", encoding="utf-8")

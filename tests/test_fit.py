@@ -307,3 +307,46 @@ def test_fitted_params_that_break_the_default_state_are_refused_before_writing(t
     with pytest.raises(Exception, match="interpolation|\\$\\{"):
         bad = {**fine, "description": "${oc.env:HOME}"}
         fit.check_fitted(yaml.safe_dump(bad), bad, tree, tmp_path / "f.yaml")
+
+
+def test_a_folder_with_files_but_no_fit_is_refused_and_left_untouched(tmp_path):
+    (tmp_path / "report.md").write_text("precious\n")
+    with pytest.raises(Exception, match="holds files but no fit"):
+        run_fit(tmp_path, SyntheticDomain(), game=synthetic_game(states=2, samples=2))
+    assert (tmp_path / "report.md").read_text() == "precious\n"
+
+
+def test_stored_samples_of_another_state_are_not_reused(tmp_path):
+    game = synthetic_game(states=3, samples=2)
+    run_fit(tmp_path / "a", SyntheticDomain(), game=game)
+    moved = 0
+    for path in (tmp_path / "a" / fit.SAMPLES_DIR).glob("*/result.json"):
+        data = json.loads(path.read_text())
+        data["state"]["x"] += 0.125  # as if measured at another design state
+        path.write_text(json.dumps(data))
+        moved += 1
+    (tmp_path / "a" / "game" / "synthetic_fitted.yaml").unlink()
+    again = SyntheticDomain()
+    run_fit(tmp_path / "a", again, game=game)
+    assert moved > 0 and again.calls == 3 * 4 * 2  # every cell measured again
+
+
+def test_a_grid_over_many_ranges_is_refused_before_it_is_built():
+    spec = fit.FitSpec({}, {f"v{i}": (0.0, 1.0) for i in range(30)}, (), design="grid",
+                       states=1)
+    with pytest.raises(ConfigError, match="limit"):
+        fit.design_states(spec)
+
+
+def test_a_game_with_draws_fits_at_the_draws_means(tmp_path):
+    game = synthetic_game(states=6, samples=4)
+    game["draws"] = {"k": {"normal": [1.0, 0.1]}}
+    game["levels"]["only"]["payoff"] = "p * x * u * w * k + q"
+    report = run_fit(tmp_path, SyntheticDomain(), game=game)
+    assert abs(report["params"]["p"]["fitted"] - TRUE_P) <= 3 * report["params"]["p"]["se"]
+
+
+def test_integer_ranges_need_whole_bounds():
+    with pytest.raises(ConfigError, match="whole bounds"):
+        load_game(synthetic_game(ranges={"x": [0.5, 4.0]}, integer=["x"]),
+                  source="synthetic.yaml")
