@@ -66,15 +66,17 @@ def conf_packages() -> tuple[Path, ...]:
                           f"{MAX_CONF_PACKAGES}", suggestion="uninstall the ones not in use")
     folders: dict[Path, None] = {}
     for name, value in entries:
+        # a top-level package only: finding ``a.b`` would import (run) ``a``
         try:
-            spec = find_spec(value)
+            spec = find_spec(value) if value.isidentifier() else None
         except (ImportError, ValueError):
             spec = None
         locations = list(spec.submodule_search_locations or []) if spec is not None else []
         found = [Path(p) / "conf" for p in locations if (Path(p) / "conf").is_dir()]
         if not found:
             raise GutlabError(f"entry point {name} = {value!r} of {CONF_GROUP} names no "
-                              "installed package with a conf/ folder",
-                              suggestion="reinstall that package, or uninstall it")
+                              "installed top-level package with a conf/ folder",
+                              suggestion="name a top-level package (no dots); reinstall "
+                              "that package, or uninstall it")
         folders[found[0].resolve()] = None
     return tuple(folders)

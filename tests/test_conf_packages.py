@@ -163,6 +163,18 @@ def test_an_entry_point_without_conf_is_one_line(tmp_path):
     assert "no_such_package" in result.stderr and "gutlab.conf" in result.stderr
 
 
+def test_a_dotted_entry_point_is_refused_without_running_its_parent(tmp_path):
+    """Finding ``fakepkg.sub`` would import ``fakepkg``: a conf entry point names a top-level
+    package, and nothing of it runs."""
+    site = tmp_path / "site"
+    install_fake_package(site, {"game/pennies.yaml": PENNIES}, value="fakepkg.sub")
+    (site / "fakepkg" / "__init__.py").write_text("print('RAN')\nraise RuntimeError('boom')\n")
+    (site / "fakepkg" / "sub").mkdir()
+    result = gutlab(site, "solve", "game=pennies", cwd=tmp_path)
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    assert "RAN" not in result.stdout and "top-level" in result.stderr
+
+
 @pytest.mark.parametrize(("given", "expected"), [
     (["game=x"], ["game=x", "hydra.searchpath=['file:///pkg/conf']"]),
     (["hydra.searchpath=[file:///a]"], ["hydra.searchpath=[file:///a,'file:///pkg/conf']"]),
