@@ -123,6 +123,9 @@ def draw(tree: Any, x: str, y: str, *, out: Path, state: Mapping[str, float] | N
     from matplotlib.patches import Patch
 
     out = Path(out)
+    if out.suffix.lower() != ".png":
+        raise GutlabError(f"the atlas is a PNG, got {out.name!r}", key="out",
+                          suggestion="out=atlas.png")
     if out.exists():
         raise GutlabError(f"{out} exists; the atlas never overwrites a file", key="out",
                           suggestion="choose another out=FILE.png")

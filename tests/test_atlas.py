@@ -105,7 +105,8 @@ def test_the_command_writes_the_png_and_refuses_bad_axes_in_one_line(tmp_path):
                        (("x=n", "y=m"), "missing out="),
                        (("x=n", "y=n", "out=d.png"), "x and y are both 'n'"),
                        (("x=n", "y=m", "out=c.png", "grid=1"), "grid"),
-                       (("x=n", "y=m", "out=atlas.png"), "never overwrites")):
+                       (("x=n", "y=m", "out=atlas.png"), "never overwrites"),
+                       (("x=n", "y=m", "out=atlas.txt"), "is a PNG")):
         result = gutlab("atlas", *args, cwd=tmp_path)
         lines = result.stderr.strip().splitlines()
         assert result.returncode == 2 and len(lines) == 1 and text in lines[0], result.stderr
