@@ -136,8 +136,10 @@ fit:
     e_a: [20.0, 100.0]
   integer: [n, m]
   design: lhs
-  states: 24               # override: gutlab fit fit.states=40 fit.samples=8
-  samples: 4
+  states: 16               # override: gutlab fit fit.states=40 fit.samples=8
+  samples: 3
   seed: 0
-  steps: 300               # 30 s of world time per engagement
+  steps: 1500              # 150 s of world time per engagement: long enough for an
+                           # engagement to be decided (at 300 steps 'won' was 0 in almost
+                           # every cell, and level 1 could not be fitted: R² 0.16)
   holdout: 0.25            # a quarter of the states is kept out of the fit (agreement)

@@ -1,11 +1,11 @@
 # Fitted by `gutlab fit` from game 'explore' against scenario 'explore_25v25'.
-# Design: lhs, 24 states (held out: 6), 4 samples per cell, 300 steps per engagement, 1824 engagements.
+# Design: lhs, 16 states (held out: 4), 3 samples per cell, 1500 steps per engagement, 912 engagements.
 # Seeds: SeedSequence(0, spawn_key=(state, level, row, column, sample)).
-# Residuals: chi2 2352 over 342 cells (in standard errors); per level:
-#   what (won): r2 0.163, agreement 0.00
-#   who (energy_cost): r2 0.347, agreement 0.00
-#   how (hp_cost): r2 0.175, agreement 0.33
-# Fitted params: a1 0.3 -> 1.274 (se 4.4), a2 1 -> 8.878e-41 (se 0.00085), a3 1 -> 0.0001012 (se 0.0017), a4 1 -> 0.01 (se 5.7), b0 0 -> 0.2794 (se 3), b1 1 -> -0.003057 (se 0.0048), b2 1 -> -0.1261 (
+# Residuals: chi2 1940 over 228 cells (in standard errors); per level:
+#   what (won): r2 0.620, agreement 1.00
+#   who (energy_cost): r2 0.150, agreement 0.00
+#   how (hp_cost): r2 0.020, agreement 0.25
+# Fitted params: a1 0.3 -> 1.951 (se 0.81), a2 1 -> 0.04323 (se 0.14), a3 1 -> 0.004048 (se 0.045), a4 1 -> 1.622 (se 9.8), b0 0 -> 32.04 (se 22), b1 1 -> 0.02568 (se 0.032), b2 1 -> -0.3543 (se 0.52)
 name: explore_fitted
 description: 'Explorers vs aliens: what (attack/defend), whom (target rule), how (groups)'
 params:
@@ -13,21 +13,21 @@ params:
   delta_e: 0.0222
   gamma_a: 0.0107
   delta_a: 0.0143
-  a1: 1.2735689
-  a2: 8.8781923e-41
-  a3: 0.00010117547
-  a4: 0.01
+  a1: 1.9508493
+  a2: 0.043232699
+  a3: 0.0040481603
+  a4: 1.6216345
   a5: 1.0
-  b0: 0.27936393
-  b1: -0.0030570481
-  b2: -0.12605553
-  b3: 0.19754846
+  b0: 32.044778
+  b1: 0.025684783
+  b2: -0.35425266
+  b3: 0.27279571
   b11: 3.0
   b12_e: 1.0
   b12_a: 3.0
   b13: 5.0
-  c0: 81.132251
-  c1: -0.19284731
+  c0: 93.531921
+  c1: -0.10227857
   rho: 1.0
 state:
   n: 5
@@ -190,8 +190,8 @@ fit:
   - n
   - m
   design: lhs
-  states: 24
-  samples: 4
+  states: 16
+  samples: 3
   seed: 0
-  steps: 300
+  steps: 1500
   holdout: 0.25
