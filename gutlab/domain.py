@@ -145,6 +145,13 @@ class Domain:
                           suggestion="gutlab fit needs a domain with engage(); "
                           "gutlab list domain shows them")
 
+    def engagement_state(self, scenario: Mapping[str, Any]
+                         ) -> Mapping[str, tuple[float, float]] | None:
+        """The state variables an engagement in ``scenario`` plays, each with the range the
+        world can play (``gutlab fit`` refuses a design range outside it, rather than letting
+        the world clamp or ignore it); None: not declared, nothing is checked."""
+        return None
+
     # -- running ----------------------------------------------------------------------------
     def run(self, scenario: Mapping[str, Any], method: Mapping[str, Any], *, game: Any,
             rng: np.random.Generator, progress: Callable[[int, int], None] | None = None,

@@ -679,6 +679,19 @@ def run(tree: Any, game: Mapping[str, Any], scenario: Mapping[str, Any], domain:
                               file=tree.source, key=f"levels.{level.name}.measure",
                               suggestion=did_you_mean(level.measure, known)
                               or f"measures: {', '.join(known)}")
+    playable = domain.engagement_state(scenario)
+    for name, (lo, hi) in spec.ranges.items() if playable is not None else ():
+        if name not in playable:
+            raise ConfigError(f"an engagement of the {domain.name!r} domain does not play "
+                              f"{name!r}: the fit would measure the world at the scenario's "
+                              f"own value", file=spec.file, key=f"fit.ranges.{name}",
+                              suggestion=f"range only {', '.join(playable) or 'nothing'}")
+        low, high = playable[name]
+        if lo < low or hi > high:
+            raise ConfigError(f"[{lo:g}, {hi:g}] is outside what the world can play, "
+                              f"[{low:g}, {high:g}]", file=spec.file,
+                              key=f"fit.ranges.{name}", suggestion=f"a range inside "
+                              f"[{low:g}, {high:g}]")
     fitted_file = out / "game" / f"{game_name}_fitted.yaml"
     if fitted_file.exists():
         raise GutlabError(f"{fitted_file} exists; a fit never overwrites a game",

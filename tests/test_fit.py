@@ -350,3 +350,26 @@ def test_integer_ranges_need_whole_bounds():
     with pytest.raises(ConfigError, match="whole bounds"):
         load_game(synthetic_game(ranges={"x": [0.5, 4.0]}, integer=["x"]),
                   source="synthetic.yaml")
+
+
+@pytest.mark.parametrize(("ranges", "text"), [
+    ({"v": [1.0, 50.0]}, "does not play 'v'"),
+    ({"e_e": [150.0, 400.0]}, "outside what the world can play"),
+])
+def test_a_range_the_engagement_cannot_play_is_refused_before_any_runs(tmp_path, ranges, text):
+    """Explore's engagement plays n, m and the energies up to full; anything else would be
+    measured at the scenario's own value (or clamped) while the model reads the design's."""
+    import yaml
+
+    from gutlab.explore.domain import ExploreDomain
+    from gutlab.explore.scenario import compose_file
+    from gutlab.paths import config_file
+
+    game = yaml.safe_load(config_file("game", "explore").read_text())
+    game["fit"]["ranges"] = {**game["fit"]["ranges"], **ranges}
+    tree = load_game(game, source="explore.yaml")
+    scenario = compose_file(config_file("scenario", "explore_25v25"))
+    with pytest.raises(ConfigError, match=text):
+        fit.run(tree, game, scenario, ExploreDomain(), out=tmp_path / "fit",
+                names={"game": "explore", "scenario": "explore_25v25"})
+    assert not (tmp_path / "fit").exists()

@@ -71,9 +71,13 @@ ALIEN_FOLLOW_STRATEGIES = {"independent": False, "dependent": True}
 alien but the first active one follows the nearest other, the world's follow mode)."""
 
 
+MAX_ENGAGED = 10_000
+"""Agents of one side in an engagement (the paper's largest side: 30)."""
+
+
 def _engagement_count(state: Mapping[str, float], name: str, file: str | None) -> int:
     value = state.get(name)
-    if value is None or not float(value).is_integer() or not 1 <= value <= 10_000:
+    if value is None or not float(value).is_integer() or not 1 <= value <= MAX_ENGAGED:
         raise ConfigError(f"an Explore engagement needs a whole number {name} >= 1, got "
                           f"{value!r}", file=file, key=f"state.{name}",
                           suggestion=f"list {name} under fit.integer")
@@ -304,6 +308,12 @@ class ExploreDomain(Domain):
         return Episode(self, world, rng=rng).run(progress=progress, on_step=on_step)
 
     # -- engagements ------------------------------------------------------------------------
+    def engagement_state(self, scenario: Mapping[str, Any]
+                         ) -> Mapping[str, tuple[float, float]]:
+        sc = scenario_from_mapping(scenario, file=getattr(scenario, "file", None))
+        return {"n": (1.0, float(MAX_ENGAGED)), "m": (1.0, float(MAX_ENGAGED)),
+                "e_e": (0.0, float(sc.explorers.energy)), "e_a": (0.0, float(sc.aliens.energy))}
+
     def engage(self, scenario: Mapping[str, Any], state: Mapping[str, float],
                ally_path: Sequence[str], adversary_path: Sequence[str],
                rng: np.random.Generator, steps: int, *, game: Any) -> dict[str, float]:

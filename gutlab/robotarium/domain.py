@@ -130,6 +130,12 @@ class RobotariumDomain(Domain):
                 Path(path).parent.mkdir(parents=True, exist_ok=True)
         draw_episode(world.sc, world.record, row, png=png, gif=gif, frames=frames)
 
+    def engagement_state(self, scenario: Mapping[str, Any]
+                         ) -> Mapping[str, tuple[float, float]]:
+        sc = scenario_config(scenario, source=_source(scenario, "scenario"))
+        return {"e_e": (0.0, float(sc.explorers.energy)), "e_a": (0.0, float(sc.aliens.energy)),
+                "hp_e": (0.0, float(sc.explorers.hp)), "hp_a": (0.0, float(sc.aliens.hp))}
+
     def engage(self, scenario: Mapping[str, Any], state: Mapping[str, float],
                ally_path: Sequence[str], adversary_path: Sequence[str],
                rng: np.random.Generator, steps: int, *, game: Any) -> dict[str, float]:
