@@ -258,7 +258,7 @@ def gutlab(*args, cwd):
     (("fit.bogus=1",), "fit.bogus: unknown key"),
     (("fit.states",), "needs a value"),
     (("game=explore_code",), "the game has no fit: section"),
-    (("scenario=robotarium_1v1", "game=explore"), "a Robotarium game has two levels"),
+    (("scenario=robotarium_1v1", "game=explore"), "domain does not play 'n'"),
 ])
 def test_cli_errors_are_one_line_and_exit_2(tmp_path, args, text):
     result = gutlab("fit", *args, f"fit.out={tmp_path / 'out'}", cwd=tmp_path)
