@@ -5,7 +5,9 @@
 # method, experiment; here or under --config-dir) is data and is checked before Hydra reads it
 # (gutlab/config_guard.py).
 defaults:
-  - game: explore            # the GUT tree (a scenario may pick its own, e.g. Robotarium's)
+  - game: explore_fitted     # the GUT tree: explore.yaml fitted to the Explore world by
+                             # `gutlab fit` (results/fit/explore/); a scenario may pick its
+                             # own (the Robotarium's), a method an ablation's (gut_fc_brief)
   - scenario: explore_25v25  # the world
   - method: gut_fc           # how the explorers decide
   - _self_

@@ -354,8 +354,11 @@ def _episode(cfg: Any, job: Any, seed: int, digest: str, *,
     start = time.perf_counter()
     row = job.domain.run(job.scenario, job.method, game=job.tree,
                          rng=np.random.default_rng(seed), progress=progress)
+    # the method and game files chosen name the row (a domain's row may name the method's
+    # plugin, which two files can share: gut_fc and its ablation gut_fc_brief)
     return {"experiment": cfg.experiment_name, "scenario": job.choices.get("scenario"),
-            "method": job.choices.get("method"), "seed": seed, **row,
+            "seed": seed, **row, "method": job.choices.get("method"),
+            "game": job.choices.get("game"),
             "config_hash": digest, "gutlab_version": __version__,
             "timing": {"wall_seconds": round(time.perf_counter() - start, 3)}}
 

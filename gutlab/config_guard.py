@@ -14,8 +14,9 @@ file, :func:`check_config_text` checks its text, without running or expanding an
   OmegaConf/Hydra instruction (``_target_``, ``_args_``, ``_partial_``, any ``_name_``), no
   YAML merge key (``<<``, which would bring such keys in unseen);
 - a ``defaults`` list may only name other files of the same group (``- explore_base``) and
-  ``_self_``; a scenario may also pick its game (``- override /game@_global_.game: NAME``),
-  which only selects another file of the ``game`` group, itself checked the same way;
+  ``_self_``; a scenario or a method may also pick its game
+  (``- override /game@_global_.game: NAME``), which only selects another file of the ``game``
+  group, itself checked the same way;
 - no interpolations (``${...}``): a resolver call (``${oc.env:HOME}``) reads the machine, and
   references to collections double in size at each step when resolved (an "interpolation
   bomb"); a config file writes its values out.
@@ -51,6 +52,11 @@ _PLAIN_TAGS = frozenset(f"tag:yaml.org,2002:{t}" for t in
                         ("str", "int", "float", "bool", "null", "map", "seq"))
 _INSTRUCTION_KEY = re.compile(r"_.*_\Z")
 _RESOLVER = re.compile(r"\$\{\s*[^{}:]*:")
+GAME_PICKERS = ("scenario", "method")
+"""The groups whose files may pick the job's game (a command-line ``game=`` still wins): a
+world its own tree (the Robotarium scenarios), a method an ablation's tree (``gut_fc_brief``).
+When both pick, the method's pick wins (it comes later in the root defaults)."""
+
 _GAME_CHOICE = re.compile(r"override\s+/game@_global_\.game\Z")
 
 
@@ -219,8 +225,8 @@ def _check_defaults(node, file: str, group: str | None) -> None:
     import yaml
 
     allowed = ("a defaults entry may only name another file of this group (- explore_base) "
-               "or _self_" + ("; a scenario may pick its game with "
-                              "- override /game@_global_.game: NAME" if group == "scenario"
+               "or _self_" + (f"; a {group} may pick its game with "
+                              "- override /game@_global_.game: NAME" if group in GAME_PICKERS
                               else ""))
     if not isinstance(node, yaml.SequenceNode):
         raise ConfigError("defaults must be a list", file=file, key="defaults",
@@ -231,14 +237,14 @@ def _check_defaults(node, file: str, group: str | None) -> None:
         if isinstance(item, yaml.ScalarNode) and (item.value == "_self_"
                                                   or NAME.match(item.value)):
             continue
-        if (group == "scenario" and isinstance(item, yaml.MappingNode) and len(item.value) == 1
+        if (group in GAME_PICKERS and isinstance(item, yaml.MappingNode) and len(item.value) == 1
                 and isinstance(item.value[0][0], yaml.ScalarNode)
                 and isinstance(item.value[0][1], yaml.ScalarNode)
                 and _GAME_CHOICE.match(item.value[0][0].value.strip())
                 and NAME.match(item.value[0][1].value)):
             game_choices += 1
             if game_choices > 1:
-                raise ConfigError("a scenario picks its game once", file=file, key=key,
+                raise ConfigError(f"a {group} picks its game once", file=file, key=key,
                                   suggestion="keep one override /game@_global_.game entry")
             continue
         shown = item.value if isinstance(item, yaml.ScalarNode) else "a mapping"

@@ -61,7 +61,7 @@ RATIOS = ("explorer_avg_energy_cost", "explorer_avg_hp_cost", "explorers_lost_pe
           "hp_cost_per_alien_killed", "energy_cost_per_alien_killed")
 """Keys holding a ratio: like an amount, or null where its denominator is zero."""
 
-TEXTS = ("scenario", "method", "verdict")
+TEXTS = ("scenario", "method", "game", "verdict")
 """Keys holding a name or a sentence."""
 
 PATH_COLUMN = "path"

@@ -44,6 +44,21 @@ def test_run_writes_a_row_and_is_deterministic(tmp_path):
     assert set(raw["timing"]) == {"wall_seconds"}
 
 
+def test_rows_name_the_method_and_game_files_and_the_ablation_plays_the_brief(tmp_path):
+    found = {}
+    for method in ("gut_fc", "gut_fc_brief"):
+        result = gutlab("run", "scenario=explore_25v25", f"method={method}",
+                        "scenario.max_steps=300", f"hydra.run.dir={tmp_path / method}",
+                        cwd=tmp_path)
+        assert result.returncode == 0, result.stderr
+        found[method] = rows(tmp_path / method)["result.json"]
+    assert {m: (r["method"], r["game"]) for m, r in found.items()} == {
+        "gut_fc": ("gut_fc", "explore_fitted"), "gut_fc_brief": ("gut_fc_brief", "explore")}
+    # the fitted tree attacks this encounter, the brief's defends (results/fit/explore/)
+    postures = {m: {path.split(">")[0] for path in r["decision_mix"]} for m, r in found.items()}
+    assert postures == {"gut_fc": {"attack"}, "gut_fc_brief": {"defend"}}
+
+
 def test_trials_run_consecutive_seeds(tmp_path):
     result = gutlab("run", *SMALL, "seed=3", "trials=2", f"hydra.run.dir={tmp_path}",
                     cwd=tmp_path)
@@ -102,8 +117,8 @@ def test_unknown_experiment_is_a_user_error(tmp_path):
 
 
 def test_a_robotarium_scenario_brings_its_own_game(tmp_path):
-    for scenario, game in (("robotarium_1v1", "robotarium_single"),
-                           ("robotarium_4v3", "robotarium_multi")):
+    for scenario, game in (("robotarium_1v1", "robotarium_single_fitted"),
+                           ("robotarium_4v3", "robotarium_multi_fitted")):
         result = gutlab("validate", f"scenario={scenario}", "method=gut", cwd=tmp_path)
         assert result.returncode == 0, result.stderr
         assert f"ok: game {game!r}" in result.stdout

@@ -187,12 +187,16 @@ def test_expanded_size_is_counted_not_expanded():
     check_config_text(small, file="f.yaml", group="game")
 
 
-def test_scenarios_may_pick_their_game_and_nothing_else():
+def test_scenarios_and_methods_may_pick_their_game_and_nothing_else():
     ok = "defaults:\n  - override /game@_global_.game: robotarium_single\n  - _self_\n"
-    check_config_text(ok, file="s.yaml", group="scenario")
-    for group in ("game", "method"):
+    for group in ("scenario", "method"):
+        check_config_text(ok, file="s.yaml", group=group)
+    for group in ("game", "experiment"):
         with pytest.raises(ConfigError, match="not allowed"):
             check_config_text(ok, file="s.yaml", group=group)
+    twice = ok.replace("  - _self_", "  - override /game@_global_.game: explore\n  - _self_")
+    with pytest.raises(ConfigError, match="a method picks its game once"):
+        check_config_text(twice, file="m.yaml", group="method")
     with pytest.raises(ConfigError, match="not allowed"):
         check_config_text("defaults:\n  - override /game@_global_.seed: x\n", file="s.yaml",
                           group="scenario")

@@ -99,6 +99,14 @@ EPISODES: dict[tuple[str, str], dict[str, Any]] = {
     ("robotarium_1v2", "explorers.avoid_gain"): {"method": "greedy"},
     ("robotarium_4v3", "explorers.avoid_gain"): {"method": "random"},
     ("qmix_pc", "replan_every"): {"set": SHORT},
+    # the fitted GUT attacks wherever these scenarios take it (results/fit/explore/): the
+    # defence formation and the treasure's rules are met by the brief's tree, which defends
+    **{("explore_base", key): {"method": "gut_fc_brief"}
+       for key in ("formations.defend_spacing", "formations.defend_advance",
+                   "treasure.radius", "treasure.guard_radius")},
+    # and on the fitted robotarium_single game GUT and greedy no longer attack in 1v2's
+    # default episode: the random team does
+    ("robotarium_1v2", "aliens.attacked_cost"): {"method": "random"},
     # an episode that ends still (qmix_pc seed 0 on 25v25: a stalemate at step 1475)
     ("explore_base", "stalemate_steps"): {"method": "qmix_pc"},
 }

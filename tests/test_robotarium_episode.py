@@ -37,8 +37,10 @@ KEYS = {"outcome", "steps", "time", "explorers_lost", "energy_cost", "hp_cost",
 
 @pytest.fixture(scope="module")
 def games():
-    return {name: _load_default_game(name) for name in ("robotarium_single",
-                                                        "robotarium_multi")}
+    # the scenarios' own games (the fitted ones, conf/game/*_fitted.yaml) and their sources
+    return {name: _load_default_game(name)
+            for source in ("robotarium_single", "robotarium_multi")
+            for name in (source, f"{source}_fitted")}
 
 
 def _method(name: str) -> dict:

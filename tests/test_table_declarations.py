@@ -275,7 +275,7 @@ def test_the_papers_tables_are_declared_in_its_presets():
         "interaction": ["interaction_win_rate", "interaction_decision_mix"],
         "prediction": ["system_utility", "prediction_decision_mix"],
         "robotarium": ["robotarium", "robotarium_decision_mix"]}
-    assert len(tb.expected_cells()) == 12 + 18 + 9
+    assert len(tb.expected_cells()) == 15 + 18 + 9  # E1: 3 ratios x (4 methods + 1 ablation)
     assert not hasattr(tb, "TABLE_OF") and not hasattr(tb, "INTERACTION_METHODS")
 
 

@@ -145,12 +145,12 @@ def test_layouts_follow_the_brief():
                               "robotarium_decision_mix", "system_utility"]
     e1 = tables["interaction_win_rate"]
     assert [r.label for r in e1.rows] == ["20e vs 30a", "25e vs 25a", "30e vs 20a"]
-    assert e1.columns == ("GUT (NC)", "QMIX (PC)", "GUT (PC)", "GUT (FC)")
+    assert e1.columns == ("GUT (NC)", "QMIX (PC)", "GUT (PC)", "GUT (FC)", "GUT (FC), brief")
     assert all(re.fullmatch(r"\d\.\d\d \[\d\.\d\d, \d\.\d\d\] \(n=10\)", c)
                for r in e1.rows for c in r.cells)
     assert {"wr", "wr_lo", "wr_hi", "n"} <= set(e1.fields)
-    assert [(r["scenario"], r["method"]) for r in e1.records[:4]] == [
-        ("explore_20v30", m) for m in ("gut_nc", "qmix_pc", "gut_pc", "gut_fc")]
+    assert [(r["scenario"], r["method"]) for r in e1.records[:5]] == [
+        ("explore_20v30", m) for m in ("gut_nc", "qmix_pc", "gut_pc", "gut_fc", "gut_fc_brief")]
 
     e2 = tables["system_utility"]
     assert [(r.block, r.label) for r in e2.rows] == [

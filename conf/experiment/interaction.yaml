@@ -1,4 +1,5 @@
-# E1 Interaction (brief §7): 3 ratios x 4 methods x `trials` seeds, no obstacles, random aliens.
+# E1 Interaction (brief §7): 3 ratios x 4 methods (+ 1 ablation) x `trials` seeds, no obstacles,
+# random aliens.
 #   gutlab run -m experiment=interaction            (10 trials, the paper's count)
 #   gutlab run -m experiment=interaction trials=3   (a quick look)
 # Rows land in results/runs/interaction/<scenario>/<method>/seed<k>/result.json; a re-run skips
@@ -10,7 +11,8 @@ name: interaction
 trials: 10
 axes:
   scenario: [explore_20v30, explore_25v25, explore_30v20]
-  method: [gut_nc, qmix_pc, gut_pc, gut_fc]
+  method: [gut_nc, qmix_pc, gut_pc, gut_fc, gut_fc_brief]   # gut_fc_brief: the ablation of
+  # the fitted game (the GUT methods play explore_fitted), GUT (FC) on the brief's coefficients
 path: [scenario, method, seed]
 # The table `gutlab tables` writes from the rows (schema: gutlab/tables.py).
 tables:
@@ -23,7 +25,8 @@ tables:
     columns:
       key: method
       field: column
-      values: {gut_nc: GUT (NC), qmix_pc: QMIX (PC), gut_pc: GUT (PC), gut_fc: GUT (FC)}
+      values: {gut_nc: GUT (NC), qmix_pc: QMIX (PC), gut_pc: GUT (PC), gut_fc: GUT (FC),
+               gut_fc_brief: "GUT (FC), brief"}
     where: {information: complete}
     assume: {information: complete}   # a row without information counts as complete
     metrics:
@@ -49,7 +52,8 @@ tables:
     columns:
       key: method
       field: column
-      values: {gut_nc: GUT (NC), qmix_pc: QMIX (PC), gut_pc: GUT (PC), gut_fc: GUT (FC)}
+      values: {gut_nc: GUT (NC), qmix_pc: QMIX (PC), gut_pc: GUT (PC), gut_fc: GUT (FC),
+               gut_fc_brief: "GUT (FC), brief"}
     where: {information: complete}
     assume: {information: complete}
     outer: columns
@@ -76,7 +80,8 @@ figures:
       values: {explore_20v30: 20e vs 30a, explore_25v25: 25e vs 25a, explore_30v20: 30e vs 20a}
     bars:
       key: method
-      values: {gut_nc: GUT (NC), qmix_pc: QMIX (PC), gut_pc: GUT (PC), gut_fc: GUT (FC)}
+      values: {gut_nc: GUT (NC), qmix_pc: QMIX (PC), gut_pc: GUT (PC), gut_fc: GUT (FC),
+               gut_fc_brief: "GUT (FC), brief"}
     where: {information: complete}
     panels:
       - {label: explorer average HP cost, keys: [explorer_avg_hp_cost], undefined: no explorers}

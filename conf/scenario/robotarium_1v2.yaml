@@ -4,13 +4,13 @@
 # Robotarium simulator, [gutlab] our choice where all of them are silent.
 # Costs are percent of the robot's own full level, charged per event.
 defaults:  # this world's GUT game becomes the config's `game` (a command-line game= wins)
-  - override /game@_global_.game: robotarium_single
+  - override /game@_global_.game: robotarium_single_fitted
   - _self_
 
 profile: robotarium
 name: robotarium_1v2
 description: One explorer crosses the arena to a treasure past two aliens
-game: robotarium_single       # [§8] one explorer: level 2 is change_speed / change_direction
+game: robotarium_single_fitted  # [§8] one explorer: level 2 is change_speed / change_direction
 max_steps: 5000               # [code] 5000 iterations of dt 0.033 s
 velocity_limit: 0.15          # [code] velocities clipped to 0.15 m/s (rps allows 0.2)
 barrier: v2                   # [rps] the official V2 simulator's barrier certificate,

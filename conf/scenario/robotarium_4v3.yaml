@@ -5,13 +5,13 @@
 # Robotarium simulator, [gutlab] our choice where all of them are silent.
 # Costs are percent of the robot's own full level, charged per event.
 defaults:  # this world's GUT game becomes the config's `game` (a command-line game= wins)
-  - override /game@_global_.game: robotarium_multi
+  - override /game@_global_.game: robotarium_multi_fitted
   - _self_
 
 profile: robotarium
 name: robotarium_4v3
 description: Four explorers in formation route around two regions past two alien groups
-game: robotarium_multi        # [§8] several explorers: level 2 is triangle / diamond
+game: robotarium_multi_fitted   # [§8] several explorers: level 2 is triangle / diamond
 max_steps: 5000               # [code] 5000 iterations of dt 0.033 s
 velocity_limit: 0.15          # [code] velocities clipped to 0.15 m/s (rps allows 0.2)
 barrier: v2                   # [rps] the official V2 simulator's barrier certificate,

@@ -356,11 +356,17 @@ def test_groups_redecide_on_a_changed_set_at_most_every_k_steps(tree):
 
 
 def test_every_method_file_loads_and_bad_files_fail_at_load():
-    assert [p.stem for p in METHODS] == ["gut_fc", "gut_nc", "gut_pc", "qmix_pc"]
+    assert [p.stem for p in METHODS] == ["gut_fc", "gut_fc_brief", "gut_nc", "gut_pc",
+                                         "qmix_pc"]
     for path in METHODS:
         mapping = yaml.safe_load(path.read_text())
+        mapping.pop("defaults", None)  # Hydra's (the ablation's game pick), not the method's
         config = load_method_config(mapping, source=str(path))
-        assert config.name == path.stem and config.game == "explore" and config.rule == "map"
+        # the GUT methods play the fitted tree; the ablation the brief's; QMIX none
+        plays = {"gut_fc_brief": "explore", "qmix_pc": "explore"}.get(path.stem,
+                                                                       "explore_fitted")
+        assert config.name == path.stem.removesuffix("_brief") and config.rule == "map"
+        assert config.game == plays
         plugin = registry("method").get(config.name)
         assert (plugin.communication, plugin.decision) == (config.communication, config.decision)
     good = {"name": "gut_pc", "communication": "partial", "decision": "gut"}

@@ -1,0 +1,116 @@
+# Fitted by `gutlab fit` from game 'robotarium_single' against scenario 'robotarium_1v1'.
+# Design: lhs, 12 states (held out: 3), 4 samples per cell, 2000 steps per engagement, 384 engagements.
+# Seeds: SeedSequence(0, spawn_key=(state, level, row, column, sample)).
+# Residuals: chi2 4.68e+05 over 72 cells (in standard errors); per level:
+#   what (won_percent): r2 -0.993, agreement 0.00
+#   how (hp_kept): r2 -1.637, agreement 1.00
+# Fitted params: a_aa 1.3 -> 0.1944 (se 11), a_ad 0.7 -> 0.2598 (se 15), a_da 0.6 -> 0.2669 (se 5.5), a_dd 1.4 -> 0.3567 (se 7.4)
+name: robotarium_single_fitted
+description: 'One Robotarium explorer vs aliens: attack/defend, then change speed/direction'
+params:
+  gamma_e: 0.0111
+  delta_e: 0.0222
+  gamma_a: 0.0107
+  delta_a: 0.0143
+  w_scale: 100
+  a_aa: 0.19441653
+  a_ad: 0.25981952
+  a_da: 0.26690535
+  a_dd: 0.35670528
+  dt: 0.033
+  v_min: 0.001
+state:
+  n: 1
+  m: 1
+  e_e: 100.0
+  e_a: 150.0
+  hp_e: 100.0
+  hp_a: 150.0
+  v: 0.15
+  v_fast: 0.2
+  v_a: 0.09
+  s: 0.3
+  u_e: 0.3
+  u_a: 0.45
+derived:
+  t_e: gamma_e * max(e_e, 1)
+  r_e: delta_e * max(e_e, 1)
+  t_a: gamma_a * max(e_a, 1)
+  r_a: delta_a * max(e_a, 1)
+levels:
+  what:
+    question: attack or defend
+    needs: teaming
+    objective: max
+    measure: won_percent
+    ally:
+      attack:
+        action:
+          heading: weakest
+      defend:
+        action:
+          heading: treasure
+          avoid: true
+    adversary:
+    - attack
+    - defend
+    payoff:
+      table:
+      - - w_scale * a_aa * (t_e / t_a) ** (m / n)
+        - w_scale * a_ad * (t_e / r_a) ** (m / n)
+      - - w_scale * a_da * (r_e / t_a) ** (m / n)
+        - w_scale * a_dd * (r_e / r_a) ** (m / n)
+  how:
+    question: change speed or change direction
+    needs: safety
+    objective: max
+    measure: hp_kept
+    ally:
+      change_speed:
+        v_f: v_fast
+        action:
+          speed: boost
+      change_direction:
+        v_f: 2 / pi * v
+        action:
+          wander: true
+    adversary:
+      follow:
+        sigma: -1
+      retreat:
+        sigma: 1
+    payoff: n * hp_e - u_e * m * min(s / (dt * max(v_f + sigma * v_a, v_min)), hp_a / u_a, hp_e / (m *
+      u_e))
+fit:
+  params:
+    a_aa:
+    - 0.0
+    - 10.0
+    a_ad:
+    - 0.0
+    - 10.0
+    a_da:
+    - 0.0
+    - 10.0
+    a_dd:
+    - 0.0
+    - 10.0
+  ranges:
+    e_e:
+    - 20.0
+    - 100.0
+    e_a:
+    - 30.0
+    - 150.0
+    hp_e:
+    - 20.0
+    - 100.0
+    hp_a:
+    - 30.0
+    - 150.0
+  design: lhs
+  states: 12
+  samples: 4
+  seed: 0
+  steps: 2000
+  holdout: 0.25
