@@ -725,7 +725,7 @@ def _fit_job(cfg: Any, settings: dict[str, Any], out: Any, jobs: int) -> None:
     if tree.fit is None:
         raise ConfigError("the game has no fit: section", file=tree.source, key="fit",
                           suggestion="see conf/game/explore.yaml")
-    spec = fit.apply_overrides(tree.fit, settings)
+    spec = fit.apply_overrides(tree.fit, settings, command_line=True)
     game = OmegaConf.to_container(cfg.game, resolve=True)
     scenario = OmegaConf.to_container(cfg.scenario, resolve=True)
     profile = scenario.get("profile") if isinstance(scenario, dict) else None

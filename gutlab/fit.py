@@ -54,8 +54,9 @@ FIT_KEYS = ("params", "ranges", "integer", "design", "states", "samples", "seed"
             "holdout")
 """The keys of a game's ``fit:`` section."""
 DESIGNS = ("lhs", "grid")
-"""How design states are drawn: a seeded Latin hypercube (scipy.stats.qmc), or a grid of
-``round(states ** (1/d))`` points per range (at least 2)."""
+"""How design states are drawn: a seeded Latin hypercube (scipy.stats.qmc), or a grid of the
+same number of points (at least 2) per range, so ``states`` must be a d-th power over d
+ranges (see :func:`grid_points`)."""
 OVERRIDE_KEYS = ("states", "samples", "seed", "steps", "holdout", "design", "out")
 """What ``gutlab fit fit.KEY=VALUE`` may set (``out``: the output folder)."""
 MAX_FIT_STATES = 10_000
@@ -95,10 +96,29 @@ class FitSpec:
     file: str | None = None
 
 
-def _count(value: Any, *, file: str | None, key: str, limit: int, minimum: int = 1) -> int:
+COMMAND_LINE = " on the command line"
+"""Said after the value of a ``gutlab fit fit.KEY=VALUE`` override in its error, which names
+no file: the game file did not hold the value."""
+
+
+def _origin(file: str | None, command_line: bool) -> tuple[str | None, str]:
+    """Where a setting came from: (the file to name, the words after its value)."""
+    return (None, COMMAND_LINE) if command_line else (file, "")
+
+
+def _example(key: str, value: Any, command_line: bool) -> str:
+    """How to write ``key`` right where it was written: ``fit.states=4`` or ``states: 4``."""
+    return f"for example {key}={value}" if command_line else \
+        f"for example {key.split('.')[-1]}: {value}"
+
+
+def _count(value: Any, *, file: str | None, key: str, limit: int, minimum: int = 1,
+           command_line: bool = False) -> int:
     if isinstance(value, bool) or not isinstance(value, int) or not minimum <= value <= limit:
-        raise ConfigError(f"expected a whole number in [{minimum}, {limit}], got {value!r:.40}",
-                          file=file, key=key, suggestion=f"for example {key.split('.')[-1]}=4")
+        file, said = _origin(file, command_line)
+        raise ConfigError(f"expected a whole number in [{minimum}, {limit}], got "
+                          f"{value!r:.40}{said}", file=file, key=key,
+                          suggestion=_example(key, max(minimum, 4), command_line))
     return value
 
 
@@ -170,41 +190,92 @@ def check_fit_section(raw: Any, tree: Any) -> FitSpec:
                               suggestion="fit the levels above it, or drop its measure")
     spec = FitSpec(params, ranges, tuple(integer), file=file)
     return apply_overrides(spec, {k: v for k, v in raw.items()
-                                  if k not in ("params", "ranges", "integer")}, prefix="fit")
+                                  if k not in ("params", "ranges", "integer")})
 
 
-def apply_overrides(spec: FitSpec, values: Mapping[str, Any], *, prefix: str = "fit"
+def apply_overrides(spec: FitSpec, values: Mapping[str, Any], *, command_line: bool = False
                     ) -> FitSpec:
-    """``spec`` with the scalar settings in ``values`` (design, states, ... holdout)."""
-    file, changes = spec.file if prefix == "fit" else None, {}
+    """``spec`` with the scalar settings in ``values`` (design, states, ... holdout): the
+    game's ``fit:`` section, or with ``command_line`` the ``fit.KEY=VALUE`` overrides, whose
+    errors say so and name no file."""
+    file, said = _origin(spec.file, command_line)
+    changes: dict[str, Any] = {}
     for name, value in values.items():
-        key = f"{prefix}.{name}"
+        key = f"fit.{name}"
         if name == "design":
             if value not in DESIGNS:
-                raise ConfigError(f"unknown design {str(value)[:40]!r}", file=file, key=key,
-                                  suggestion=f"one of {', '.join(DESIGNS)}")
+                raise ConfigError(f"unknown design {str(value)[:40]!r}{said}", file=file,
+                                  key=key, suggestion=f"one of {', '.join(DESIGNS)}")
             changes[name] = value
         elif name in ("states", "samples", "steps"):
             limit = {"states": MAX_FIT_STATES, "samples": MAX_FIT_SAMPLES,
                      "steps": MAX_FIT_STEPS}[name]
-            changes[name] = _count(value, file=file, key=key, limit=limit)
+            changes[name] = _count(value, file=spec.file, key=key, limit=limit,
+                                   command_line=command_line)
         elif name == "seed":
-            changes[name] = _count(value, file=file, key=key, limit=MAX_FIT_SEED, minimum=0)
+            changes[name] = _count(value, file=spec.file, key=key, limit=MAX_FIT_SEED,
+                                   minimum=0, command_line=command_line)
         elif name == "holdout":
             if (isinstance(value, bool) or not isinstance(value, int | float)
                     or not 0 <= value < 1):
-                raise ConfigError(f"expected a share in [0, 1), got {value!r:.40}", file=file,
-                                  key=key, suggestion="holdout=0.25 keeps a quarter of the "
-                                  "states for the agreement")
+                raise ConfigError(f"expected a share in [0, 1), got {value!r:.40}{said}",
+                                  file=file, key=key, suggestion=_example(key, 0.25,
+                                                                          command_line)
+                                  + " keeps a quarter of the states for the agreement")
             changes[name] = float(value)
         else:
-            raise ConfigError(f"unknown key {str(name)[:40]!r}", file=file, key=key,
+            raise ConfigError(f"unknown key {str(name)[:40]!r}{said}", file=file, key=key,
                               suggestion=did_you_mean(str(name), OVERRIDE_KEYS)
                               or f"one of {', '.join(OVERRIDE_KEYS)}")
-    return replace(spec, **changes)
+    checked = replace(spec, **changes)
+    if checked.design == "grid":
+        # blame the setting that made the grid: an override of states or design, else the file
+        grid_points(checked, command_line=command_line and bool({"states", "design"}
+                                                                 & set(changes)))
+    return checked
 
 
 # -- the design -------------------------------------------------------------------------------
+
+
+def grid_points(spec: FitSpec, *, command_line: bool = False) -> int:
+    """The points per range of a grid design: ``states`` must be their d-th power over d
+    ranges, at least 2 points each, and a whole-number range must hold that many whole
+    values. Anything else is refused with the nearest counts a grid can give, never
+    silently turned into another number of states."""
+    d = len(spec.ranges)
+    file, said = _origin(spec.file, command_line)
+    if d == 0:
+        return spec.states
+    per = 2
+    while per ** d < spec.states:
+        per += 1
+    if per ** d != spec.states:
+        below = (per - 1) ** d
+        near = f"{below} or {per ** d}" if per > 2 else f"{per ** d}"
+        if per ** d > MAX_FIT_STATES and below < 2 ** d:
+            raise ConfigError(f"the smallest grid over {d} ranged variables has 2^{d} states, "
+                              f"the limit is {MAX_FIT_STATES}", file=spec.file,
+                              key="fit.design", suggestion="design: lhs, or range fewer "
+                              "state variables")
+        raise ConfigError(f"a grid over {d} ranged variables gives k^{d} states ({near} near "
+                          f"the ask), not the {spec.states} asked{said}", file=file,
+                          key="fit.states", suggestion=_grid_hint(near, command_line))
+    for name in spec.integer:
+        lo, hi = spec.ranges[name]
+        values = int(hi - lo) + 1
+        if values < per:
+            raise ConfigError(f"a grid of {per} points per range needs {per} whole values of "
+                              f"{name!r}, its range [{lo:g}, {hi:g}] has {values} whole "
+                              f"values{said}", file=file, key="fit.states",
+                              suggestion=_grid_hint(str(values ** d), command_line))
+    return per
+
+
+def _grid_hint(counts: str, command_line: bool) -> str:
+    if command_line:
+        return f"fit.states={counts}, or fit.design=lhs for any number of states"
+    return f"states: {counts}, or design: lhs for any number of states"
 
 
 def design_states(spec: FitSpec) -> list[dict[str, float]]:
@@ -216,12 +287,7 @@ def design_states(spec: FitSpec) -> list[dict[str, float]]:
     highs = np.array([spec.ranges[n][1] for n in names])
     whole = np.array([n in spec.integer for n in names])
     if spec.design == "grid":
-        per = max(2, round(spec.states ** (1 / len(names))))
-        if per ** len(names) > MAX_FIT_STATES:  # checked before anything is allocated
-            raise ConfigError(f"a grid over {len(names)} ranged variables has at least "
-                              f"{per}^{len(names)} states, the limit is {MAX_FIT_STATES}",
-                              file=spec.file, key="fit.design",
-                              suggestion="design: lhs, or range fewer state variables")
+        per = grid_points(spec)  # checked before anything is allocated
         axes = [np.linspace(0.0, 1.0, per)] * len(names)
         unit = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(names))
         values = lows + unit * (highs - lows)

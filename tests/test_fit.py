@@ -373,3 +373,51 @@ def test_a_range_the_engagement_cannot_play_is_refused_before_any_runs(tmp_path,
         fit.run(tree, game, scenario, ExploreDomain(), out=tmp_path / "fit",
                 names={"game": "explore", "scenario": "explore_25v25"})
     assert not (tmp_path / "fit").exists()
+
+
+def test_a_command_line_override_is_blamed_on_the_command_line_not_the_game_file():
+    tree = load_game(synthetic_game(), source="synthetic.yaml")
+    with pytest.raises(ConfigError) as caught:
+        fit.apply_overrides(tree.fit, {"states": "abc"}, command_line=True)
+    assert caught.value.file is None and caught.value.key == "fit.states"
+    assert "command line" in str(caught.value) and "synthetic.yaml" not in str(caught.value)
+    with pytest.raises(ConfigError) as in_file:
+        load_game(synthetic_game(states="abc"), source="synthetic.yaml")
+    assert in_file.value.file == "synthetic.yaml" and "command line" not in str(in_file.value)
+
+
+def test_a_cli_override_error_names_the_command_line(tmp_path):
+    result = gutlab("fit", "fit.states=abc", f"fit.out={tmp_path / 'out'}", cwd=tmp_path)
+    assert result.returncode == 2, result.stderr
+    line = result.stderr.strip()
+    assert "fit.states" in line and "command line" in line, line
+    assert "explore.yaml" not in line, line
+
+
+def four_ranges(**section):
+    game = synthetic_game(**section)
+    game["state"] = {"x": 1.0, "y": 1.0, "z": 1.0, "w2": 1.0}
+    game["levels"]["only"]["payoff"] = "p * x * u * w + q + 0 * (y + z + w2)"
+    game["fit"]["ranges"] = {"x": [0.5, 4.0], "y": [0, 1], "z": [0, 1], "w2": [0, 1]}
+    return game
+
+
+def test_a_grid_that_cannot_give_the_states_asked_is_refused_with_the_nearest_counts():
+    with pytest.raises(ConfigError, match=r"16 or 81") as caught:
+        load_game(four_ranges(design="grid", states=24), source="g.yaml")
+    assert caught.value.key == "fit.states" and caught.value.file == "g.yaml"
+    assert "\n" not in str(caught.value)
+    tree = load_game(four_ranges(design="grid", states=16), source="g.yaml")
+    assert len(fit.design_states(tree.fit)) == 16
+    with pytest.raises(ConfigError, match=r"16 or 81.*command line|command line.*16 or 81"):
+        fit.apply_overrides(tree.fit, {"states": 24}, command_line=True)
+    lhs = load_game(four_ranges(states=24), source="g.yaml")  # a Latin hypercube: any count
+    with pytest.raises(ConfigError, match="16 or 81"):
+        fit.apply_overrides(lhs.fit, {"design": "grid"}, command_line=True)
+    assert len(fit.design_states(lhs.fit)) == 24
+
+
+def test_a_grid_over_a_whole_number_range_with_fewer_values_than_points_is_refused():
+    spec = fit.FitSpec({}, {"n": (1, 2), "e": (0.0, 1.0)}, ("n",), design="grid", states=16)
+    with pytest.raises(ConfigError, match="2 whole values"):
+        fit.design_states(spec)
