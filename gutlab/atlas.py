@@ -12,6 +12,7 @@ game's path; a path that leaves it ends in ``?``).
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -25,6 +26,12 @@ DEFAULT_GRID = 25
 MAX_GRID = 200
 """Most grid points per axis: 40 000 solves of the paper's tree take about a minute; a finer
 grid than a 200-pixel-wide heatmap shows nothing more."""
+MAX_ATLAS_CELLS = 20_000_000
+"""Most payoff cells one atlas may evaluate: grid points x the cells of every sub-game the
+tree can hold (:func:`solve_cost`, an upper bound: the tree's worst case). The paper's
+Explore tree holds 58 cells (2x2, then 2 of 3x3, then 6 of 3x2), so its finest atlas
+(200 x 200) is 2.3 million, under a minute; the limit, some ten times that, refuses only a
+tree far wider than the paper's at a fine grid, which would solve for hours."""
 DEFAULT_SPAN = (0.5, 2.0)
 """Without a declared range (``x.range=`` or the game's ``fit.ranges``) an axis spans these
 multiples of the variable's default; a variable whose default is 0 or negative needs one."""
@@ -57,6 +64,36 @@ def check_axis(tree: Any, name: Any, key: str) -> str:
                           suggestion=did_you_mean(str(name), tree.state)
                           or f"declared: {', '.join(tree.state)}")
     return name
+
+
+def solve_cost(tree: Any) -> int:
+    """The payoff cells of one tree solve if every strategy is played (every sub-game the
+    tree can hold, a ``branch: cell`` level once per parent cell)."""
+    cost, subgames = 0, 1
+    for depth, level in enumerate(tree.levels):
+        rows, cols = len(level.ally.strategies), len(level.adversary.strategies)
+        cost += subgames * rows * cols
+        below = tree.levels[depth + 1] if depth + 1 < len(tree.levels) else None
+        subgames *= rows * (cols if below is not None and below.branch == "cell" else 1)
+    return cost
+
+
+def axis_values(lo: float, hi: float, grid: int, whole: bool, *, name: str, key: str
+                ) -> np.ndarray:
+    """The grid points of one axis: ``grid`` evenly spaced values, or for a whole-number
+    variable (the game's ``fit.integer``) whole values only: every one in the range if
+    there are at most ``grid``, else ``grid`` of them evenly spread, ends included."""
+    if not whole:
+        return np.linspace(lo, hi, grid)
+    first, last = math.ceil(lo), math.floor(hi)
+    if first > last:
+        raise ConfigError(f"[{lo:g}, {hi:g}] holds no whole value of {name!r}, a whole-number "
+                          f"variable (the game's fit.integer)", key=key,
+                          suggestion=f"a range holding whole numbers, for example "
+                          f"{key}=[{math.floor(lo)},{math.floor(lo) + 4}]")
+    if last - first + 1 <= grid:
+        return np.arange(first, last + 1, dtype=float)
+    return np.unique(np.round(np.linspace(first, last, grid)))  # spacing > 1: grid values
 
 
 def grid_paths(tree: Any, x: str, y: str, xs: np.ndarray, ys: np.ndarray,
@@ -132,8 +169,15 @@ def draw(tree: Any, x: str, y: str, *, out: Path, state: Mapping[str, float] | N
     state = dict(state or {})
     (x0, x1), (y0, y1) = axis_range(tree, x, x_range), axis_range(tree, y, y_range)
     whole = set(tree.fit.integer) if tree.fit is not None else set()
-    xs = _axis(x0, x1, grid, x in whole)
-    ys = _axis(y0, y1, grid, y in whole)
+    xs = axis_values(x0, x1, grid, x in whole, name=x, key="x.range")
+    ys = axis_values(y0, y1, grid, y in whole, name=y, key="y.range")
+    per_solve = solve_cost(tree)
+    if len(xs) * len(ys) * per_solve > MAX_ATLAS_CELLS:
+        fits = max(2, math.isqrt(MAX_ATLAS_CELLS // per_solve))
+        raise ConfigError(f"{len(xs)}x{len(ys)} grid points of a tree holding {per_solve} "
+                          f"payoff cells evaluate {len(xs) * len(ys) * per_solve} cells, the "
+                          f"limit is {MAX_ATLAS_CELLS}", key="grid",
+                          suggestion=f"grid={fits} or fewer")
     names, index = grid_paths(tree, x, y, xs, ys, state)
     points = [] if empirical is None else empirical_paths(empirical)
     for _, path in points:
@@ -180,14 +224,6 @@ def draw(tree: Any, x: str, y: str, *, out: Path, state: Mapping[str, float] | N
     finally:
         plt.close(fig)
     return names
-
-
-def _axis(lo: float, hi: float, grid: int, whole: bool) -> np.ndarray:
-    if whole:
-        values = np.arange(np.ceil(lo), np.floor(hi) + 1)
-        if 1 <= len(values) <= grid:
-            return values
-    return np.linspace(lo, hi, grid)
 
 
 def _edges(centres: np.ndarray) -> np.ndarray:

@@ -182,6 +182,7 @@ cells: a rerun with the same settings resumes).
 
 options:
   fit.states=N fit.samples=N fit.steps=N fit.seed=K fit.holdout=0.25 fit.design=lhs|grid
+                     (a grid: the same points per range, so states=k^d over d ranges)
   fit.out=DIR        where everything goes
   --jobs N           worker processes (default: all cores)
 
@@ -197,8 +198,9 @@ HELP["atlas"] = f"""usage: gutlab atlas [overrides] x=VAR y=VAR out=FILE.png [x.
 Solve the game at every point of a grid over two state variables (the others at their
 defaults, or game.state.NAME=VALUE) and draw the executed path, one colour per path. Ranges
 default to the game's fit.ranges, else 0.5 to 2 times the default. --empirical DIR draws the
-paths of a fit's empirical matrices (DIR/empirical.json) beside it. An existing FILE.png is
-never overwritten.
+paths of a fit's empirical matrices (DIR/empirical.json) beside it. A whole-number variable
+(the game's fit.integer) is solved at whole values only. An existing FILE.png is never
+overwritten; a grid too costly to solve (gutlab.atlas.MAX_ATLAS_CELLS payoff cells) is refused.
 
 {_HYDRA_FLAGS}
 

@@ -110,3 +110,56 @@ def test_the_command_writes_the_png_and_refuses_bad_axes_in_one_line(tmp_path):
         result = gutlab("atlas", *args, cwd=tmp_path)
         lines = result.stderr.strip().splitlines()
         assert result.returncode == 2 and len(lines) == 1 and text in lines[0], result.stderr
+
+
+def whole_x_game():
+    """The threshold game with x a whole-number variable (the game's fit.integer)."""
+    return load_game({
+        "name": "whole", "params": {"cut": 3.0}, "state": {"x": 1.0, "y": 1.0},
+        "levels": {"only": {"objective": "max", "measure": "won",
+                            "ally": {"down": {"u": -1.0}, "up": {"u": 1.0}},
+                            "adversary": ["any"], "payoff": "u * (x - cut) + 0 * y"}},
+        "fit": {"params": {"cut": [0, 10]}, "ranges": {"x": [0, 100], "y": [0, 1]},
+                "integer": ["x"]},
+    }, source="whole.yaml")
+
+
+def test_a_whole_number_axis_is_solved_at_whole_values_only(tmp_path, monkeypatch):
+    tree = whole_x_game()
+    solved = []
+    solve = tree.solve
+    monkeypatch.setattr(tree, "solve", lambda state, **kw: solved.append(state) or solve(state))
+    atlas.draw(tree, "x", "y", out=tmp_path / "a.png", grid=7)  # 101 whole x, 7 points
+    xs = sorted({s["x"] for s in solved})
+    assert len(xs) == 7 and xs[0] == 0 and xs[-1] == 100
+    assert all(float(x).is_integer() for x in xs), xs
+    assert len({s["y"] for s in solved}) == 7  # y is not whole: 7 points as asked
+    solved.clear()
+    atlas.draw(tree, "x", "y", out=tmp_path / "b.png", x_range=(1.5, 4.5), grid=7)
+    assert sorted({s["x"] for s in solved}) == [2.0, 3.0, 4.0]  # fewer whole values than 7
+    with pytest.raises(GutlabError, match="no whole value of 'x'") as caught:
+        atlas.draw(tree, "x", "y", out=tmp_path / "c.png", x_range=(1.2, 1.8), grid=7)
+    assert caught.value.key == "x.range" and "\n" not in str(caught.value)
+
+
+def test_an_atlas_beyond_the_cost_limit_is_refused_before_any_solve(tmp_path, monkeypatch):
+    levels = {f"l{i}": {"objective": "max",
+                        "ally": {f"a{j}": {f"u{i}": float(j)} for j in range(6)},
+                        "adversary": {f"d{j}": {f"w{i}": float(j)} for j in range(6)},
+                        "payoff": f"u{i} - w{i} + 0 * (x + y)"} for i in range(4)}
+    tree = load_game({"name": "wide", "state": {"x": 1.0, "y": 1.0}, "levels": levels},
+                     source="wide.yaml")  # 1 + 6 + 36 + 216 sub-games of 36 cells each
+    assert atlas.solve_cost(tree) == (1 + 6 + 36 + 216) * 36
+    monkeypatch.setattr(tree, "solve", lambda *a, **k: pytest.fail("solved"))
+    with pytest.raises(GutlabError, match="limit") as caught:
+        atlas.draw(tree, "x", "y", out=tmp_path / "a.png", x_range=(0, 1), y_range=(0, 1),
+                   grid=atlas.MAX_GRID)
+    assert caught.value.key == "grid" and "\n" not in str(caught.value)
+    assert not (tmp_path / "a.png").exists()
+
+
+def test_the_paper_tree_at_the_finest_grid_is_within_the_cost_limit():
+    from gutlab.explore.decide import load_named_game
+
+    tree = load_named_game("explore")
+    assert atlas.MAX_GRID ** 2 * atlas.solve_cost(tree) <= atlas.MAX_ATLAS_CELLS
