@@ -2,11 +2,12 @@
 
 The decision atlas is a heatmap, one colour per executed path (``attack>nearest>one``), of a
 game solved at every point of a grid over two of its state variables, the others at their
-defaults (or overridden). With a fit's folder (``--empirical DIR``) a second panel beside it
-shows, at the fit's design states, the path the empirical matrices give: each measured
-sub-game's most probable equilibrium strategy for the ally, level by level, as long as the
-sub-game of the chosen strategy was measured (the fit measures the sub-games on the source
-game's path; a path that leaves it ends in ``?``).
+defaults (or overridden), and the game's draws at their means: no seed's draw is solved, so
+no unlucky draw can make a cell NaN. With a fit's folder (``--empirical DIR``) a second
+panel beside it shows, at the fit's design states, the path the empirical matrices give:
+each measured sub-game's most probable equilibrium strategy for the ally, level by level, as
+long as the sub-game of the chosen strategy was measured (the fit measures the sub-games on
+the source game's path; a path that leaves it ends in ``?``).
 """
 
 from __future__ import annotations
@@ -195,7 +196,8 @@ def draw(tree: Any, x: str, y: str, *, out: Path, state: Mapping[str, float] | N
                   vmin=-0.5, vmax=len(names) - 0.5, shading="flat")
     ax.set_xlabel(x)
     ax.set_ylabel(y)
-    ax.set_title(f"{tree.name}: executed path")
+    ax.set_title(f"{tree.name}: executed path"
+                 + (" (draws at their means)" if getattr(tree, "draws", ()) else ""))
     if empirical is not None:
         ax2 = axes[0][1]
         rng = np.random.default_rng(0)

@@ -26,7 +26,9 @@ sides avoid costs nothing every time; see :func:`floored_se` when every SE is 0)
 (``holdout``) are not fitted: there the report's ``agreement`` is the share of sub-games
 where the fitted game's equilibrium support for the ally equals that of the empirical
 matrix. Observed bindings (a level's ``observe:``) take the mean of the values the
-engagements measured at their start.
+engagements measured at their start. A game's draws are solved and fitted at their means,
+never at a seed's draw (an engagement plays fixed strategies and solves nothing), so a fit
+cannot meet the NaN a normal draw can give a payoff mid-run.
 
 Files under ``fit.out`` (DIR): ``fit.json`` (the run's identity: a rerun with other inputs
 is refused), ``samples/<cell>/result.json`` (one per finished cell, written by atomic

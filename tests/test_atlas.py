@@ -163,3 +163,15 @@ def test_the_paper_tree_at_the_finest_grid_is_within_the_cost_limit():
 
     tree = load_named_game("explore")
     assert atlas.MAX_GRID ** 2 * atlas.solve_cost(tree) <= atlas.MAX_ATLAS_CELLS
+
+
+def test_a_draw_that_is_nan_at_some_seeds_cannot_stop_an_atlas(tmp_path):
+    """The atlas solves at the draws' means: log(k), k ~ normal(1, 2), is 0 there."""
+    tree = load_game({
+        "name": "drawn", "draws": {"k": {"normal": [1.0, 2.0]}}, "state": {"x": 1.0, "y": 1.0},
+        "levels": {"only": {"objective": "max", "ally": {"down": {"u": -1.0}, "up": {"u": 1.0}},
+                            "adversary": ["any"], "payoff": "u * (x - 3) + 0 * y + log(k)"}},
+    }, source="drawn.yaml")
+    names = atlas.draw(tree, "x", "y", out=tmp_path / "a.png", x_range=(0, 4), y_range=(0, 1),
+                       grid=5)
+    assert names == ["down", "up"]

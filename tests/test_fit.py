@@ -421,3 +421,13 @@ def test_a_grid_over_a_whole_number_range_with_fewer_values_than_points_is_refus
     spec = fit.FitSpec({}, {"n": (1, 2), "e": (0.0, 1.0)}, ("n",), design="grid", states=16)
     with pytest.raises(ConfigError, match="2 whole values"):
         fit.design_states(spec)
+
+
+def test_a_draw_that_is_nan_at_some_seeds_cannot_stop_a_fit(tmp_path):
+    """log(k) with k ~ normal(1, 2) is NaN at a third of the seeds; the fit solves at the
+    draws' means (log 1 = 0), so it finishes, and recovers the true coefficients."""
+    game = synthetic_game(states=6, samples=4)
+    game["draws"] = {"k": {"normal": [1.0, 2.0]}}
+    game["levels"]["only"]["payoff"] = "p * x * u * w + q + log(k)"
+    report = run_fit(tmp_path, SyntheticDomain(), game=game)
+    assert abs(report["params"]["p"]["fitted"] - TRUE_P) <= 3 * report["params"]["p"]["se"]
