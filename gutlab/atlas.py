@@ -113,21 +113,33 @@ def grid_paths(tree: Any, x: str, y: str, xs: np.ndarray, ys: np.ndarray,
 
 
 def empirical_paths(data: Mapping[str, Any]) -> list[tuple[dict[str, float], str]]:
-    """(state, path) per design state of a fit's ``empirical.json`` (see the docstring)."""
+    """(state, path) per design state of a fit's ``empirical.json`` (see the docstring).
+
+    A sub-game's ``path`` names its parents as the tree does: a parent of a ``branch: cell``
+    level by its cell (``ally.vs.adversary``), so there the adversary's most probable
+    strategy of the empirical matrix must match too."""
     from gutlab.solve import SolutionCache
+    from gutlab.tree import CELL_SEPARATOR
 
     cache = SolutionCache("gambit")
     out = []
     for entry in data.get("states", []):
         subgames = sorted(entry.get("subgames", []), key=lambda s: len(s["path"]))
         path: list[str] = []
-        for sub in subgames:
-            if sub["path"] != path[:len(sub["path"])] or len(sub["path"]) != len(path):
+        labels: list[str] = []  # the path as the sub-games name it
+        for depth, sub in enumerate(subgames):
+            if sub["path"] != labels:
                 path.append(UNKNOWN)
                 break
             matrix = np.asarray(sub["mean"], dtype=float)
             solution = cache.solve(matrix if sub["objective"] == "max" else -matrix)
-            path.append(sub["ally"][int(np.argmax(solution.ally))])
+            chosen = sub["ally"][int(np.argmax(solution.ally))]
+            path.append(chosen)
+            following = subgames[depth + 1]["path"] if depth + 1 < len(subgames) else []
+            by_cell = len(following) > len(labels) and CELL_SEPARATOR in following[len(labels)]
+            labels.append(f"{chosen}{CELL_SEPARATOR}"
+                          f"{sub['adversary'][int(np.argmax(solution.adversary))]}"
+                          if by_cell else chosen)
         out.append((dict(entry.get("state", {})), ">".join(path) or UNKNOWN))
     return out
 

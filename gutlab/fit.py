@@ -10,10 +10,11 @@ The plan, per design state and per level with a ``measure:``:
 
 - *parent path*: the levels above are played as the source game decides at that state (the
   ally's executed path, the adversary's most probable equilibrium strategy of each of those
-  sub-games);
+  sub-games; above a ``branch: cell`` level, the column the decision's leaf names);
 - *cells*: every (ally strategy, adversary strategy) pair of the level; the levels below are
-  played as the source game's sub-games under the cell's ally strategy say (both sides'
-  most probable equilibrium strategy);
+  played as the source game's sub-games under the cell's ally strategy (and its adversary
+  strategy, where the level below is ``branch: cell``) say (both sides' most probable
+  equilibrium strategy);
 - ``samples`` engagements per cell, engagement ``s`` of cell ``(level, g, k)`` at state
   ``i`` seeded by ``SeedSequence(seed, spawn_key=(i, level, g, k, s))``; the cell's mean and
   standard error (SE) of the level's measure.
@@ -183,13 +184,6 @@ def check_fit_section(raw: Any, tree: Any) -> FitSpec:
             raise ConfigError(f"a whole-number variable needs whole bounds, got "
                               f"[{ranges[name][0]:g}, {ranges[name][1]:g}]", file=file,
                               key=f"fit.ranges.{name}", suggestion="for example [1, 8]")
-    for depth, level in enumerate(tree.levels):
-        below_cell = any(lv.branch == "cell" for lv in tree.levels[:depth + 1])
-        if level.measure is not None and below_cell:
-            raise ConfigError("a level at or below a 'branch: cell' level cannot be fitted yet "
-                              "(its sub-games depend on the parent's adversary strategy)",
-                              file=file, key=f"levels.{level.name}.measure",
-                              suggestion="fit the levels above it, or drop its measure")
     spec = FitSpec(params, ranges, tuple(integer), file=file)
     return apply_overrides(spec, {k: v for k, v in raw.items()
                                   if k not in ("params", "ranges", "integer")})
@@ -315,13 +309,37 @@ def held_out(count: int, spec: FitSpec) -> frozenset[int]:
     return frozenset(int(i) for i in order[:k])
 
 
-def _child(level: Any, scope: Mapping[str, Any], g: int) -> dict[str, Any]:
-    """The scope below ``level`` when its ally plays strategy ``g`` (its bindings added)."""
-    child = dict(scope)
+def _by_cell(tree: Any, depth: int) -> bool:
+    """Whether the level below ``depth`` is ``branch: cell`` (indexed by the whole cell)."""
+    return depth + 1 < len(tree.levels) and tree.levels[depth + 1].branch == "cell"
+
+
+def _child(tree: Any, depth: int, scope: Mapping[str, Any], g: int, k: int | None
+           ) -> dict[str, Any]:
+    """The scope below level ``depth`` when its ally plays ``g`` (and its adversary ``k``):
+    the ally's bindings added, and the adversary's too when the level below is ``branch:
+    cell``, bound as the tree binds them (:func:`gutlab.tree._bound`)."""
+    from gutlab.tree import _bound
+
+    level = tree.levels[depth]
     with np.errstate(all="ignore"):
-        for binding in level.ally.bindings:
-            child[binding] = level.binding_values(level.ally, binding, scope)[g]
+        child = _bound(level, level.ally, g, scope)
+        if _by_cell(tree, depth):
+            if k is None:
+                raise ValueError(f"the sub-game below {level.name!r} needs its parent's column")
+            child.update(_bound(level, level.adversary, k, scope, only=True))
     return child
+
+
+def _label(tree: Any, depth: int, g: int, k: int) -> str:
+    """The path part of level ``depth``'s cell as the tree names it (``ally.vs.adversary``
+    above a cell level, else the ally's strategy)."""
+    from gutlab.tree import CELL_SEPARATOR
+
+    level = tree.levels[depth]
+    if _by_cell(tree, depth):
+        return f"{level.ally.strategies[g]}{CELL_SEPARATOR}{level.adversary.strategies[k]}"
+    return level.ally.strategies[g]
 
 
 def _environment(tree: Any, params: Mapping[str, float], state: Mapping[str, float]
@@ -354,12 +372,14 @@ class Cell:
 
 @dataclass(frozen=True)
 class Plan:
-    """The sub-game one state measures at one level: its parent path (ally indices)."""
+    """The sub-game one state measures at one level: its parent path (ally indices, and the
+    adversary's, which bind a ``branch: cell`` level below)."""
 
     index: int
     depth: int
     parent: tuple[int, ...]
     cells: tuple[Cell, ...]
+    against: tuple[int, ...] = ()
 
 
 def _most_likely(sub: Any) -> tuple[int, int]:
@@ -368,6 +388,8 @@ def _most_likely(sub: Any) -> tuple[int, int]:
 
 def plan_state(tree: Any, index: int, state: Mapping[str, float]) -> list[Plan]:
     """Every measured level's cells at one design state (see the module docstring)."""
+    from gutlab.tree import CELL_SEPARATOR
+
     decision = tree.solve(state)
     levels = tree.levels
     scope, path, ally, adversary = tree.environment(state), (), [], []
@@ -375,44 +397,53 @@ def plan_state(tree: Any, index: int, state: Mapping[str, float]) -> list[Plan]:
     for depth, level in enumerate(levels):
         sub = tree.solve_level(level, scope, path)
         if level.measure is not None:
-            cells = []
+            above_ally = [levels[d].ally.strategies[i] for d, i in enumerate(ally)]
+            above_adv = [levels[d].adversary.strategies[i] for d, i in enumerate(adversary)]
+            cells, below = [], {}
             for g in range(len(level.ally.strategies)):
-                below_ally, below_adv = _below(tree, depth + 1, _child(level, scope, g),
-                                               (*path, level.ally.strategies[g]))
                 for k in range(len(level.adversary.strategies)):
-                    cells.append(Cell(
-                        index, depth, g, k,
-                        (*[lv.ally.strategies[i] for lv, i in zip(levels, ally, strict=False)],
-                         level.ally.strategies[g], *below_ally),
-                        (*[lv.adversary.strategies[i]
-                           for lv, i in zip(levels, adversary, strict=False)],
-                         level.adversary.strategies[k], *below_adv)))
-            plans.append(Plan(index, depth, tuple(ally), tuple(cells)))
-        g = level.ally.strategies.index(decision.path[depth])
+                    column = k if _by_cell(tree, depth) else None  # the rows alone bind
+                    if (g, column) not in below:
+                        below[g, column] = _below(tree, depth + 1,
+                                                  _child(tree, depth, scope, g, k),
+                                                  (*path, _label(tree, depth, g, k)))
+                    below_ally, below_adv = below[g, column]
+                    cells.append(Cell(index, depth, g, k,
+                                      (*above_ally, level.ally.strategies[g], *below_ally),
+                                      (*above_adv, level.adversary.strategies[k], *below_adv)))
+            plans.append(Plan(index, depth, tuple(ally), tuple(cells), tuple(adversary)))
+        # the decided path: the ally's strategy, and the column the decision's leaf names
+        # above a cell level (else the adversary's most probable strategy)
+        played, _, against = decision.leaf[depth].partition(CELL_SEPARATOR)
+        g = level.ally.strategies.index(played)
+        k = level.adversary.strategies.index(against) if against else _most_likely(sub)[1]
         ally.append(g)
-        adversary.append(_most_likely(sub)[1])
-        scope, path = _child(level, scope, g), (*path, decision.path[depth])
+        adversary.append(k)
+        scope, path = _child(tree, depth, scope, g, k), (*path, decision.leaf[depth])
     return plans
 
 
 def _below(tree: Any, depth: int, scope: Mapping[str, Any], path: tuple[str, ...]
            ) -> tuple[list[str], list[str]]:
     ally, adversary = [], []
-    for level in tree.levels[depth:]:
+    for below in range(depth, len(tree.levels)):
+        level = tree.levels[below]
         sub = tree.solve_level(level, scope, path)
         g, k = _most_likely(sub)
         ally.append(level.ally.strategies[g])
         adversary.append(level.adversary.strategies[k])
-        scope, path = _child(level, scope, g), (*path, level.ally.strategies[g])
+        scope, path = _child(tree, below, scope, g, k), (*path, _label(tree, below, g, k))
     return ally, adversary
 
 
 def level_matrix(tree: Any, params: Mapping[str, float], state: Mapping[str, float],
-                 depth: int, parent: Sequence[int]) -> np.ndarray:
-    """The payoff matrix of level ``depth`` on the parent path, with ``params``."""
+                 depth: int, parent: Sequence[int], against: Sequence[int] = ()
+                 ) -> np.ndarray:
+    """The payoff matrix of level ``depth`` on the parent path (ally indices, and the
+    adversary's ``against`` where a cell level reads them), with ``params``."""
     scope = _environment(tree, params, state)
-    for level, g in zip(tree.levels[:depth], parent, strict=True):
-        scope = _child(level, scope, g)
+    for above, g in enumerate(parent):
+        scope = _child(tree, above, scope, g, against[above] if against else None)
     return tree.matrix(tree.levels[depth], scope)
 
 
@@ -517,6 +548,7 @@ class Estimate:
     mean: np.ndarray
     se: np.ndarray
     count: int
+    against: tuple[int, ...] = ()  # the parent path's adversary indices (see Plan)
 
 
 def estimates(tree: Any, plans: Sequence[Plan], results: Mapping[Cell, list],
@@ -548,7 +580,8 @@ def estimates(tree: Any, plans: Sequence[Plan], results: Mapping[Cell, list],
                     if key in tree.observed_keys:
                         observed.setdefault(key, []).append(value)
         state = {**states[plan.index], **{k: float(np.mean(v)) for k, v in observed.items()}}
-        out.append(Estimate(plan.index, plan.depth, plan.parent, state, mean, se, count))
+        out.append(Estimate(plan.index, plan.depth, plan.parent, state, mean, se, count,
+                            plan.against))
     return out
 
 
@@ -589,7 +622,7 @@ def fit_params(tree: Any, spec: FitSpec, training: Sequence[Estimate]) -> FitRes
         for estimate, weight in zip(training, weights, strict=True):
             try:
                 predicted = level_matrix(tree, params, estimate.state, estimate.depth,
-                                         estimate.parent)
+                                         estimate.parent, estimate.against)
                 part = ((predicted - estimate.mean) * weight).ravel()
             except (GutlabError, FloatingPointError, OverflowError, ZeroDivisionError):
                 part = np.full(estimate.mean.size, NONFINITE_RESIDUAL)
@@ -641,7 +674,7 @@ def r_squared(tree: Any, params: Mapping[str, float], found: Sequence[Estimate])
     predicted, observed = [], []
     for e in found:
         try:
-            matrix = level_matrix(tree, params, e.state, e.depth, e.parent)
+            matrix = level_matrix(tree, params, e.state, e.depth, e.parent, e.against)
         except GutlabError:
             matrix = np.full(e.mean.shape, np.nan)
         predicted.append(matrix.ravel())
@@ -663,7 +696,7 @@ def agreement(tree: Any, params: Mapping[str, float], found: Sequence[Estimate]
     for e in found:
         objective = tree.levels[e.depth].objective
         try:
-            model = level_matrix(tree, params, e.state, e.depth, e.parent)
+            model = level_matrix(tree, params, e.state, e.depth, e.parent, e.against)
         except GutlabError:
             continue
         same += ally_support(model, objective, tree.cache) == ally_support(e.mean, objective,
@@ -929,7 +962,8 @@ def _write_outputs(out, tree, game, game_name, spec, names, states, plans, found
         level = tree.levels[e.depth]
         by_state.setdefault(e.index, []).append({
             "level": level.name, "measure": level.measure,
-            "path": [tree.levels[d].ally.strategies[g] for d, g in enumerate(e.parent)],
+            "path": [_label(tree, d, g, e.against[d] if e.against else 0)
+                     for d, g in enumerate(e.parent)],
             "ally": list(level.ally.strategies), "adversary": list(level.adversary.strategies),
             "objective": level.objective, "samples": e.count,
             "mean": e.mean.tolist(), "se": e.se.tolist()})
@@ -993,7 +1027,7 @@ def plot(tree: Any, fitted: Mapping[str, float], found: Sequence[Estimate], png:
         xs, ys, errs = [], [], []
         for e in (e for e in found if e.depth == depth):
             try:
-                model = level_matrix(tree, fitted, e.state, e.depth, e.parent)
+                model = level_matrix(tree, fitted, e.state, e.depth, e.parent, e.against)
             except GutlabError:
                 continue
             xs += e.mean.ravel().tolist()

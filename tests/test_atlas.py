@@ -175,3 +175,19 @@ def test_a_draw_that_is_nan_at_some_seeds_cannot_stop_an_atlas(tmp_path):
     names = atlas.draw(tree, "x", "y", out=tmp_path / "a.png", x_range=(0, 4), y_range=(0, 1),
                        grid=5)
     assert names == ["down", "up"]
+
+
+def test_empirical_paths_follow_the_cell_a_cell_level_was_measured_under():
+    def sub(path, mean, ally=("a", "b")):
+        return {"level": f"l{len(path)}", "path": list(path), "ally": list(ally),
+                "adversary": ["p", "q"], "objective": "max", "mean": mean}
+
+    data = {"states": [
+        # level 0: the ally prefers b, the adversary q; level 1 was measured under b.vs.q
+        {"state": {}, "subgames": [sub([], [[0, 0], [2, 1]]),
+                                   sub(["b.vs.q"], [[1, 1], [5, 5]], ("c", "d"))]},
+        # level 0: b, but the adversary prefers p: the measured sub-game is another cell's
+        {"state": {}, "subgames": [sub([], [[0, 0], [1, 2]]),
+                                   sub(["b.vs.q"], [[1, 1], [5, 5]], ("c", "d"))]},
+    ]}
+    assert [path for _, path in atlas.empirical_paths(data)] == ["b>d", "b>?"]

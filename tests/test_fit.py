@@ -431,3 +431,67 @@ def test_a_draw_that_is_nan_at_some_seeds_cannot_stop_a_fit(tmp_path):
     game["levels"]["only"]["payoff"] = "p * x * u * w + q + log(k)"
     report = run_fit(tmp_path, SyntheticDomain(), game=game)
     assert abs(report["params"]["p"]["fitted"] - TRUE_P) <= 3 * report["params"]["p"]["se"]
+
+
+TRUE_A = 1.5
+
+
+def cell_game(**fit_section):
+    """Level 1: the adversary plays 'tails' (k = 1) where x < 2, 'heads' (k = 0) above; level
+    2 (branch: cell) reads the parent's adversary binding k, so its sub-game depends on the
+    whole cell, and both levels are measured."""
+    section = {"params": {"a": [0.0, 10.0], "p": [-10.0, 10.0], "q": [-10.0, 10.0]},
+               "ranges": {"x": [0.5, 4.0]}, "states": 10, "samples": 6, "seed": 0,
+               "steps": 1, "holdout": 0.2, **fit_section}
+    return {
+        "name": "cells", "params": {"a": 1.0, "p": 1.0, "q": 0.0}, "state": {"x": 1.0},
+        "levels": {
+            "first": {"objective": "max", "measure": "top",
+                      "ally": {"h": {"f": 0.0}, "t": {"f": 1.0}},
+                      "adversary": {"heads": {"k": 0.0}, "tails": {"k": 1.0}},
+                      "payoff": "a * (k * (x - 2) + f)"},
+            "second": {"objective": "max", "branch": "cell", "measure": "payoff",
+                       "ally": {"up": {"u": 1.0}, "down": {"u": 0.0}},
+                       "adversary": {"left": {"v": 0.0}, "right": {"v": 1.0}},
+                       "payoff": "p * (2 * k - 1) * (2 * u - 1) * x + q * v"}},
+        "fit": section,
+    }
+
+
+class CellDomain(Domain):
+    """The cell game's true payoffs plus noise, read from the strategies each side plays."""
+
+    name = "cells"
+    measures = {"top": "level 1's payoff", "payoff": "level 2's payoff"}
+
+    def __init__(self) -> None:
+        self.played = []
+
+    def engage(self, scenario, state, ally_path, adversary_path, rng, steps, *, game):
+        self.played.append((tuple(ally_path), tuple(adversary_path), state["x"]))
+        f, k = float(ally_path[0] == "t"), float(adversary_path[0] == "tails")
+        u, v = float(ally_path[1] == "up"), float(adversary_path[1] == "right")
+        top = TRUE_A * (k * (state["x"] - 2) + f)
+        payoff = TRUE_P * (2 * k - 1) * (2 * u - 1) * state["x"] + TRUE_Q * v
+        return {"top": top + NOISE * rng.standard_normal(),
+                "payoff": payoff + NOISE * rng.standard_normal()}
+
+
+def test_a_level_below_a_cell_level_is_fitted_under_its_parent_cell(tmp_path):
+    game = cell_game()
+    tree = load_game(game, source="cells.yaml")
+    domain = CellDomain()
+    report = fit.run(tree, game, {}, domain, out=tmp_path, names={"game": "cells",
+                                                                  "scenario": "none"})
+    for name, true in (("a", TRUE_A), ("p", TRUE_P), ("q", TRUE_Q)):
+        found = report["params"][name]
+        assert abs(found["fitted"] - true) <= 3 * found["se"], (name, found)
+    # level 2 is measured under the decided cell (t dominates; the column follows x)
+    empirical = json.loads((tmp_path / "empirical.json").read_text())
+    paths = {(s["path"][0], state["state"]["x"] < 2) for state in empirical["states"]
+             for s in state["subgames"] if s["level"] == "second"}
+    assert paths == {("t.vs.tails", True), ("t.vs.heads", False)}
+    assert report["levels"]["second"]["r2"] > 0.9
+    # under a level-1 cell, level 2 is played as the source game's sub-game of that cell
+    below = {(a[0], b[0], a[1]) for a, b, _ in domain.played}
+    assert ("h", "tails", "up") in below and ("h", "heads", "down") in below
