@@ -247,13 +247,12 @@ def grid_points(spec: FitSpec, *, command_line: bool = False) -> int:
     while per ** d < spec.states:
         per += 1
     if per ** d != spec.states:
-        below = (per - 1) ** d
-        near = f"{below} or {per ** d}" if per > 2 else f"{per ** d}"
-        if per ** d > MAX_FIT_STATES and below < 2 ** d:
+        if per == 2 and 2 ** d > MAX_FIT_STATES:
             raise ConfigError(f"the smallest grid over {d} ranged variables has 2^{d} states, "
                               f"the limit is {MAX_FIT_STATES}", file=spec.file,
                               key="fit.design", suggestion="design: lhs, or range fewer "
                               "state variables")
+        near = f"{(per - 1) ** d} or {per ** d}" if per > 2 else f"{per ** d}"
         raise ConfigError(f"a grid over {d} ranged variables gives k^{d} states ({near} near "
                           f"the ask), not the {spec.states} asked{said}", file=file,
                           key="fit.states", suggestion=_grid_hint(near, command_line))
