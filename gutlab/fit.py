@@ -79,6 +79,10 @@ params: far beyond any real residual (they are in standard errors), so the optim
 that region instead of failing."""
 MIN_SE = 1e-12
 """A standard error at or below this counts as 0 (see :func:`floored_se`)."""
+CELL_SEPARATOR = ".vs."
+"""How the tree names a parent cell in a path (:data:`gutlab.tree.CELL_SEPARATOR`, which
+this module cannot import: the tree imports it to check a ``fit:`` section; a test keeps
+the two equal)."""
 SAMPLES_DIR = "samples"
 """The folder of finished cells under ``fit.out``."""
 
@@ -317,24 +321,25 @@ def _child(tree: Any, depth: int, scope: Mapping[str, Any], g: int, k: int | Non
            ) -> dict[str, Any]:
     """The scope below level ``depth`` when its ally plays ``g`` (and its adversary ``k``):
     the ally's bindings added, and the adversary's too when the level below is ``branch:
-    cell``, bound as the tree binds them (:func:`gutlab.tree._bound`)."""
-    from gutlab.tree import _bound
-
+    cell``, each the domain's measured value where one was handed over, as the tree binds
+    them (:meth:`gutlab.tree.Level.binding_values`)."""
     level = tree.levels[depth]
+    sides = [(level.ally, g)]
+    if _by_cell(tree, depth):
+        if k is None:
+            raise ValueError(f"the sub-game below {level.name!r} needs its parent's column")
+        sides.append((level.adversary, k))
+    child = dict(scope)
     with np.errstate(all="ignore"):
-        child = _bound(level, level.ally, g, scope)
-        if _by_cell(tree, depth):
-            if k is None:
-                raise ValueError(f"the sub-game below {level.name!r} needs its parent's column")
-            child.update(_bound(level, level.adversary, k, scope, only=True))
+        for side, index in sides:
+            for binding in side.bindings:
+                child[binding] = level.binding_values(side, binding, scope)[index]
     return child
 
 
 def _label(tree: Any, depth: int, g: int, k: int) -> str:
     """The path part of level ``depth``'s cell as the tree names it (``ally.vs.adversary``
     above a cell level, else the ally's strategy)."""
-    from gutlab.tree import CELL_SEPARATOR
-
     level = tree.levels[depth]
     if _by_cell(tree, depth):
         return f"{level.ally.strategies[g]}{CELL_SEPARATOR}{level.adversary.strategies[k]}"
@@ -387,8 +392,6 @@ def _most_likely(sub: Any) -> tuple[int, int]:
 
 def plan_state(tree: Any, index: int, state: Mapping[str, float]) -> list[Plan]:
     """Every measured level's cells at one design state (see the module docstring)."""
-    from gutlab.tree import CELL_SEPARATOR
-
     decision = tree.solve(state)
     levels = tree.levels
     scope, path, ally, adversary = tree.environment(state), (), [], []

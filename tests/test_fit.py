@@ -495,3 +495,9 @@ def test_a_level_below_a_cell_level_is_fitted_under_its_parent_cell(tmp_path):
     # under a level-1 cell, level 2 is played as the source game's sub-game of that cell
     below = {(a[0], b[0], a[1]) for a, b, _ in domain.played}
     assert ("h", "tails", "up") in below and ("h", "heads", "down") in below
+
+
+def test_the_fit_names_parent_cells_as_the_tree_does():
+    from gutlab.tree import CELL_SEPARATOR
+
+    assert fit.CELL_SEPARATOR == CELL_SEPARATOR
