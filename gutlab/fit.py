@@ -10,10 +10,11 @@ The plan, per design state and per level with a ``measure:``:
 
 - *parent path*: the levels above are played as the source game decides at that state (the
   ally's executed path, the adversary's most probable equilibrium strategy of each of those
-  sub-games);
+  sub-games; above a ``branch: cell`` level, the column the decision's leaf names);
 - *cells*: every (ally strategy, adversary strategy) pair of the level; the levels below are
-  played as the source game's sub-games under the cell's ally strategy say (both sides'
-  most probable equilibrium strategy);
+  played as the source game's sub-games under the cell's ally strategy (and its adversary
+  strategy, where the level below is ``branch: cell``) say (both sides' most probable
+  equilibrium strategy);
 - ``samples`` engagements per cell, engagement ``s`` of cell ``(level, g, k)`` at state
   ``i`` seeded by ``SeedSequence(seed, spawn_key=(i, level, g, k, s))``; the cell's mean and
   standard error (SE) of the level's measure.
@@ -26,7 +27,9 @@ sides avoid costs nothing every time; see :func:`floored_se` when every SE is 0)
 (``holdout``) are not fitted: there the report's ``agreement`` is the share of sub-games
 where the fitted game's equilibrium support for the ally equals that of the empirical
 matrix. Observed bindings (a level's ``observe:``) take the mean of the values the
-engagements measured at their start.
+engagements measured at their start. A game's draws are solved and fitted at their means,
+never at a seed's draw (an engagement plays fixed strategies and solves nothing), so a fit
+cannot meet the NaN a normal draw can give a payoff mid-run.
 
 Files under ``fit.out`` (DIR): ``fit.json`` (the run's identity: a rerun with other inputs
 is refused), ``samples/<cell>/result.json`` (one per finished cell, written by atomic
@@ -54,8 +57,9 @@ FIT_KEYS = ("params", "ranges", "integer", "design", "states", "samples", "seed"
             "holdout")
 """The keys of a game's ``fit:`` section."""
 DESIGNS = ("lhs", "grid")
-"""How design states are drawn: a seeded Latin hypercube (scipy.stats.qmc), or a grid of
-``round(states ** (1/d))`` points per range (at least 2)."""
+"""How design states are drawn: a seeded Latin hypercube (scipy.stats.qmc), or a grid of the
+same number of points (at least 2) per range, so ``states`` must be a d-th power over d
+ranges (see :func:`grid_points`)."""
 OVERRIDE_KEYS = ("states", "samples", "seed", "steps", "holdout", "design", "out")
 """What ``gutlab fit fit.KEY=VALUE`` may set (``out``: the output folder)."""
 MAX_FIT_STATES = 10_000
@@ -75,6 +79,10 @@ params: far beyond any real residual (they are in standard errors), so the optim
 that region instead of failing."""
 MIN_SE = 1e-12
 """A standard error at or below this counts as 0 (see :func:`floored_se`)."""
+CELL_SEPARATOR = ".vs."
+"""How the tree names a parent cell in a path (:data:`gutlab.tree.CELL_SEPARATOR`, which
+this module cannot import: the tree imports it to check a ``fit:`` section; a test keeps
+the two equal)."""
 SAMPLES_DIR = "samples"
 """The folder of finished cells under ``fit.out``."""
 
@@ -95,10 +103,29 @@ class FitSpec:
     file: str | None = None
 
 
-def _count(value: Any, *, file: str | None, key: str, limit: int, minimum: int = 1) -> int:
+COMMAND_LINE = " on the command line"
+"""Said after the value of a ``gutlab fit fit.KEY=VALUE`` override in its error, which names
+no file: the game file did not hold the value."""
+
+
+def _origin(file: str | None, command_line: bool) -> tuple[str | None, str]:
+    """Where a setting came from: (the file to name, the words after its value)."""
+    return (None, COMMAND_LINE) if command_line else (file, "")
+
+
+def _example(key: str, value: Any, command_line: bool) -> str:
+    """How to write ``key`` right where it was written: ``fit.states=4`` or ``states: 4``."""
+    return f"for example {key}={value}" if command_line else \
+        f"for example {key.split('.')[-1]}: {value}"
+
+
+def _count(value: Any, *, file: str | None, key: str, limit: int, minimum: int = 1,
+           command_line: bool = False) -> int:
     if isinstance(value, bool) or not isinstance(value, int) or not minimum <= value <= limit:
-        raise ConfigError(f"expected a whole number in [{minimum}, {limit}], got {value!r:.40}",
-                          file=file, key=key, suggestion=f"for example {key.split('.')[-1]}=4")
+        file, said = _origin(file, command_line)
+        raise ConfigError(f"expected a whole number in [{minimum}, {limit}], got "
+                          f"{value!r:.40}{said}", file=file, key=key,
+                          suggestion=_example(key, max(minimum, 4), command_line))
     return value
 
 
@@ -161,50 +188,93 @@ def check_fit_section(raw: Any, tree: Any) -> FitSpec:
             raise ConfigError(f"a whole-number variable needs whole bounds, got "
                               f"[{ranges[name][0]:g}, {ranges[name][1]:g}]", file=file,
                               key=f"fit.ranges.{name}", suggestion="for example [1, 8]")
-    for depth, level in enumerate(tree.levels):
-        below_cell = any(lv.branch == "cell" for lv in tree.levels[:depth + 1])
-        if level.measure is not None and below_cell:
-            raise ConfigError("a level at or below a 'branch: cell' level cannot be fitted yet "
-                              "(its sub-games depend on the parent's adversary strategy)",
-                              file=file, key=f"levels.{level.name}.measure",
-                              suggestion="fit the levels above it, or drop its measure")
     spec = FitSpec(params, ranges, tuple(integer), file=file)
     return apply_overrides(spec, {k: v for k, v in raw.items()
-                                  if k not in ("params", "ranges", "integer")}, prefix="fit")
+                                  if k not in ("params", "ranges", "integer")})
 
 
-def apply_overrides(spec: FitSpec, values: Mapping[str, Any], *, prefix: str = "fit"
+def apply_overrides(spec: FitSpec, values: Mapping[str, Any], *, command_line: bool = False
                     ) -> FitSpec:
-    """``spec`` with the scalar settings in ``values`` (design, states, ... holdout)."""
-    file, changes = spec.file if prefix == "fit" else None, {}
+    """``spec`` with the scalar settings in ``values`` (design, states, ... holdout): the
+    game's ``fit:`` section, or with ``command_line`` the ``fit.KEY=VALUE`` overrides, whose
+    errors say so and name no file."""
+    file, said = _origin(spec.file, command_line)
+    changes: dict[str, Any] = {}
     for name, value in values.items():
-        key = f"{prefix}.{name}"
+        key = f"fit.{name}"
         if name == "design":
             if value not in DESIGNS:
-                raise ConfigError(f"unknown design {str(value)[:40]!r}", file=file, key=key,
-                                  suggestion=f"one of {', '.join(DESIGNS)}")
+                raise ConfigError(f"unknown design {str(value)[:40]!r}{said}", file=file,
+                                  key=key, suggestion=f"one of {', '.join(DESIGNS)}")
             changes[name] = value
         elif name in ("states", "samples", "steps"):
             limit = {"states": MAX_FIT_STATES, "samples": MAX_FIT_SAMPLES,
                      "steps": MAX_FIT_STEPS}[name]
-            changes[name] = _count(value, file=file, key=key, limit=limit)
+            changes[name] = _count(value, file=spec.file, key=key, limit=limit,
+                                   command_line=command_line)
         elif name == "seed":
-            changes[name] = _count(value, file=file, key=key, limit=MAX_FIT_SEED, minimum=0)
+            changes[name] = _count(value, file=spec.file, key=key, limit=MAX_FIT_SEED,
+                                   minimum=0, command_line=command_line)
         elif name == "holdout":
             if (isinstance(value, bool) or not isinstance(value, int | float)
                     or not 0 <= value < 1):
-                raise ConfigError(f"expected a share in [0, 1), got {value!r:.40}", file=file,
-                                  key=key, suggestion="holdout=0.25 keeps a quarter of the "
-                                  "states for the agreement")
+                raise ConfigError(f"expected a share in [0, 1), got {value!r:.40}{said}",
+                                  file=file, key=key, suggestion=_example(key, 0.25,
+                                                                          command_line)
+                                  + " keeps a quarter of the states for the agreement")
             changes[name] = float(value)
         else:
-            raise ConfigError(f"unknown key {str(name)[:40]!r}", file=file, key=key,
+            raise ConfigError(f"unknown key {str(name)[:40]!r}{said}", file=file, key=key,
                               suggestion=did_you_mean(str(name), OVERRIDE_KEYS)
                               or f"one of {', '.join(OVERRIDE_KEYS)}")
-    return replace(spec, **changes)
+    checked = replace(spec, **changes)
+    if checked.design == "grid":
+        # blame the setting that made the grid: an override of states or design, else the file
+        grid_points(checked, command_line=command_line and bool({"states", "design"}
+                                                                 & set(changes)))
+    return checked
 
 
 # -- the design -------------------------------------------------------------------------------
+
+
+def grid_points(spec: FitSpec, *, command_line: bool = False) -> int:
+    """The points per range of a grid design: ``states`` must be their d-th power over d
+    ranges, at least 2 points each, and a whole-number range must hold that many whole
+    values. Anything else is refused with the nearest counts a grid can give, never
+    silently turned into another number of states."""
+    d = len(spec.ranges)
+    file, said = _origin(spec.file, command_line)
+    if d == 0:
+        return spec.states
+    per = 2
+    while per ** d < spec.states:
+        per += 1
+    if per ** d != spec.states:
+        if per == 2 and 2 ** d > MAX_FIT_STATES:
+            raise ConfigError(f"the smallest grid over {d} ranged variables has 2^{d} states, "
+                              f"the limit is {MAX_FIT_STATES}", file=spec.file,
+                              key="fit.design", suggestion="design: lhs, or range fewer "
+                              "state variables")
+        near = f"{(per - 1) ** d} or {per ** d}" if per > 2 else f"{per ** d}"
+        raise ConfigError(f"a grid over {d} ranged variables gives k^{d} states ({near} near "
+                          f"the ask), not the {spec.states} asked{said}", file=file,
+                          key="fit.states", suggestion=_grid_hint(near, command_line))
+    for name in spec.integer:
+        lo, hi = spec.ranges[name]
+        values = int(hi - lo) + 1
+        if values < per:
+            raise ConfigError(f"a grid of {per} points per range needs {per} whole values of "
+                              f"{name!r}, its range [{lo:g}, {hi:g}] has {values} whole "
+                              f"values{said}", file=file, key="fit.states",
+                              suggestion=_grid_hint(str(values ** d), command_line))
+    return per
+
+
+def _grid_hint(counts: str, command_line: bool) -> str:
+    if command_line:
+        return f"fit.states={counts}, or fit.design=lhs for any number of states"
+    return f"states: {counts}, or design: lhs for any number of states"
 
 
 def design_states(spec: FitSpec) -> list[dict[str, float]]:
@@ -216,12 +286,7 @@ def design_states(spec: FitSpec) -> list[dict[str, float]]:
     highs = np.array([spec.ranges[n][1] for n in names])
     whole = np.array([n in spec.integer for n in names])
     if spec.design == "grid":
-        per = max(2, round(spec.states ** (1 / len(names))))
-        if per ** len(names) > MAX_FIT_STATES:  # checked before anything is allocated
-            raise ConfigError(f"a grid over {len(names)} ranged variables has at least "
-                              f"{per}^{len(names)} states, the limit is {MAX_FIT_STATES}",
-                              file=spec.file, key="fit.design",
-                              suggestion="design: lhs, or range fewer state variables")
+        per = grid_points(spec)  # checked before anything is allocated
         axes = [np.linspace(0.0, 1.0, per)] * len(names)
         unit = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(names))
         values = lows + unit * (highs - lows)
@@ -247,13 +312,38 @@ def held_out(count: int, spec: FitSpec) -> frozenset[int]:
     return frozenset(int(i) for i in order[:k])
 
 
-def _child(level: Any, scope: Mapping[str, Any], g: int) -> dict[str, Any]:
-    """The scope below ``level`` when its ally plays strategy ``g`` (its bindings added)."""
+def _by_cell(tree: Any, depth: int) -> bool:
+    """Whether the level below ``depth`` is ``branch: cell`` (indexed by the whole cell)."""
+    return depth + 1 < len(tree.levels) and tree.levels[depth + 1].branch == "cell"
+
+
+def _child(tree: Any, depth: int, scope: Mapping[str, Any], g: int, k: int | None
+           ) -> dict[str, Any]:
+    """The scope below level ``depth`` when its ally plays ``g`` (and its adversary ``k``):
+    the ally's bindings added, and the adversary's too when the level below is ``branch:
+    cell``, each the domain's measured value where one was handed over, as the tree binds
+    them (:meth:`gutlab.tree.Level.binding_values`)."""
+    level = tree.levels[depth]
+    sides = [(level.ally, g)]
+    if _by_cell(tree, depth):
+        if k is None:
+            raise ValueError(f"the sub-game below {level.name!r} needs its parent's column")
+        sides.append((level.adversary, k))
     child = dict(scope)
     with np.errstate(all="ignore"):
-        for binding in level.ally.bindings:
-            child[binding] = level.binding_values(level.ally, binding, scope)[g]
+        for side, index in sides:
+            for binding in side.bindings:
+                child[binding] = level.binding_values(side, binding, scope)[index]
     return child
+
+
+def _label(tree: Any, depth: int, g: int, k: int) -> str:
+    """The path part of level ``depth``'s cell as the tree names it (``ally.vs.adversary``
+    above a cell level, else the ally's strategy)."""
+    level = tree.levels[depth]
+    if _by_cell(tree, depth):
+        return f"{level.ally.strategies[g]}{CELL_SEPARATOR}{level.adversary.strategies[k]}"
+    return level.ally.strategies[g]
 
 
 def _environment(tree: Any, params: Mapping[str, float], state: Mapping[str, float]
@@ -286,12 +376,14 @@ class Cell:
 
 @dataclass(frozen=True)
 class Plan:
-    """The sub-game one state measures at one level: its parent path (ally indices)."""
+    """The sub-game one state measures at one level: its parent path (ally indices, and the
+    adversary's, which bind a ``branch: cell`` level below)."""
 
     index: int
     depth: int
     parent: tuple[int, ...]
     cells: tuple[Cell, ...]
+    against: tuple[int, ...] = ()
 
 
 def _most_likely(sub: Any) -> tuple[int, int]:
@@ -307,44 +399,53 @@ def plan_state(tree: Any, index: int, state: Mapping[str, float]) -> list[Plan]:
     for depth, level in enumerate(levels):
         sub = tree.solve_level(level, scope, path)
         if level.measure is not None:
-            cells = []
+            above_ally = [levels[d].ally.strategies[i] for d, i in enumerate(ally)]
+            above_adv = [levels[d].adversary.strategies[i] for d, i in enumerate(adversary)]
+            cells, below = [], {}
             for g in range(len(level.ally.strategies)):
-                below_ally, below_adv = _below(tree, depth + 1, _child(level, scope, g),
-                                               (*path, level.ally.strategies[g]))
                 for k in range(len(level.adversary.strategies)):
-                    cells.append(Cell(
-                        index, depth, g, k,
-                        (*[lv.ally.strategies[i] for lv, i in zip(levels, ally, strict=False)],
-                         level.ally.strategies[g], *below_ally),
-                        (*[lv.adversary.strategies[i]
-                           for lv, i in zip(levels, adversary, strict=False)],
-                         level.adversary.strategies[k], *below_adv)))
-            plans.append(Plan(index, depth, tuple(ally), tuple(cells)))
-        g = level.ally.strategies.index(decision.path[depth])
+                    column = k if _by_cell(tree, depth) else None  # the rows alone bind
+                    if (g, column) not in below:
+                        below[g, column] = _below(tree, depth + 1,
+                                                  _child(tree, depth, scope, g, k),
+                                                  (*path, _label(tree, depth, g, k)))
+                    below_ally, below_adv = below[g, column]
+                    cells.append(Cell(index, depth, g, k,
+                                      (*above_ally, level.ally.strategies[g], *below_ally),
+                                      (*above_adv, level.adversary.strategies[k], *below_adv)))
+            plans.append(Plan(index, depth, tuple(ally), tuple(cells), tuple(adversary)))
+        # the decided path: the ally's strategy, and the column the decision's leaf names
+        # above a cell level (else the adversary's most probable strategy)
+        played, _, against = decision.leaf[depth].partition(CELL_SEPARATOR)
+        g = level.ally.strategies.index(played)
+        k = level.adversary.strategies.index(against) if against else _most_likely(sub)[1]
         ally.append(g)
-        adversary.append(_most_likely(sub)[1])
-        scope, path = _child(level, scope, g), (*path, decision.path[depth])
+        adversary.append(k)
+        scope, path = _child(tree, depth, scope, g, k), (*path, decision.leaf[depth])
     return plans
 
 
 def _below(tree: Any, depth: int, scope: Mapping[str, Any], path: tuple[str, ...]
            ) -> tuple[list[str], list[str]]:
     ally, adversary = [], []
-    for level in tree.levels[depth:]:
+    for below in range(depth, len(tree.levels)):
+        level = tree.levels[below]
         sub = tree.solve_level(level, scope, path)
         g, k = _most_likely(sub)
         ally.append(level.ally.strategies[g])
         adversary.append(level.adversary.strategies[k])
-        scope, path = _child(level, scope, g), (*path, level.ally.strategies[g])
+        scope, path = _child(tree, below, scope, g, k), (*path, _label(tree, below, g, k))
     return ally, adversary
 
 
 def level_matrix(tree: Any, params: Mapping[str, float], state: Mapping[str, float],
-                 depth: int, parent: Sequence[int]) -> np.ndarray:
-    """The payoff matrix of level ``depth`` on the parent path, with ``params``."""
+                 depth: int, parent: Sequence[int], against: Sequence[int] = ()
+                 ) -> np.ndarray:
+    """The payoff matrix of level ``depth`` on the parent path (ally indices, and the
+    adversary's ``against`` where a cell level reads them), with ``params``."""
     scope = _environment(tree, params, state)
-    for level, g in zip(tree.levels[:depth], parent, strict=True):
-        scope = _child(level, scope, g)
+    for above, g in enumerate(parent):
+        scope = _child(tree, above, scope, g, against[above] if against else None)
     return tree.matrix(tree.levels[depth], scope)
 
 
@@ -449,6 +550,7 @@ class Estimate:
     mean: np.ndarray
     se: np.ndarray
     count: int
+    against: tuple[int, ...] = ()  # the parent path's adversary indices (see Plan)
 
 
 def estimates(tree: Any, plans: Sequence[Plan], results: Mapping[Cell, list],
@@ -480,7 +582,8 @@ def estimates(tree: Any, plans: Sequence[Plan], results: Mapping[Cell, list],
                     if key in tree.observed_keys:
                         observed.setdefault(key, []).append(value)
         state = {**states[plan.index], **{k: float(np.mean(v)) for k, v in observed.items()}}
-        out.append(Estimate(plan.index, plan.depth, plan.parent, state, mean, se, count))
+        out.append(Estimate(plan.index, plan.depth, plan.parent, state, mean, se, count,
+                            plan.against))
     return out
 
 
@@ -521,7 +624,7 @@ def fit_params(tree: Any, spec: FitSpec, training: Sequence[Estimate]) -> FitRes
         for estimate, weight in zip(training, weights, strict=True):
             try:
                 predicted = level_matrix(tree, params, estimate.state, estimate.depth,
-                                         estimate.parent)
+                                         estimate.parent, estimate.against)
                 part = ((predicted - estimate.mean) * weight).ravel()
             except (GutlabError, FloatingPointError, OverflowError, ZeroDivisionError):
                 part = np.full(estimate.mean.size, NONFINITE_RESIDUAL)
@@ -573,7 +676,7 @@ def r_squared(tree: Any, params: Mapping[str, float], found: Sequence[Estimate])
     predicted, observed = [], []
     for e in found:
         try:
-            matrix = level_matrix(tree, params, e.state, e.depth, e.parent)
+            matrix = level_matrix(tree, params, e.state, e.depth, e.parent, e.against)
         except GutlabError:
             matrix = np.full(e.mean.shape, np.nan)
         predicted.append(matrix.ravel())
@@ -595,7 +698,7 @@ def agreement(tree: Any, params: Mapping[str, float], found: Sequence[Estimate]
     for e in found:
         objective = tree.levels[e.depth].objective
         try:
-            model = level_matrix(tree, params, e.state, e.depth, e.parent)
+            model = level_matrix(tree, params, e.state, e.depth, e.parent, e.against)
         except GutlabError:
             continue
         same += ally_support(model, objective, tree.cache) == ally_support(e.mean, objective,
@@ -861,7 +964,8 @@ def _write_outputs(out, tree, game, game_name, spec, names, states, plans, found
         level = tree.levels[e.depth]
         by_state.setdefault(e.index, []).append({
             "level": level.name, "measure": level.measure,
-            "path": [tree.levels[d].ally.strategies[g] for d, g in enumerate(e.parent)],
+            "path": [_label(tree, d, g, e.against[d] if e.against else 0)
+                     for d, g in enumerate(e.parent)],
             "ally": list(level.ally.strategies), "adversary": list(level.adversary.strategies),
             "objective": level.objective, "samples": e.count,
             "mean": e.mean.tolist(), "se": e.se.tolist()})
@@ -925,7 +1029,7 @@ def plot(tree: Any, fitted: Mapping[str, float], found: Sequence[Estimate], png:
         xs, ys, errs = [], [], []
         for e in (e for e in found if e.depth == depth):
             try:
-                model = level_matrix(tree, fitted, e.state, e.depth, e.parent)
+                model = level_matrix(tree, fitted, e.state, e.depth, e.parent, e.against)
             except GutlabError:
                 continue
             xs += e.mean.ravel().tolist()

@@ -373,3 +373,131 @@ def test_a_range_the_engagement_cannot_play_is_refused_before_any_runs(tmp_path,
         fit.run(tree, game, scenario, ExploreDomain(), out=tmp_path / "fit",
                 names={"game": "explore", "scenario": "explore_25v25"})
     assert not (tmp_path / "fit").exists()
+
+
+def test_a_command_line_override_is_blamed_on_the_command_line_not_the_game_file():
+    tree = load_game(synthetic_game(), source="synthetic.yaml")
+    with pytest.raises(ConfigError) as caught:
+        fit.apply_overrides(tree.fit, {"states": "abc"}, command_line=True)
+    assert caught.value.file is None and caught.value.key == "fit.states"
+    assert "command line" in str(caught.value) and "synthetic.yaml" not in str(caught.value)
+    with pytest.raises(ConfigError) as in_file:
+        load_game(synthetic_game(states="abc"), source="synthetic.yaml")
+    assert in_file.value.file == "synthetic.yaml" and "command line" not in str(in_file.value)
+
+
+def test_a_cli_override_error_names_the_command_line(tmp_path):
+    result = gutlab("fit", "fit.states=abc", f"fit.out={tmp_path / 'out'}", cwd=tmp_path)
+    assert result.returncode == 2, result.stderr
+    line = result.stderr.strip()
+    assert "fit.states" in line and "command line" in line, line
+    assert "explore.yaml" not in line, line
+
+
+def four_ranges(**section):
+    game = synthetic_game(**section)
+    game["state"] = {"x": 1.0, "y": 1.0, "z": 1.0, "w2": 1.0}
+    game["levels"]["only"]["payoff"] = "p * x * u * w + q + 0 * (y + z + w2)"
+    game["fit"]["ranges"] = {"x": [0.5, 4.0], "y": [0, 1], "z": [0, 1], "w2": [0, 1]}
+    return game
+
+
+def test_a_grid_that_cannot_give_the_states_asked_is_refused_with_the_nearest_counts():
+    with pytest.raises(ConfigError, match=r"16 or 81") as caught:
+        load_game(four_ranges(design="grid", states=24), source="g.yaml")
+    assert caught.value.key == "fit.states" and caught.value.file == "g.yaml"
+    assert "\n" not in str(caught.value)
+    tree = load_game(four_ranges(design="grid", states=16), source="g.yaml")
+    assert len(fit.design_states(tree.fit)) == 16
+    with pytest.raises(ConfigError, match=r"16 or 81.*command line|command line.*16 or 81"):
+        fit.apply_overrides(tree.fit, {"states": 24}, command_line=True)
+    lhs = load_game(four_ranges(states=24), source="g.yaml")  # a Latin hypercube: any count
+    with pytest.raises(ConfigError, match="16 or 81"):
+        fit.apply_overrides(lhs.fit, {"design": "grid"}, command_line=True)
+    assert len(fit.design_states(lhs.fit)) == 24
+
+
+def test_a_grid_over_a_whole_number_range_with_fewer_values_than_points_is_refused():
+    spec = fit.FitSpec({}, {"n": (1, 2), "e": (0.0, 1.0)}, ("n",), design="grid", states=16)
+    with pytest.raises(ConfigError, match="2 whole values"):
+        fit.design_states(spec)
+
+
+def test_a_draw_that_is_nan_at_some_seeds_cannot_stop_a_fit(tmp_path):
+    """log(k) with k ~ normal(1, 2) is NaN at a third of the seeds; the fit solves at the
+    draws' means (log 1 = 0), so it finishes, and recovers the true coefficients."""
+    game = synthetic_game(states=6, samples=4)
+    game["draws"] = {"k": {"normal": [1.0, 2.0]}}
+    game["levels"]["only"]["payoff"] = "p * x * u * w + q + log(k)"
+    report = run_fit(tmp_path, SyntheticDomain(), game=game)
+    assert abs(report["params"]["p"]["fitted"] - TRUE_P) <= 3 * report["params"]["p"]["se"]
+
+
+TRUE_A = 1.5
+
+
+def cell_game(**fit_section):
+    """Level 1: the adversary plays 'tails' (k = 1) where x < 2, 'heads' (k = 0) above; level
+    2 (branch: cell) reads the parent's adversary binding k, so its sub-game depends on the
+    whole cell, and both levels are measured."""
+    section = {"params": {"a": [0.0, 10.0], "p": [-10.0, 10.0], "q": [-10.0, 10.0]},
+               "ranges": {"x": [0.5, 4.0]}, "states": 10, "samples": 6, "seed": 0,
+               "steps": 1, "holdout": 0.2, **fit_section}
+    return {
+        "name": "cells", "params": {"a": 1.0, "p": 1.0, "q": 0.0}, "state": {"x": 1.0},
+        "levels": {
+            "first": {"objective": "max", "measure": "top",
+                      "ally": {"h": {"f": 0.0}, "t": {"f": 1.0}},
+                      "adversary": {"heads": {"k": 0.0}, "tails": {"k": 1.0}},
+                      "payoff": "a * (k * (x - 2) + f)"},
+            "second": {"objective": "max", "branch": "cell", "measure": "payoff",
+                       "ally": {"up": {"u": 1.0}, "down": {"u": 0.0}},
+                       "adversary": {"left": {"v": 0.0}, "right": {"v": 1.0}},
+                       "payoff": "p * (2 * k - 1) * (2 * u - 1) * x + q * v"}},
+        "fit": section,
+    }
+
+
+class CellDomain(Domain):
+    """The cell game's true payoffs plus noise, read from the strategies each side plays."""
+
+    name = "cells"
+    measures = {"top": "level 1's payoff", "payoff": "level 2's payoff"}
+
+    def __init__(self) -> None:
+        self.played = []
+
+    def engage(self, scenario, state, ally_path, adversary_path, rng, steps, *, game):
+        self.played.append((tuple(ally_path), tuple(adversary_path), state["x"]))
+        f, k = float(ally_path[0] == "t"), float(adversary_path[0] == "tails")
+        u, v = float(ally_path[1] == "up"), float(adversary_path[1] == "right")
+        top = TRUE_A * (k * (state["x"] - 2) + f)
+        payoff = TRUE_P * (2 * k - 1) * (2 * u - 1) * state["x"] + TRUE_Q * v
+        return {"top": top + NOISE * rng.standard_normal(),
+                "payoff": payoff + NOISE * rng.standard_normal()}
+
+
+def test_a_level_below_a_cell_level_is_fitted_under_its_parent_cell(tmp_path):
+    game = cell_game()
+    tree = load_game(game, source="cells.yaml")
+    domain = CellDomain()
+    report = fit.run(tree, game, {}, domain, out=tmp_path, names={"game": "cells",
+                                                                  "scenario": "none"})
+    for name, true in (("a", TRUE_A), ("p", TRUE_P), ("q", TRUE_Q)):
+        found = report["params"][name]
+        assert abs(found["fitted"] - true) <= 3 * found["se"], (name, found)
+    # level 2 is measured under the decided cell (t dominates; the column follows x)
+    empirical = json.loads((tmp_path / "empirical.json").read_text())
+    paths = {(s["path"][0], state["state"]["x"] < 2) for state in empirical["states"]
+             for s in state["subgames"] if s["level"] == "second"}
+    assert paths == {("t.vs.tails", True), ("t.vs.heads", False)}
+    assert report["levels"]["second"]["r2"] > 0.9
+    # under a level-1 cell, level 2 is played as the source game's sub-game of that cell
+    below = {(a[0], b[0], a[1]) for a, b, _ in domain.played}
+    assert ("h", "tails", "up") in below and ("h", "heads", "down") in below
+
+
+def test_the_fit_names_parent_cells_as_the_tree_does():
+    from gutlab.tree import CELL_SEPARATOR
+
+    assert fit.CELL_SEPARATOR == CELL_SEPARATOR
