@@ -21,6 +21,7 @@ Layouts (spacings come from the scenario; defaults are the Unity scene's):
 from __future__ import annotations
 
 import functools
+import heapq
 import math
 
 import numpy as np
@@ -133,21 +134,29 @@ def assign_greedy(positions: np.ndarray, slots: np.ndarray) -> np.ndarray:
         return np.zeros(0, dtype=int)
     if len(slots) < n:
         raise ValueError("fewer slots than agents")
-    d = np.linalg.norm(positions[:, None, :] - slots[None, :, :], axis=2)
-    # Each agent's closest free slot is kept and recomputed only when that slot is taken: the
-    # same matches as repeatedly taking the globally closest free pair (the first flat index
-    # on ties: the lowest agent, then its lowest slot), without a full scan per match.
+    # np.linalg.norm(positions[:, None] - slots[None], axis=2) computed per axis (a
+    # reduction over a length-2 axis is slow in numpy): the same sqrt(dx*dx + dy*dy)
+    dx = positions[:, 0, None] - slots[None, :, 0]
+    dy = positions[:, 1, None] - slots[None, :, 1]
+    d = np.sqrt(dx * dx + dy * dy)
+    # A heap holds every unmatched agent's closest slot as (distance, agent, slot): the order
+    # of the globally closest pair, ties to the first flat index (the lowest agent, then its
+    # lowest slot). A popped entry whose slot was taken meanwhile is refreshed (one row's
+    # argmin, taken slots set to inf) and pushed back; a fresh one is the next match. Only
+    # agents that reach the top with a stale slot are refreshed, so a crowd converging on one
+    # formation costs a few row scans per agent, not one per agent per match.
     best = np.argmin(d, axis=1)
-    best_d = d[np.arange(n), best]
+    heap = list(zip(d[np.arange(n), best].tolist(), range(n), best.tolist(), strict=True))
+    heapq.heapify(heap)
+    taken = [False] * len(slots)
     result = np.empty(n, dtype=int)
     for _ in range(n):
-        a = int(np.argmin(best_d))
-        s = int(best[a])
+        _, a, s = heapq.heappop(heap)
+        while taken[s]:
+            s = int(np.argmin(d[a]))
+            heapq.heappush(heap, (float(d[a, s]), a, s))
+            _, a, s = heapq.heappop(heap)
         result[a] = s
-        best_d[a] = np.inf
+        taken[s] = True
         d[:, s] = np.inf
-        stale = np.flatnonzero((best == s) & np.isfinite(best_d))
-        if len(stale):
-            best[stale] = np.argmin(d[stale], axis=1)
-            best_d[stale] = d[stale, best[stale]]
     return result

@@ -3,7 +3,8 @@
 The Unity code sorts explorers by energy and cuts the sorted list into k contiguous runs so
 that the largest run's energy sum is as small as possible (the classic linear partition
 problem). We solve it exactly with the O(k·n²) dynamic programme rather than a heuristic, so
-the split is reproducible and provably balanced; n is a group size (tens), so this is cheap.
+the split is reproducible and provably balanced; the last of the k runs needs one row of it
+only, so the usual split in two is O(n) (a crowd's group has hundreds of members).
 """
 
 from __future__ import annotations
@@ -36,13 +37,18 @@ def linear_partition(weights: Sequence[float], k: int) -> list[tuple[int, int]]:
     cost[1, 1:] = prefix[1:]
     i_idx = np.arange(n + 1)[:, None]
     c_idx = np.arange(n + 1)[None, :]
-    tail = prefix[:, None] - prefix[None, :]  # tail[i, c]: sum of items c..i-1
-    for j in range(2, k + 1):
+    tail = prefix[:, None] - prefix[None, :] if k > 2 else None  # tail[i, c]: items c..i-1
+    for j in range(2, k):
         cand = np.maximum(cost[j - 1][None, :], tail)
         cand = np.where((c_idx >= j - 1) & (c_idx < i_idx), cand, np.inf)
         best = np.argmin(cand, axis=1)  # first minimum: ties go to the earliest cut
         cost[j] = cand[np.arange(n + 1), best]
         cut[j] = best
+    # the last run count is only read at i = n (where the backtrack starts): one row, the
+    # same numbers as the full row's entry, so a split in two costs O(n) instead of O(n²)
+    cand = np.maximum(cost[k - 1], prefix[n] - prefix)
+    cand = np.where((c_idx[0] >= k - 1) & (c_idx[0] < n), cand, np.inf)
+    cut[k, n] = np.argmin(cand)
     runs: list[tuple[int, int]] = []
     stop = n
     for j in range(k, 1, -1):

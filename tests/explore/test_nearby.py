@@ -92,3 +92,20 @@ def test_assign_greedy_equals_repeated_global_argmin_ties_included():
         else:
             pos, sl = rng.random((n, 2)), rng.random((slots, 2))
         assert np.array_equal(assign_greedy(pos, sl), _greedy_by_full_scans(pos, sl))
+
+
+def test_assign_greedy_equals_repeated_global_argmin_in_crowds():
+    """Large groups converging on one formation (every agent wants the same few slots) and
+    groups near their slots, on grids with exact ties: the heap's refreshes never change a
+    match."""
+    rng = np.random.default_rng(6)
+    for k in range(12):
+        n = int(rng.integers(60, 200))
+        sl = rng.integers(0, 15, (n + int(rng.integers(0, 3)), 2)) * 1.0
+        if k % 3 == 0:
+            pos = rng.integers(40, 60, (n, 2)) * 1.0  # far away: heavy contention
+        elif k % 3 == 1:
+            pos = sl[:n] + rng.integers(-1, 2, (n, 2))  # near their slots
+        else:
+            pos = rng.random((n, 2)) * 30
+        assert np.array_equal(assign_greedy(pos, sl), _greedy_by_full_scans(pos, sl))

@@ -42,3 +42,42 @@ def test_split_by_energy_sorts_and_covers():
     assert split_by_energy(members, energy, 1) == [flat]
     with pytest.raises(ValueError):
         linear_partition([1.0], 0)
+
+
+def _cuts_by_full_table(w, k):
+    """The dynamic programme with every row of every run count filled in (plain loops), the
+    first minimum taken at each step: the runs :func:`linear_partition` must return."""
+    n = len(w)
+    k = min(k, n)
+    prefix = np.concatenate([[0.0], np.cumsum(np.asarray(w, dtype=float))]).tolist()
+    cost = [[np.inf] * (n + 1) for _ in range(k + 1)]
+    cut = [[0] * (n + 1) for _ in range(k + 1)]
+    cost[1][1:] = prefix[1:]
+    for j in range(2, k + 1):
+        for i in range(n + 1):
+            for c in range(j - 1, i):
+                cand = max(cost[j - 1][c], prefix[i] - prefix[c])
+                if cand < cost[j][i]:
+                    cost[j][i], cut[j][i] = cand, c
+    runs, stop = [], n
+    for j in range(k, 1, -1):
+        runs.append((cut[j][stop], stop))
+        stop = cut[j][stop]
+    runs.append((0, stop))
+    return runs[::-1]
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_cuts_equal_the_full_table_ties_included(seed):
+    rng = np.random.default_rng(100 + seed)
+    n = int(rng.integers(1, 40))
+    k = int(rng.integers(1, 5))
+    # equal weights and small whole numbers with zeros: many equal run sums (three ones in
+    # two runs: cut after the first or the second), so the earliest cut must win
+    if seed % 3 == 0:
+        w = np.full(n, float(rng.integers(0, 3)))
+    elif seed % 3 == 1:
+        w = np.sort(rng.integers(0, 4, n)).astype(float)
+    else:
+        w = np.sort(rng.random(n))
+    assert linear_partition(w.tolist(), k) == _cuts_by_full_table(w.tolist(), k)
