@@ -1,4 +1,4 @@
-"""Benchmark the Explore world: wall time of 25v25 episodes and growth from 50 to 2000 agents.
+"""Benchmark the Explore world: wall time of 25v25 episodes and growth from 50 to 5000 agents.
 
 Run: ``python benchmarks/explore_episode.py [--episodes 5] [--steps 300] [--agents 50,500]``.
 Prints wall time per 25v25 episode and agent-steps per second with GUT (FC) and with
@@ -6,7 +6,8 @@ QMIX (PC) against the E1 random aliens (for QMIX (PC) also how many steps search
 sensing graph for its groups), then with scripted deciders (always attacking: the longest
 fights), and the time per step of growing crowds against 50 agents, the arena grown with
 the crowd (issue 12 goals: a qmix_pc 25v25 episode <= 0.3 s; 500 vs 50 agents <= 10x, 2000
-vs 500 <= 6x). The scaling study uses the scripted deciders so that it measures the world.
+vs 500 <= 6x; 5000 agents reported). The scaling study uses the scripted deciders so that it
+measures the world.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ from gutlab.explore.domain import ExploreDomain
 from gutlab.explore.episode import run_episode, scripted_aliens, scripted_decider
 from gutlab.explore.scenario import load_scenario
 
-SCALING_AGENTS = (50, 200, 500, 2000)
+SCALING_AGENTS = (50, 200, 500, 2000, 5000)
 """Crowd sizes of the scaling study (half explorers, half aliens)."""
 
 
@@ -67,9 +68,10 @@ def crowd(agents: int, steps: int) -> float:
     crowd, scripted deciders, a fixed number of steps."""
     half = agents // 2
     grow = math.sqrt(half / 25)
-    size = 1000 * max(1.0, grow * 1.2)
-    mid = size / 2
     ring = 9 * math.ceil((half - 1) / 3)  # the patrol layout's outer ring at the start
+    # the arena holds the starting layout too (its rings of three outgrow the arena at 5000)
+    size = max(1000 * max(1.0, grow * 1.2), 2 * (ring + 150))
+    mid = size / 2
     sc = load_scenario(
         "explore_25v25",
         {
@@ -108,7 +110,7 @@ def scaling(steps: int, agents: tuple[int, ...] = SCALING_AGENTS, *,
 
 
 def measure(*, episodes_each: int = 5, steps: int = 300,
-            agents: tuple[int, ...] = (50, 500, 2000)) -> dict[str, float]:
+            agents: tuple[int, ...] = (50, 500, 2000, 5000)) -> dict[str, float]:
     """The figures the benchmark report shows: medians of episodes (s) and per-step times."""
     figures = {f"{method}_episode_s": episodes(episodes_each, method, show=False)
                for method in ("gut_fc", "qmix_pc")}

@@ -130,7 +130,7 @@ class TeamPlan:
             if kept is not None:
                 state = OrderState(order, subs, kept.anchor, kept.waypoint, kept.planned_at)
             else:
-                state = OrderState(order, subs, e.pos[members].mean(axis=0))
+                state = OrderState(order, subs, _centroid(e.pos[members]))
             states.append(state)
         return cls(orders=states)
 
@@ -182,6 +182,11 @@ class WaypointCache:
         return out
 
 
+def _centroid(points: np.ndarray) -> np.ndarray:
+    """``points.mean(axis=0)`` without its overhead: the same sum and division."""
+    return points.sum(axis=0) / len(points)
+
+
 def _unit(v: np.ndarray) -> np.ndarray:
     norm = float(np.hypot(v[0], v[1]))
     return np.array([1.0, 0.0]) if norm < 1e-12 else v / norm
@@ -222,7 +227,7 @@ def explorer_goals(world: WorldState) -> tuple[np.ndarray, np.ndarray]:
         members = members[active[members]]
         if len(members) == 0:
             continue
-        centroid = e.pos[members].mean(axis=0)
+        centroid = _centroid(e.pos[members])
         t = order.target
         engaged = 0 <= t < len(aliens_active) and bool(aliens_active[t])
         mode = order.posture if engaged and order.posture in (_ATTACK, _DEFEND) else _PATROL
@@ -300,35 +305,46 @@ def alien_goals(world: WorldState) -> tuple[np.ndarray, np.ndarray]:
     if len(e.hp) and e.active.any():
         nearest, d_near = nearby.nearest(pos, e.pos, e.active)  # the nearest active explorer
         sees = d_near <= sc.aliens.perception
-        explicit = (a.target >= 0) & (a.target < len(e.hp))
-        safe = np.where(explicit, a.target, 0)
-        explicit &= e.active[safe]
-        tgt = np.where(explicit, safe, nearest)
-        has_target = explicit | sees
-        vec = e.pos[tgt] - pos
-        dist = np.maximum(np.linalg.norm(vec, axis=1), 1e-9)
-        u = vec / dist[:, None]
-        close = max(sc.explorers.radius + sc.aliens.radius + 0.5, 0.85 * beh.attack_distance)
-        attack = np.where((dist > close)[:, None], e.pos[tgt] - u * close, pos)
-        defend = np.where(
-            (dist < beh.defend_min)[:, None],
-            pos - u * (beh.defend_min - dist)[:, None],
-            np.where((dist > beh.defend_max)[:, None], e.pos[tgt] - u * beh.defend_max, pos),
-        )
-        away = pos - (e.pos[nearest] - pos) / np.maximum(d_near, 1e-9)[:, None] * (
-            sc.aliens.speed * sc.aliens.flee_factor * sc.dt * 5.0
-        )
         mode = world.alien_mode
-        use_attack = (mode == ATTACK) & has_target
-        use_defend = (mode == DEFEND) & has_target
-        use_flee = (mode == FLEE) & sees
-        goals[use_attack] = attack[use_attack]
-        goals[use_defend] = defend[use_defend]
-        goals[use_flee] = away[use_flee]
-        goals[(mode == FLEE) & ~sees] = pos[(mode == FLEE) & ~sees]
-        fast |= use_flee
+        use_attack = (mode == ATTACK)
+        use_defend = (mode == DEFEND)
+        if use_attack.any() or use_defend.any():
+            explicit = (a.target >= 0) & (a.target < len(e.hp))
+            safe = np.where(explicit, a.target, 0)
+            explicit &= e.active[safe]
+            tgt = np.where(explicit, safe, nearest)
+            has_target = explicit | sees
+            use_attack &= has_target
+            use_defend &= has_target
+            vec = e.pos[tgt] - pos
+            dist = np.maximum(np.linalg.norm(vec, axis=1), 1e-9)
+            u = vec / dist[:, None]
+        # each goal only for the aliens that take it (elementwise: the same numbers)
+        if use_attack.any():
+            close = max(sc.explorers.radius + sc.aliens.radius + 0.5,
+                        0.85 * beh.attack_distance)
+            attack = np.where((dist > close)[:, None], e.pos[tgt] - u * close, pos)
+            goals[use_attack] = attack[use_attack]
+        if use_defend.any():
+            defend = np.where(
+                (dist < beh.defend_min)[:, None],
+                pos - u * (beh.defend_min - dist)[:, None],
+                np.where((dist > beh.defend_max)[:, None], e.pos[tgt] - u * beh.defend_max,
+                         pos),
+            )
+            goals[use_defend] = defend[use_defend]
+        fleeing = mode == FLEE
+        use_flee = fleeing & sees
         retreat = a.retreated & a.alive & np.isfinite(d_near)
-        goals[retreat] = away[retreat]
+        if use_flee.any() or retreat.any():
+            away = pos - (e.pos[nearest] - pos) / np.maximum(d_near, 1e-9)[:, None] * (
+                sc.aliens.speed * sc.aliens.flee_factor * sc.dt * 5.0
+            )
+            goals[use_flee] = away[use_flee]
+        goals[fleeing & ~sees] = pos[fleeing & ~sees]
+        fast |= use_flee
+        if retreat.any():
+            goals[retreat] = away[retreat]
         fast |= a.retreated
     follow = (world.alien_mode == FOLLOW) & a.active
     if follow.any():

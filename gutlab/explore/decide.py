@@ -28,7 +28,7 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from gutlab.errors import ConfigError, GutlabError, did_you_mean
-from gutlab.explore import actions
+from gutlab.explore import actions, nearby
 from gutlab.explore.types import GroupOrder, WorldView
 from gutlab.registry import registry
 
@@ -75,11 +75,39 @@ class Observation:
     picked: dict[str, int]
 
 
+def perceived_pairs(view: WorldView) -> tuple[np.ndarray, np.ndarray]:
+    """Who senses whom: explorer ids and alien ids of every (explorer, alien) pair, both
+    alive, within the perception radius; sorted by explorer, then alien. A range query
+    (:func:`gutlab.explore.nearby.pairs_within`), not an n x m array."""
+    explorers = np.flatnonzero(view.explorer_alive)
+    aliens = np.flatnonzero(view.alien_alive)
+    i, j = nearby.pairs_within(view.explorer_pos[explorers], view.alien_pos[aliens],
+                               view.perception, squared=True)
+    return explorers[i], aliens[j]
+
+
 def perceived(view: WorldView) -> np.ndarray:
     """(n, m) bool: explorer i senses alien j (both alive, within the perception radius)."""
-    delta = view.explorer_pos[:, None, :] - view.alien_pos[None, :, :]
-    close = np.einsum("ijk,ijk->ij", delta, delta) <= view.perception ** 2
-    return close & view.explorer_alive[:, None] & view.alien_alive[None, :]
+    sensed = np.zeros((len(view.explorer_pos), len(view.alien_pos)), dtype=bool)
+    sensed[perceived_pairs(view)] = True
+    return sensed
+
+
+def sensed_by(groups: Sequence[tuple[int, ...]], pairs: tuple[np.ndarray, np.ndarray],
+              ) -> list[tuple[int, ...]]:
+    """The aliens each group perceives (any member senses them), ascending ids, from the
+    (explorer, alien) pairs of :func:`perceived_pairs`: one pass over the pairs, then one
+    over the members (groups may overlap)."""
+    seen: dict[int, list[int]] = {}
+    for explorer, alien in zip(pairs[0].tolist(), pairs[1].tolist(), strict=True):
+        seen.setdefault(explorer, []).append(alien)
+    out = []
+    for members in groups:
+        aliens: set[int] = set()
+        for member in members:
+            aliens.update(seen.get(int(member), ()))
+        out.append(tuple(sorted(aliens)))
+    return out
 
 
 def subgroups(positions: np.ndarray, alive: np.ndarray, radius: float) -> list[tuple[int, ...]]:
@@ -434,10 +462,9 @@ def decide(
         tree = tree if tree is not None else load_named_game(config.game)
         check_tree(tree)
     context = DecisionContext(config, tree, resolve_predictor(predictor))
-    sensed = perceived(view)
+    groups = plugin.groups(view)
     orders = []
-    for members in plugin.groups(view):
-        aliens = tuple(int(j) for j in np.flatnonzero(sensed[list(members)].any(axis=0)))
+    for members, aliens in zip(groups, sensed_by(groups, perceived_pairs(view)), strict=True):
         orders.append(plugin.order(members, aliens, view, rng=rng, context=context)
                       if aliens else patrol(members))
     return orders

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
-from itertools import chain
 from types import SimpleNamespace
 from typing import Any
 
@@ -29,6 +28,7 @@ import numpy as np
 from gutlab.domain import Decider, Domain, Episode, Fresh
 from gutlab.errors import ConfigError
 from gutlab.explore import actions as vocabulary
+from gutlab.explore import nearby
 from gutlab.explore.metrics import episode_row
 from gutlab.explore.scenario import Scenario, scenario_from_mapping
 from gutlab.explore.types import GroupOrder, WorldView
@@ -125,25 +125,14 @@ class Sides:
     view: WorldView | None = None  # this step's view, shared by its deciders
 
 
-def _aliens_sense(view: WorldView, perception: float) -> np.ndarray:
-    """(m, n) bool: alien j senses explorer i (both in action, centres within perception)."""
-    diff = view.explorer_pos[:, None, :] - view.alien_pos[None, :, :]
-    d = np.sqrt(np.einsum("ijk,ijk->ij", diff, diff))
-    both = view.explorer_alive[:, None] & view.alien_alive[None, :]
-    return ((d <= perception) & both).T
-
-
-def _sensed_by(groups: Sequence[tuple[int, ...]], sensed: np.ndarray) -> list[tuple[int, ...]]:
-    """The aliens each group perceives (any member senses them), ascending ids: one reduction
-    over every group at once rather than one per group."""
-    if not groups:
-        return []
-    members = np.fromiter(chain.from_iterable(groups), dtype=int)
-    sizes = np.fromiter(map(len, groups), dtype=int, count=len(groups))
-    starts = np.concatenate(([0], np.cumsum(sizes)[:-1]))
-    which, aliens = np.nonzero(np.logical_or.reduceat(sensed[members], starts, axis=0))
-    cuts = np.searchsorted(which, np.arange(1, len(groups)))
-    return [tuple(part.tolist()) for part in np.split(aliens, cuts)]
+def _aliens_sense(view: WorldView, perception: float) -> tuple[np.ndarray, np.ndarray]:
+    """What the aliens sense: (alien ids, explorer ids) of every pair in action with centres
+    within ``perception``, sorted by alien, then explorer (one order for one set of pairs)."""
+    explorers = np.flatnonzero(view.explorer_alive)
+    aliens = np.flatnonzero(view.alien_alive)
+    j, i = nearby.pairs_within(view.alien_pos[aliens], view.explorer_pos[explorers],
+                               perception)
+    return aliens[j], explorers[i]
 
 
 class ExploreDomain(Domain):
@@ -215,7 +204,7 @@ class ExploreDomain(Domain):
 
     # -- the decision loop ------------------------------------------------------------------
     def groups(self, world: ExploreWorld) -> list[Decider]:
-        from gutlab.explore.decide import perceived
+        from gutlab.explore.decide import perceived_pairs, sensed_by
 
         view = world.view()
         world.sides.view = view
@@ -223,17 +212,17 @@ class ExploreDomain(Domain):
         if world.sides.aliens is not None:
             out.append(Decider("aliens", None, EVERY_STEP))
         elif world.sides.alien_policy is not None:
-            seen = _aliens_sense(view, world.sides.alien_perception)
+            alien, explorer = _aliens_sense(view, world.sides.alien_perception)
             lost = (int(np.sum(~view.explorer_alive)), int(np.sum(~view.alien_alive)))
-            out.append(Decider("aliens", (lost, seen.shape, seen.tobytes()),
+            out.append(Decider("aliens", (lost, alien.tobytes(), explorer.tobytes()),
                                world.sides.alien_schedule))
         if world.sides.team is not None:
             out.append(Decider("team", None, EVERY_STEP))
             return out
-        sensed = perceived(view)
+        pairs = perceived_pairs(view)
         groups = (world.sides.grouper or world.sides.method.groups)(view)
         world.deciding_groups += len(groups)
-        for members, aliens in zip(groups, _sensed_by(groups, sensed), strict=True):
+        for members, aliens in zip(groups, sensed_by(groups, pairs), strict=True):
             out.append(Decider(members, aliens, world.sides.explorer_schedule, idle=not aliens))
         return out
 

@@ -17,6 +17,10 @@ NEAREST_CANDIDATES = 8
 """Nearest neighbours a tree query returns before exact distances pick one: more than any
 exact tie of distinct agents at one distance except in contrived layouts, which the tests
 build (a ring of equidistant agents), so ties break as ``argmin``'s do."""
+DENSE_PAIRS = 4096
+"""Point pairs (len(p) x len(q)) up to which a query computes every pair's exact distance
+instead of building k-d trees: a 25v25 world has 625, for which two trees cost more than
+all the distances (and the answers are the same either way: the same expression)."""
 _MARGIN = 1e-9
 """Relative widening of a tree query's radius, so that the tree's own rounding never drops a
 pair whose exact distance is at the radius; the exact distances decide afterwards."""
@@ -27,6 +31,24 @@ def _exact(p: np.ndarray, q: np.ndarray, i: np.ndarray, j: np.ndarray) -> np.nda
     return np.sqrt(np.einsum("ij,ij->i", diff, diff))
 
 
+def _dense_squares(p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Every pair's ``dx*dx + dy*dy`` in one (len(p) * len(q),) array, row-major (i, then
+    j): the numbers :func:`_exact` squares for the same pairs (the same differences, the
+    same reduction over a contiguous (k, 2) array)."""
+    diff = (p[:, None, :] - q[None, :, :]).reshape(-1, 2)
+    return np.einsum("ij,ij->i", diff, diff)
+
+
+def _candidates(p: np.ndarray, q: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """Index pairs (i, j), sorted by i, containing every pair within ``radius`` (and maybe
+    some a rounding beyond it): a k-d tree's, the radius widened."""
+    found = cKDTree(p).query_ball_tree(cKDTree(q), r=radius * (1 + _MARGIN) + _MARGIN)
+    counts = np.fromiter((len(f) for f in found), dtype=int, count=len(found))
+    i = np.repeat(np.arange(len(p)), counts)
+    j = np.fromiter((k for f in found for k in f), dtype=int, count=int(counts.sum()))
+    return i, j
+
+
 def close_pairs(p: np.ndarray, q: np.ndarray, radius: float,
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Index pairs (i into p, j into q) within ``radius`` of each other, and their distances,
@@ -34,15 +56,42 @@ def close_pairs(p: np.ndarray, q: np.ndarray, radius: float,
     empty = np.zeros(0, dtype=int)
     if len(p) == 0 or len(q) == 0 or not radius >= 0:
         return empty, empty, np.zeros(0)
-    found = cKDTree(p).query_ball_tree(cKDTree(q), r=radius * (1 + _MARGIN) + _MARGIN)
-    counts = np.fromiter((len(f) for f in found), dtype=int, count=len(found))
-    i = np.repeat(np.arange(len(p)), counts)
-    j = np.fromiter((k for f in found for k in f), dtype=int, count=int(counts.sum()))
-    d = _exact(p, q, i, j)
-    keep = d <= radius
-    i, j, d = i[keep], j[keep], d[keep]
+    if len(p) * len(q) <= DENSE_PAIRS:
+        d = np.sqrt(_dense_squares(p, q))
+        flat = np.flatnonzero(d <= radius)
+        i, j = np.divmod(flat, len(q))
+        d = d[flat]
+    else:
+        i, j = _candidates(p, q, radius)
+        d = _exact(p, q, i, j)
+        keep = d <= radius
+        i, j, d = i[keep], j[keep], d[keep]
     order = np.lexsort((j, d, i))
     return i[order], j[order], d[order]
+
+
+def pairs_within(p: np.ndarray, q: np.ndarray, radius: float, *, squared: bool = False,
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """Index pairs (i into p, j into q) within ``radius``, sorted by i, then j: the pairs a
+    dense mask ``sqrt(dx*dx + dy*dy) <= radius`` holds, or with ``squared`` the mask
+    ``dx*dx + dy*dy <= radius ** 2`` (the perception masks compare squares; at the radius's
+    last bits the two can differ, so each caller keeps its own)."""
+    empty = np.zeros(0, dtype=int)
+    if len(p) == 0 or len(q) == 0 or not radius >= 0:
+        return empty, empty
+    if len(p) * len(q) <= DENSE_PAIRS:
+        i = j = None
+        sq = _dense_squares(p, q)
+    else:
+        i, j = _candidates(p, q, radius)
+        order = np.lexsort((j, i))
+        i, j = i[order], j[order]
+        diff = p[i] - q[j]
+        sq = np.einsum("ij,ij->i", diff, diff)
+    keep = np.flatnonzero(sq <= radius ** 2 if squared else np.sqrt(sq) <= radius)
+    if i is None:
+        return np.divmod(keep, len(q))
+    return i[keep], j[keep]
 
 
 def nearest(p: np.ndarray, q: np.ndarray, allowed: np.ndarray, *, skip_self: bool = False,
@@ -57,10 +106,19 @@ def nearest(p: np.ndarray, q: np.ndarray, allowed: np.ndarray, *, skip_self: boo
     want = min(len(ids), NEAREST_CANDIDATES + int(skip_self))
     if n == 0 or want == 0:
         return index, dist
-    _, found = cKDTree(q[ids]).query(p, k=want)
-    cand = ids[np.asarray(found).reshape(n, want)]
-    rows = np.repeat(np.arange(n), want)
-    d = _exact(p, q, rows, cand.ravel()).reshape(n, want)
+    if n * len(ids) <= DENSE_PAIRS and not skip_self:  # every allowed point a candidate
+        d = np.sqrt(_dense_squares(p, q[ids])).reshape(n, len(ids))
+        first = d.argmin(axis=1)  # the first minimum: the lowest id, ids being ascending
+        return ids[first], d[np.arange(n), first]
+    if n * len(ids) <= DENSE_PAIRS:
+        want = len(ids)
+        cand = np.broadcast_to(ids, (n, want))
+        d = np.sqrt(_dense_squares(p, q[ids])).reshape(n, want)
+    else:
+        _, found = cKDTree(q[ids]).query(p, k=want)
+        cand = ids[np.asarray(found).reshape(n, want)]
+        rows = np.repeat(np.arange(n), want)
+        d = _exact(p, q, rows, cand.ravel()).reshape(n, want)
     if skip_self:
         d[cand == np.arange(n)[:, None]] = np.inf
     # the exact minimum, lowest index among equals (as argmin over all of q)
@@ -75,6 +133,6 @@ def first_per(i: np.ndarray, j: np.ndarray, count: int) -> np.ndarray:
     """For pairs sorted by i (then distance, then j), the first j of each i (-1 for none)."""
     out = np.full(count, -1, dtype=int)
     if len(i):
-        starts = np.flatnonzero(np.r_[True, i[1:] != i[:-1]])
+        starts = np.flatnonzero(np.concatenate(([True], i[1:] != i[:-1])))
         out[i[starts]] = j[starts]
     return out

@@ -5,8 +5,18 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from gutlab.explore import nearby
 from gutlab.explore.formations import assign_greedy
 from gutlab.explore.nearby import close_pairs, first_per, nearest
+
+
+@pytest.fixture(params=["every pair", "k-d tree"])
+def query(request, monkeypatch):
+    """Each query both ways: every pair computed (the size of a 25v25 world) and through
+    k-d trees (a crowd's), forced by the size limit."""
+    if request.param == "k-d tree":
+        monkeypatch.setattr(nearby, "DENSE_PAIRS", 0)
+    return request.param
 
 
 def _dense(p, q):
@@ -26,7 +36,7 @@ def _layouts(seed, count=60):
 
 
 @pytest.mark.parametrize("radius", [0.0, 3.0, 10.0, 12.0])
-def test_close_pairs_equal_the_dense_mask_with_the_same_distances(radius):
+def test_close_pairs_equal_the_dense_mask_with_the_same_distances(radius, query):
     for p, q in _layouts(1):
         i, j, d = close_pairs(p, q, radius)
         dense = _dense(p, q) if len(p) and len(q) else np.zeros((len(p), len(q)))
@@ -37,7 +47,7 @@ def test_close_pairs_equal_the_dense_mask_with_the_same_distances(radius):
         assert np.all(np.diff(i) >= 0)
 
 
-def test_nearest_is_argmin_over_the_allowed_lowest_index_on_ties():
+def test_nearest_is_argmin_over_the_allowed_lowest_index_on_ties(query):
     rng = np.random.default_rng(2)
     for p, q in _layouts(3):
         if len(q) == 0:
@@ -50,7 +60,7 @@ def test_nearest_is_argmin_over_the_allowed_lowest_index_on_ties():
         assert np.array_equal(index[np.isfinite(dist)], want[np.isfinite(dist)])
 
 
-def test_nearest_other_skips_itself():
+def test_nearest_other_skips_itself(query):
     for p, _ in _layouts(4):
         if len(p) == 0:
             continue
