@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from gutlab.errors import ConfigError, GutlabError, did_you_mean
+from gutlab.explore import nearby
 from gutlab.explore.decide import (
     COMMUNICATIONS,
     DECISIONS,
@@ -338,11 +339,41 @@ class AlienOrders:
         return zip((str(x) for x in self.mode), (int(t) for t in self.target), strict=True)
 
 
-def alien_senses(view: WorldView, perception: float) -> np.ndarray:
-    """(m, n) bool: alien j senses explorer i (both alive, within the alien's perception)."""
-    delta = view.alien_pos[:, None, :] - view.explorer_pos[None, :, :]
-    close = np.einsum("jik,jik->ji", delta, delta) <= perception ** 2
-    return close & view.alien_alive[:, None] & view.explorer_alive[None, :]
+@dataclass(frozen=True)
+class AlienSenses:
+    """What every alien senses: the (alien, explorer) pairs, both alive, within the aliens'
+    perception (squared distances against its square, as the dense masks compared them),
+    sorted by alien, then explorer. A range query, not an m x n array."""
+
+    alien: np.ndarray
+    explorer: np.ndarray
+    m: int
+    n: int
+
+    @property
+    def counts(self) -> np.ndarray:
+        """(m,) how many explorers each alien senses."""
+        return np.bincount(self.alien, minlength=self.m)
+
+    def first_by(self, key: np.ndarray) -> np.ndarray:
+        """(m,) per alien the sensed explorer with the smallest ``key`` (one per pair), the
+        lowest explorer id among equals, as ``argmin`` over a masked row (0 if none)."""
+        order = np.lexsort((self.explorer, key, self.alien))
+        return np.maximum(nearby.first_per(self.alien[order], self.explorer[order], self.m), 0)
+
+    def of(self, alien: int) -> np.ndarray:
+        """The explorers one alien senses, ascending."""
+        lo, hi = np.searchsorted(self.alien, [alien, alien + 1])
+        return self.explorer[lo:hi]
+
+
+def alien_senses(view: WorldView, perception: float) -> AlienSenses:
+    """What every alien senses (see :class:`AlienSenses`)."""
+    aliens = np.flatnonzero(view.alien_alive)
+    explorers = np.flatnonzero(view.explorer_alive)
+    j, i = nearby.pairs_within(view.alien_pos[aliens], view.explorer_pos[explorers],
+                               perception, squared=True)
+    return AlienSenses(aliens[j], explorers[i], len(view.alien_pos), len(view.explorer_pos))
 
 
 def _base_orders(view: WorldView, flee_hp: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -374,7 +405,8 @@ class RandomAlienPolicy:
     perception: float = 30.0
     flee_hp: float = 10.0
     redecide_every: int = 20
-    _last: np.ndarray | None = field(default=None, init=False, repr=False)
+    _last: np.ndarray | None = field(default=None, init=False, repr=False)  # pair codes
+    _shape: tuple[int, int] = field(default=(-1, -1), init=False, repr=False)
     _mode: np.ndarray | None = field(default=None, init=False, repr=False)
     _drawn: np.ndarray | None = field(default=None, init=False, repr=False)
 
@@ -386,19 +418,23 @@ class RandomAlienPolicy:
         mode, target, free = _base_orders(view, self.flee_hp)
         senses = alien_senses(view, self.perception)
         m = len(mode)
-        if self._last is None or self._last.shape != senses.shape:
-            self._last = np.zeros_like(senses)
+        codes = senses.alien * senses.n + senses.explorer  # one number per pair, ascending
+        if self._last is None or self._shape != (senses.m, senses.n):
+            self._last = np.zeros(0, dtype=int)
+            self._shape = (senses.m, senses.n)
             self._mode = np.full(m, "attack", dtype="<U6")
             self._drawn = np.full(m, -NEVER, dtype=int)
-        due = Schedule(every=self.redecide_every).due(
-            view.step - self._drawn, (senses != self._last).any(axis=1))
-        redraw = due & free & senses.any(axis=1)
+        changed = np.zeros(m, dtype=bool)  # the aliens whose sensed set changed
+        changed[np.setxor1d(codes, self._last, assume_unique=True) // max(senses.n, 1)] = True
+        sensing = senses.counts > 0
+        due = Schedule(every=self.redecide_every).due(view.step - self._drawn, changed)
+        redraw = due & free & sensing
         self._mode[redraw] = rng.choice(np.array(["attack", "defend"]), size=int(redraw.sum()))
         self._drawn[redraw] = view.step
-        self._last = senses
-        engaged = free & senses.any(axis=1)
-        d2 = ((view.alien_pos[:, None, :] - view.explorer_pos[None, :, :]) ** 2).sum(axis=2)
-        nearest = np.where(senses, d2, np.inf).argmin(axis=1)
+        self._last = codes
+        engaged = free & sensing
+        gap = view.alien_pos[senses.alien] - view.explorer_pos[senses.explorer]
+        nearest = senses.first_by((gap ** 2).sum(axis=1))
         mode[engaged] = self._mode[engaged]
         target[engaged] = nearest[engaged]
         return AlienOrders(mode, target)
@@ -423,12 +459,14 @@ class GreedyAlienPolicy:
                  ) -> AlienOrders:
         mode, target, free = _base_orders(view, self.flee_hp)
         senses = alien_senses(view, self.perception)
-        delta = view.alien_pos[:, None, :] - view.alien_pos[None, :, :]
-        allies = ((np.einsum("abk,abk->ab", delta, delta) <= self.perception ** 2)
-                  & view.alien_alive[None, :]).sum(axis=1)
-        rate = win_rate(allies, senses.sum(axis=1))
-        engaged = free & senses.any(axis=1)
-        weakest = np.where(senses, view.explorer_hp[None, :], np.inf).argmin(axis=1)
+        alive = np.flatnonzero(view.alien_alive)
+        near, _ = nearby.pairs_within(view.alien_pos, view.alien_pos[alive], self.perception,
+                                      squared=True)
+        allies = np.bincount(near, minlength=len(mode))  # alive aliens in range, itself too
+        counts = senses.counts
+        rate = win_rate(allies, counts)
+        engaged = free & (counts > 0)
+        weakest = senses.first_by(view.explorer_hp[senses.explorer])
         mode[engaged] = np.where(rate >= WIN_THRESHOLD, "attack", "defend")[engaged]
         target[engaged] = weakest[engaged]
         return AlienOrders(mode, target)
@@ -471,8 +509,8 @@ class GutAlienPolicy:
         senses = alien_senses(view, self.perception)
         game = check_tree(self.tree)
         kept = {}
-        for j in np.flatnonzero(free & senses.any(axis=1)):
-            seen = np.flatnonzero(senses[j])
+        for j in np.flatnonzero(free & (senses.counts > 0)):
+            seen = senses.of(int(j))
             key = (int(j), tuple(int(i) for i in seen))
             entry = self._kept.get(key)
             if entry is None or Schedule(every=self.redecide_every).due(
