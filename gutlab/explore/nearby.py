@@ -4,8 +4,11 @@ Perception, targeting and combat only ever look a bounded distance away (an atta
 perception radius), so a k-d tree (:class:`scipy.spatial.cKDTree`) finds the candidate pairs
 in about linear time for a crowd of constant density, where dense distance arrays grow with
 n x m. Every distance is then recomputed with the dense code's own expression,
-``sqrt(dx*dx + dy*dy)``, and ties go to the lowest index as ``numpy.argmin``'s do, so the
+``sqrt(dx*dx + dy*dy)`` (or ``dx*dx + dy*dy`` against the squared radius, where the dense
+mask compared squares), and ties go to the lowest index as ``numpy.argmin``'s do, so the
 answers (and an episode's rows) are bit-identical to the dense computation they replace.
+A small world (up to :data:`DENSE_PAIRS` pairs) computes every pair instead: the same
+expression, without the trees' fixed cost.
 """
 
 from __future__ import annotations

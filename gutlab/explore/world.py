@@ -122,6 +122,7 @@ class ExploreWorld:
         self.orders: list[GroupOrder] = []
         self._adopted: dict[tuple[int, ...], GroupOrder] = {}
         self.plan = behaviour.TeamPlan.empty()
+        self._given: tuple[tuple[GroupOrder, ...], bytes] | None = None  # last set_orders input
         self._waypoints = behaviour.WaypointCache(e.count)
         self._alien_waypoints = behaviour.WaypointCache(a.count)
         self._index_bodies()
@@ -217,6 +218,16 @@ class ExploreWorld:
         """
         e = self.explorers
         active = e.active
+        given = (tuple(orders), active.tobytes())
+        if self._given is not None and len(given[0]) == len(self._given[0]) \
+                and all(a is b for a, b in zip(given[0], self._given[0], strict=True)) \
+                and given[1] == self._given[1]:
+            # the very order objects of the last round on the same active explorers: the
+            # same team action (only a communication round can be due)
+            if communicate:
+                self._communicate(orders, active)
+            return
+        self._given = given
         clean: list[GroupOrder] = []
         seen: set[int] = set()
         for order in orders:
@@ -317,13 +328,22 @@ class ExploreWorld:
         self._perm = np.array([ids.get(int(i), -1) for i in native], dtype=int)
         self._records = np.zeros((len(native), 2))
         self._buf = pbatch.Buffer()
+        # per native slot of an agent's body: the agent's row in the concatenated velocities,
+        # and whether it is an explorer (its id) or an alien (its id), fixed until bodies change
+        self._known = self._perm >= 0
+        agents = self._perm[self._known]
+        n = len(self.explorers.hp)
+        self._is_explorer = agents < n
+        self._explorer_ids = agents[self._is_explorer]
+        self._alien_ids = agents[~self._is_explorer] - n
+        self._agents = agents
 
     def _physics(self, vel: np.ndarray, dt: float) -> None:
         """Set every body's velocity, step the space, read positions back."""
-        known = self._perm >= 0
+        known = self._known
         records = self._records
         records[:] = 0.0
-        records[known] = vel[self._perm[known]]
+        records[known] = vel[self._agents]
         update = pbatch.Buffer()
         update.set_float_buf(records)
         pbatch.set_space_bodies(self.space, pbatch.BodyFields.VELOCITY, update)
@@ -334,12 +354,9 @@ class ExploreWorld:
         buf.clear()
         pbatch.get_space_bodies(self.space, pbatch.BodyFields.POSITION, buf)
         pos = np.frombuffer(buf.float_buf(), dtype=float).reshape(-1, 2)
-        n = len(self.explorers.hp)
-        ids = self._perm[known]
         got = pos[known]
-        is_e = ids < n
-        self.explorers.pos[ids[is_e]] = got[is_e]
-        self.aliens.pos[ids[~is_e] - n] = got[~is_e]
+        self.explorers.pos[self._explorer_ids] = got[self._is_explorer]
+        self.aliens.pos[self._alien_ids] = got[~self._is_explorer]
 
     def _route(self, team: Team, goals: np.ndarray, cache: behaviour.WaypointCache) -> np.ndarray:
         if not self.navigator.active:
@@ -362,6 +379,8 @@ class ExploreWorld:
             return False
         reach = max(e.side.attack_range, a.side.attack_range)
         ei, aj, d = nearby.close_pairs(e.pos, a.pos, reach)
+        if len(ei) == 0:
+            return False  # nobody within reach of an enemy: no attack, nothing changes
         engaging = e.can_attack & (e.target >= 0)  # an order with no target holds fire
         e_victim = _pick_victims(ei, aj, d, e.side.attack_range, engaging, a.alive, e.target, n)
         by_alien = np.lexsort((ei, d, aj))
@@ -408,8 +427,10 @@ class ExploreWorld:
         sc = self.scenario
         e, a = self.explorers, self.aliens
         near = np.linalg.norm(e.pos - sc.treasure, axis=1) <= sc.treasure_radius
+        if not np.any(near & e.active):
+            return False
         guarded = np.linalg.norm(a.pos - sc.treasure, axis=1) <= sc.goal.guard_radius
-        return bool(np.any(near & e.active)) and not bool(np.any(guarded & a.active))
+        return not bool(np.any(guarded & a.active))
 
     @property
     def explorers_lost(self) -> np.ndarray:
