@@ -5,8 +5,18 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from gutlab.explore import nearby
 from gutlab.explore.formations import assign_greedy
 from gutlab.explore.nearby import close_pairs, first_per, nearest
+
+
+@pytest.fixture(params=["every pair", "k-d tree"])
+def query(request, monkeypatch):
+    """Each query both ways: every pair computed (the size of a 25v25 world) and through
+    k-d trees (a crowd's), forced by the size limit."""
+    if request.param == "k-d tree":
+        monkeypatch.setattr(nearby, "DENSE_PAIRS", 0)
+    return request.param
 
 
 def _dense(p, q):
@@ -26,7 +36,7 @@ def _layouts(seed, count=60):
 
 
 @pytest.mark.parametrize("radius", [0.0, 3.0, 10.0, 12.0])
-def test_close_pairs_equal_the_dense_mask_with_the_same_distances(radius):
+def test_close_pairs_equal_the_dense_mask_with_the_same_distances(radius, query):
     for p, q in _layouts(1):
         i, j, d = close_pairs(p, q, radius)
         dense = _dense(p, q) if len(p) and len(q) else np.zeros((len(p), len(q)))
@@ -37,7 +47,7 @@ def test_close_pairs_equal_the_dense_mask_with_the_same_distances(radius):
         assert np.all(np.diff(i) >= 0)
 
 
-def test_nearest_is_argmin_over_the_allowed_lowest_index_on_ties():
+def test_nearest_is_argmin_over_the_allowed_lowest_index_on_ties(query):
     rng = np.random.default_rng(2)
     for p, q in _layouts(3):
         if len(q) == 0:
@@ -50,7 +60,7 @@ def test_nearest_is_argmin_over_the_allowed_lowest_index_on_ties():
         assert np.array_equal(index[np.isfinite(dist)], want[np.isfinite(dist)])
 
 
-def test_nearest_other_skips_itself():
+def test_nearest_other_skips_itself(query):
     for p, _ in _layouts(4):
         if len(p) == 0:
             continue
@@ -91,4 +101,21 @@ def test_assign_greedy_equals_repeated_global_argmin_ties_included():
             pos, sl = rng.integers(0, 6, (n, 2)) * 1.0, rng.integers(0, 6, (slots, 2)) * 1.0
         else:
             pos, sl = rng.random((n, 2)), rng.random((slots, 2))
+        assert np.array_equal(assign_greedy(pos, sl), _greedy_by_full_scans(pos, sl))
+
+
+def test_assign_greedy_equals_repeated_global_argmin_in_crowds():
+    """Large groups converging on one formation (every agent wants the same few slots) and
+    groups near their slots, on grids with exact ties: the heap's refreshes never change a
+    match."""
+    rng = np.random.default_rng(6)
+    for k in range(12):
+        n = int(rng.integers(60, 200))
+        sl = rng.integers(0, 15, (n + int(rng.integers(0, 3)), 2)) * 1.0
+        if k % 3 == 0:
+            pos = rng.integers(40, 60, (n, 2)) * 1.0  # far away: heavy contention
+        elif k % 3 == 1:
+            pos = sl[:n] + rng.integers(-1, 2, (n, 2))  # near their slots
+        else:
+            pos = rng.random((n, 2)) * 30
         assert np.array_equal(assign_greedy(pos, sl), _greedy_by_full_scans(pos, sl))
