@@ -160,11 +160,27 @@ def _count(number: float) -> str:
 
 
 def _power(base, exponent):
+    """``base ** exponent`` with a computed exponent, bounded by :data:`MAX_EXPONENT`."""
     exponent_array = np.asarray(exponent, dtype=float)
-    if np.any(np.abs(exponent_array) > MAX_EXPONENT):
+    if isinstance(exponent, float):  # the common case (m / n): no array reductions
+        too_large = abs(exponent) > MAX_EXPONENT
+    else:
+        too_large = bool(np.any(np.abs(exponent_array) > MAX_EXPONENT))
+    if too_large:
         raise ValueError(f"exponent {float(np.max(np.abs(exponent_array))):g} exceeds the "
                          f"limit {MAX_EXPONENT:g}")
     return np.power(np.asarray(base, dtype=float), exponent_array)
+
+
+def _checked_power(exponent: Any) -> Callable:
+    """``base ** exponent`` for a literal exponent already checked at load: the very ufunc
+    call :func:`_power` makes, without checking the bound again at every evaluation."""
+    exponent_array = np.asarray(exponent, dtype=float)
+
+    def power(base, _exponent):
+        return np.power(np.asarray(base, dtype=float), exponent_array)
+
+    return power
 
 
 _BINARY = {
@@ -206,11 +222,14 @@ class Formula:
     """A compiled formula: call it with a mapping of names to numbers or arrays."""
 
     def __init__(self, text: str, evaluate: Evaluator, names_used: frozenset[str], *,
-                 file: str | None, key: str | None) -> None:
+                 file: str | None, key: str | None, constant: Any = None) -> None:
         self.text = text
         self.names_used = names_used
         self.file = file
         self.key = key
+        self.constant = constant
+        """The value when the formula is literals only (folded at load), else None: a tree
+        reads it once instead of evaluating the formula at every decision."""
         self._evaluate = evaluate
 
     def __call__(self, env: Mapping[str, Any]) -> Any:
@@ -254,7 +273,8 @@ def compile_formula(
             raise FormulaError(f"expected a finite number, got {short_repr(text)}",
                                file=file, key=key, suggestion="numbers must fit a float "
                                "(about 1.8e308 at most)")
-        return Formula(repr(text), lambda env: value, frozenset(), file=file, key=key)
+        return Formula(repr(text), lambda env: value, frozenset(), file=file, key=key,
+                       constant=value)
     if len(text) > MAX_LENGTH:
         raise FormulaError(f"formula is {len(text)} characters long, the limit is {MAX_LENGTH}",
                            file=file, key=key, suggestion="split it with 'derived' values")
@@ -280,8 +300,9 @@ def compile_formula(
         raise FormulaError(f"cannot parse {excerpt(source)}: it nests too deeply for the "
                            f"parser", file=file, key=key,
                            suggestion=f"the limit is {MAX_DEPTH} levels") from None
-    evaluate, _ = compiler.compile(tree.body, 0)
-    return Formula(text, evaluate, frozenset(compiler.used), file=file, key=key)
+    evaluate, value = compiler.compile(tree.body, 0)
+    return Formula(text, evaluate, frozenset(compiler.used), file=file, key=key,
+                   constant=None if value is _NOT_CONSTANT else value)
 
 
 def _syntax_column(source: str, error: SyntaxError) -> int:
@@ -435,6 +456,7 @@ class _Compiler:
             right, value = self.compile(step.right, depth)
             if op is _power and value is not _NOT_CONSTANT:
                 self.check_exponent(value, step.right)
+                op = _checked_power(value)
             constant = constant and value is not _NOT_CONSTANT
             operations.append((op, right))
         if len(operations) == 1:
@@ -537,10 +559,15 @@ def check_finite(
     labels: Sequence[Sequence[str]] | None = None,
 ) -> None:
     """Raise naming the first cell that is NaN or infinite (``labels``: rows, columns)."""
+    if isinstance(values, float):  # a scalar (a derived value): no array round trip
+        if math.isfinite(values):
+            return
+    else:
+        array = np.asarray(values, dtype=float)
+        if np.isfinite(array).all():
+            return
     array = np.asarray(values, dtype=float)
     bad = ~np.isfinite(array)
-    if not bad.any():
-        return
     index = tuple(int(i) for i in np.argwhere(bad)[0])
     value = array[index]
     if labels is not None and array.ndim == 2:

@@ -144,6 +144,34 @@ class Level:
 
 
 @dataclass(frozen=True)
+class _Binding:
+    """How a level's matrix gets one binding, worked out once per tree: a binding whose every
+    formula is literals only is one fixed, read-only vector; a measured one reads its state
+    keys first (see :meth:`Level.binding_values`)."""
+
+    name: str
+    formulas: tuple[Formula, ...]
+    shape: tuple[int, int]  # (rows, 1) for the ally, (1, cols) for the adversary
+    fixed: np.ndarray | None  # the vector when it never changes, else None
+    observed: tuple[str, ...] | None  # per strategy, the state key of a measured binding
+
+
+def _bindings_of(level: Level) -> tuple[_Binding, ...]:
+    out = []
+    rows, cols = len(level.ally.strategies), len(level.adversary.strategies)
+    for side, shape in ((level.ally, (rows, 1)), (level.adversary, (1, cols))):
+        for name, formulas in side.bindings.items():
+            observed = fixed = None
+            if name in level.observe:
+                observed = tuple(level.observed_key(s, name) for s in side.strategies)
+            elif all(f.constant is not None for f in formulas):
+                fixed = np.array([float(f.constant) for f in formulas]).reshape(shape)
+                fixed.flags.writeable = False  # shared by every decision: nobody writes in it
+            out.append(_Binding(name, formulas, shape, fixed, observed))
+    return tuple(out)
+
+
+@dataclass(frozen=True)
 class SubGame:
     """A solved sub-game: where it sits in the tree, its payoff matrix and its equilibrium."""
 
@@ -241,9 +269,15 @@ class GameTree:
     cache: SolutionCache = field(init=False)
     _memo: dict[tuple, tuple] = field(init=False, default_factory=dict)
     observed_keys: frozenset[str] = field(init=False, default=frozenset())
+    _bindings: dict[str, tuple[_Binding, ...]] = field(init=False, default_factory=dict)
+    _constants: dict[str, float] = field(init=False, default_factory=dict)
+    _reads: tuple[tuple[str, ...], ...] = field(init=False, default=())
 
     def __post_init__(self) -> None:
         self.cache = SolutionCache(self.solver)
+        self._bindings = {level.name: _bindings_of(level) for level in self.levels}
+        self._constants = {**self.params, **{d.name: d.mean for d in self.draws}}
+        self._reads = _ancestor_reads(self.levels)
         self.observed_keys = frozenset(
             level.observed_key(strategy, binding)
             for level in self.levels
@@ -258,7 +292,7 @@ class GameTree:
         ``state``) and the derived values."""
         values = dict(self.state)
         if state:
-            unknown = set(state) - set(values) - self.observed_keys
+            unknown = state.keys() - values.keys() - self.observed_keys
             if unknown:
                 name = sorted(unknown)[0]
                 raise ConfigError(f"unknown state variable {name!r}", file=self.source,
@@ -271,11 +305,12 @@ class GameTree:
                 raise ConfigError(f"state variable {name!r} must be a finite number, got "
                                   f"{short_repr(bad)}", file=self.source,
                                   key=f"state.{name}") from None
-        env = {**self.params, **{d.name: d.mean for d in self.draws}, **(drawn or {}), **values}
-        for name, formula in self.derived.items():
-            value = formula(env)
-            check_finite(value, file=self.source, key=f"derived.{name}")
-            env[name] = float(value)
+        env = {**self._constants, **(drawn or {}), **values}
+        with np.errstate(all="ignore"):  # once for every derived value
+            for name, formula in self.derived.items():
+                value = formula.evaluate(env)
+                check_finite(value, file=self.source, key=f"derived.{name}")
+                env[name] = float(value)
         return env
 
     def matrix(self, level: Level, env: Mapping[str, Any]) -> np.ndarray:
@@ -286,20 +321,30 @@ class GameTree:
     def _matrix(self, level: Level, env: Mapping[str, Any]) -> np.ndarray:
         local = dict(env)
         rows, cols = len(level.ally.strategies), len(level.adversary.strategies)
-        for side, shape in ((level.ally, (rows, 1)), (level.adversary, (1, cols))):
-            for name, formulas in side.bindings.items():
-                try:
-                    values = np.array(level.binding_values(side, name, env)).reshape(shape)
-                except (TypeError, ValueError):
-                    raise _not_one_number(formulas, env) from None
-                values.flags.writeable = False  # a helper cannot write into a binding
-                local[name] = values
+        for binding in self._bindings[level.name]:
+            if binding.fixed is not None:
+                local[binding.name] = binding.fixed
+                continue
+            formulas = binding.formulas
+            try:
+                if binding.observed is None:
+                    listed = [float(f.evaluate(env)) for f in formulas]
+                else:
+                    listed = [float(f.evaluate(env)) if measured is None else measured
+                              for f, measured in zip(formulas, map(env.get, binding.observed),
+                                                     strict=True)]
+                values = np.array(listed).reshape(binding.shape)
+            except (TypeError, ValueError):
+                raise _not_one_number(formulas, env) from None
+            values.flags.writeable = False  # a helper cannot write into a binding
+            local[binding.name] = values
         key = f"levels.{level.name}.payoff"
         labels = (list(level.ally.strategies), list(level.adversary.strategies))
         try:
             if isinstance(level.payoff, Formula):
-                values = np.broadcast_to(np.asarray(level.payoff.evaluate(local), dtype=float),
-                                         (rows, cols))
+                values = np.asarray(level.payoff.evaluate(local), dtype=float)
+                if values.shape != (rows, cols):
+                    values = np.broadcast_to(values, (rows, cols))
             else:
                 values = np.empty((rows, cols))
                 for g, row in enumerate(level.payoff):
@@ -317,7 +362,13 @@ class GameTree:
 
     def solve_level(self, level: Level, env: Mapping[str, Any], path: tuple[str, ...]) -> SubGame:
         """Build and solve one sub-game (through the matrix cache)."""
-        matrix = self.matrix(level, env)
+        with np.errstate(all="ignore"):
+            return self._solve_level(level, env, path)
+
+    def _solve_level(self, level: Level, env: Mapping[str, Any], path: tuple[str, ...]
+                     ) -> SubGame:
+        """:meth:`solve_level` for a caller already inside ``np.errstate(all="ignore")``."""
+        matrix = self._matrix(level, env)
         if level.objective == "max":
             solution = self.cache.solve(matrix)
         else:
@@ -341,13 +392,23 @@ class GameTree:
         env = self.environment(state, drawn)
         subgames: list[SubGame] = []
         leaves: list[tuple[tuple[str, ...], float]] = []
+        # Sub-games of one level that read the same ancestor bindings are the same game (the
+        # rest of their scope is this decision's environment): built and solved once.
+        built: dict[tuple, SubGame] = {}
 
         def visit(depth: int, scope: dict[str, Any], path: tuple[str, ...], p: float) -> None:
             if depth == len(self.levels):
                 leaves.append((path, p))
                 return
             level = self.levels[depth]
-            sub = self.solve_level(level, scope, path)
+            reads = self._reads[depth]
+            key = (depth, *[_exactly(scope.get(name)) for name in reads]) if reads else depth
+            same = built.get(key)
+            if same is None:
+                sub = built[key] = self._solve_level(level, scope, path)
+            else:
+                sub = SubGame(same.level, path, same.ally, same.adversary, same.matrix.copy(),
+                              same.objective, same.solution)
             subgames.append(sub)
             by_cell = depth + 1 < len(self.levels) and self.levels[depth + 1].branch == "cell"
             for g, name in enumerate(level.ally.strategies):
@@ -387,7 +448,7 @@ class GameTree:
             if depth == len(self.levels):
                 return
             level = self.levels[depth]
-            self.matrix(level, scope)
+            self._matrix(level, scope)
             by_cell = depth + 1 < len(self.levels) and self.levels[depth + 1].branch == "cell"
             for g in range(len(level.ally.strategies)):
                 child = _bound(level, level.ally, g, scope)
@@ -434,6 +495,27 @@ def _is_number(value: Any) -> bool:
         return math.isfinite(float(value))
     except OverflowError:
         return False
+
+
+def _ancestor_reads(levels: Sequence[Level]) -> tuple[tuple[str, ...], ...]:
+    """Per level, the bindings of earlier levels its payoff and bindings read: all that can
+    differ between two of its sub-games in one decision."""
+    reads = []
+    earlier: set[str] = set()
+    for level in levels:
+        payoff = ((level.payoff,) if isinstance(level.payoff, Formula)
+                  else tuple(cell for row in level.payoff for cell in row))
+        formulas = (*payoff, *(f for side in (level.ally, level.adversary)
+                               for fs in side.bindings.values() for f in fs))
+        used = set().union(*(f.names_used for f in formulas))
+        reads.append(tuple(sorted(used & earlier)))
+        earlier |= set(level.ally.bindings) | set(level.adversary.bindings)
+    return tuple(reads)
+
+
+def _exactly(value: Any) -> Any:
+    """A key that tells apart what ``==`` does not: 0.0 and -0.0 (1/x differs)."""
+    return (value, math.copysign(1.0, value)) if isinstance(value, float) else value
 
 
 def _bound(level: Level, side: Side, index: int, scope: Mapping[str, Any], *,
