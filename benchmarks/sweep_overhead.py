@@ -99,6 +99,7 @@ def breakdown(args: list[str]) -> None:
     import gutlab.jobs as jobs
 
     totals: dict[str, float] = collections.defaultdict(float)
+    cpu: dict[str, float] = collections.defaultdict(float)
     counts: collections.Counter = collections.Counter()
 
     def timed(owner: Any, name: str, label: str) -> None:
@@ -106,11 +107,12 @@ def breakdown(args: list[str]) -> None:
 
         @functools.wraps(inner)
         def wrapper(*a: Any, **k: Any) -> Any:
-            start = time.perf_counter()
+            start, start_cpu = time.perf_counter(), time.process_time()
             try:
                 return inner(*a, **k)
             finally:
                 totals[label] += time.perf_counter() - start
+                cpu[label] += time.process_time() - start_cpu
                 counts[label] += 1
 
         setattr(owner, name, wrapper)
@@ -120,16 +122,19 @@ def breakdown(args: list[str]) -> None:
     timed(jobs, "prepare_job", "check a job (prepare_job)")
     timed(basic, "run_job", "Hydra's run_job (with the episodes)")
     timed(hydra_utils, "_save_config", "write .hydra/ files")
+    timed(jobs, "row_hashes", "row config hashes")
     timed(cli, "_episode", "episodes")
-    start = time.perf_counter()
+    start, start_cpu = time.perf_counter(), time.process_time()
     try:
         cli.main(args)
     except SystemExit:
         pass
-    print(f"in-process total {time.perf_counter() - start:.2f} s")
+    print(f"in-process total {time.perf_counter() - start:.2f} s "
+          f"(this process's CPU {time.process_time() - start_cpu:.2f} s)")
+    print(f"  {'stage':38s} {'wall':>9s} {'calls':>10s} {'wall each':>11s} {'CPU each':>11s}")
     for label, seconds in totals.items():
         print(f"  {label:38s} {seconds:7.2f} s  {counts[label]:4d} calls "
-              f"{1e3 * seconds / counts[label]:8.1f} ms each")
+              f"{1e3 * seconds / counts[label]:8.1f} ms {1e3 * cpu[label] / counts[label]:8.1f} ms")
 
 
 def compare(rows: dict[str, dict], other: Path) -> int:

@@ -371,7 +371,7 @@ def _run_sweep_job(cfg: Any, job: Any, out: Path) -> None:
         JobLock,
         mark_reused,
         planned_rows,
-        row_hash,
+        row_hashes,
         skip_reason,
         verbose,
     )
@@ -382,8 +382,11 @@ def _run_sweep_job(cfg: Any, job: Any, out: Path) -> None:
     rows = planned or [(job.seed, out)]
     talk = verbose()
     failure: BaseException | None = None
+    unknown = [seed for seed, _ in rows if seed not in job.digests]  # (the sweeper's, if local)
+    digests = {**dict(zip(unknown, row_hashes(cfg, unknown) if unknown else [], strict=True)),
+               **job.digests}
     for seed, folder in rows:
-        digest = row_hash(cfg, seed)
+        digest = digests[seed]
         reason = skip_reason(folder / "result.json", digest)
         if reason is not None:
             mark_reused(folder)
@@ -419,8 +422,14 @@ def _prepared(cfg: Any, out: Path, sweep: bool):
     """The checked job; a refused single run leaves no folder behind (Hydra made it first)."""
     import shutil
 
-    from gutlab.jobs import prepare_job
+    from gutlab.jobs import checked_job, prepare_job
 
+    if sweep:
+        from hydra.core.hydra_config import HydraConfig
+
+        checked = checked_job(HydraConfig.get())
+        if checked is not None:
+            return checked  # the sweeper checked this very config, in this process
     try:
         return prepare_job(cfg)
     except GutlabError:

@@ -40,6 +40,10 @@ MAX_CONFIG_DEPTH = 40
 """Deepest nesting of mappings and lists in a file; the paper's files nest 4 deep."""
 MAX_CONFIG_NODES = 10_000
 """Most YAML values in a file with every alias expanded; the paper's largest has about 400."""
+MAX_CACHED_CONFIGS = 1024
+"""Checked and parsed config files one process keeps (:func:`_checked_result`), keyed on
+their text: a sweep composes every job from the same few dozen files (the paper's: about
+30, Hydra's own included), at most 64 KiB each, so the cache stays a few megabytes."""
 
 USER_GROUPS = ("game", "scenario", "method", "experiment")
 """The config groups a file may belong to; anything else in a config directory is refused."""
@@ -306,6 +310,55 @@ def _package_source():
     return ImportlibResourcesConfigSource
 
 
+_CHECKED: dict[tuple[str, ...], object] = {}
+"""(source, file, text, ...) -> the ConfigResult parsed from that very text after it passed
+the checks; see :func:`_checked_result`."""
+
+
+def _checked_result(source, normalized: str, text: str, shown: str, trusted: bool = False):
+    """The file's text checked and parsed as Hydra's own source would parse it, once per
+    process for a given text: every sweep job composes from the same files, and the checks
+    (two YAML passes) and OmegaConf's parse are most of a composition.
+
+    The key is the text itself (read again at every load, so an edited file is a new key and
+    is checked again; nothing stale is ever served), the file and the source. The config is
+    parsed from the checked text, never read a second time, so what Hydra gets is what was
+    checked; each load gets its own copy (Hydra edits what it loads)."""
+    key = (type(source).__name__, source.provider, source.path, normalized, shown,
+           str(trusted), text)
+    found = _CHECKED.get(key)
+    if found is None:
+        _check_source_file(source.provider, normalized, text, shown, trusted=trusted)
+        found = _parsed(source, text)
+        if len(_CHECKED) >= MAX_CACHED_CONFIGS:
+            _CHECKED.clear()
+        _CHECKED[key] = found
+    return _copied(found)
+
+
+def _copied(result):
+    """A ConfigResult of its own: Hydra pops ``defaults`` from the config it loads."""
+    import copy
+    import dataclasses
+
+    return dataclasses.replace(result, config=copy.deepcopy(result.config),
+                               header=dict(result.header))
+
+
+def _parsed(source, text: str):
+    """A ConfigResult from ``text`` as Hydra's file and package sources make one: the file
+    read in text mode (universal newlines), its header from the first 512 characters."""
+    import io
+
+    from hydra.plugins.config_source import ConfigResult, ConfigSource
+    from omegaconf import OmegaConf
+
+    text = text.replace("\r\n", "\n").replace("\r", "\n")
+    return ConfigResult(config=OmegaConf.load(io.StringIO(text)),
+                        path=f"{source.scheme()}://{source.path}", provider=source.provider,
+                        header=ConfigSource._get_header_dict(text[:512]))
+
+
 class CheckedFileSource(_file_source()):
     """Hydra's file config source, checking each file before OmegaConf parses it."""
 
@@ -314,11 +367,11 @@ class CheckedFileSource(_file_source()):
 
         normalized = self._normalize_file_name(config_path)
         full = Path(os.path.realpath(os.path.join(self.path, normalized)))
-        if full.is_file():
-            text = check_config_file_raw(full)
-            _check_source_file(self.provider, normalized, text, str(full),
+        if not full.is_file():
+            return super().load_config(config_path)  # Hydra's own "not found"
+        text = check_config_file_raw(full)
+        return _checked_result(self, normalized, text, str(full),
                                trusted=_is_builtin_root(self.path))
-        return super().load_config(config_path)
 
 
 class CheckedPackageSource(_package_source()):
@@ -329,14 +382,14 @@ class CheckedPackageSource(_package_source()):
 
         normalized = self._normalize_file_name(config_path)
         resource = resources.files(self.path).joinpath(normalized)
-        if resource.is_file():
-            text = resource.read_bytes()
-            if len(text) > MAX_CONFIG_BYTES:
-                raise ConfigError(f"the file is larger than {MAX_CONFIG_BYTES} bytes",
-                                  file=f"pkg://{self.path}/{normalized}")
-            _check_source_file(self.provider, normalized, _decode(text, normalized),
+        if not resource.is_file():
+            return super().load_config(config_path)
+        data = resource.read_bytes()
+        if len(data) > MAX_CONFIG_BYTES:
+            raise ConfigError(f"the file is larger than {MAX_CONFIG_BYTES} bytes",
+                              file=f"pkg://{self.path}/{normalized}")
+        return _checked_result(self, normalized, _decode(data, normalized),
                                f"pkg://{self.path}/{normalized}")
-        return super().load_config(config_path)
 
 
 def check_config_file_raw(path: Path) -> str:

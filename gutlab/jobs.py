@@ -16,7 +16,7 @@ import sys
 import threading
 import time
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -67,6 +67,29 @@ class Job:
     seed: int
     trials: int
     choices: Mapping[str, str]
+    digests: dict[int, str] = field(default_factory=dict)  # seed -> row config hash, if known
+
+
+_CHECKED_JOBS: dict[tuple[str, ...], Job] = {}
+"""Jobs a sweep checked and launches in this process (Hydra's local launcher runs the very
+config the sweeper composed), by :func:`sweep_job_key`: such a job needs no second check."""
+
+
+def sweep_job_key(hydra_node: Any) -> tuple[str, ...]:
+    """What tells one sweep job from every other: its sweep folder, its row folder (the
+    sweeper refuses two jobs sharing one) and the overrides it was composed from."""
+    return (str(hydra_node.sweep.dir), str(hydra_node.sweep.subdir),
+            *(str(item) for item in hydra_node.overrides.task))
+
+
+def remember_checked(cfg: Any, job: Job) -> None:
+    """Keep the job a sweep checked for the composed ``cfg`` until it runs in this process."""
+    _CHECKED_JOBS[sweep_job_key(cfg.hydra)] = job
+
+
+def checked_job(hydra_node: Any) -> Job | None:
+    """The job :func:`remember_checked` kept for the running sweep job (once), else None."""
+    return _CHECKED_JOBS.pop(sweep_job_key(hydra_node), None)
 
 
 def choices_of(cfg: Any) -> Mapping[str, str]:
@@ -192,9 +215,9 @@ def load_tree(cfg: Any) -> Any:
     return load_game(game, source=source, solver=str(_resolved(cfg, "solver")))
 
 
-def check_job(config: Any) -> None:
+def check_job(config: Any) -> Job:
     """A sweep's check of one composed job config (with its ``hydra`` node)."""
-    prepare_job(config)
+    return prepare_job(config)
 
 
 def _resolved(cfg: Any, key: str) -> Any:
@@ -367,15 +390,22 @@ def row_hash(cfg: Any, seed: int) -> str:
     """The config hash of ``cfg``'s episode with ``seed`` (what that row stores): the composed
     config without its ``hydra`` node and with only the seed replaced, so that one
     composition serves every seed of a configuration."""
-    from omegaconf import open_dict, read_write
+    return row_hashes(cfg, [seed])[0]
+
+
+def row_hashes(cfg: Any, seeds: Sequence[int]) -> list[str]:
+    """:func:`row_hash` of each seed, copying the config once (without its ``hydra`` node,
+    the bulk of a composed config and the cost of a copy)."""
+    from omegaconf import OmegaConf
 
     from gutlab.results import config_hash
 
-    task = cfg.copy()
-    with read_write(task), open_dict(task):
-        task.pop("hydra", None)
+    task = OmegaConf.masked_copy(cfg, [key for key in cfg if key != "hydra"])
+    digests = []
+    for seed in seeds:
         task.seed = seed
-    return config_hash(task)
+        digests.append(config_hash(task))
+    return digests
 
 
 def mark_reused(folder: Path) -> None:

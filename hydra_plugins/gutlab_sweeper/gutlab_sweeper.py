@@ -151,10 +151,10 @@ class GutlabSweeper(BasicSweeper):
                     jobs.append(_Job(overrides, None, list(zip(seeds, subdirs, strict=True))))
                     continue  # its rows were checked against these very inputs: kept
                 cfg = loader.load_sweep_config(self.config, overrides)
-                check_job(cfg)
+                prepared = check_job(cfg)
                 rows = [(check_seed(cfg.seed if seed is None else _seed(seed)), subdir)
                         for seed, subdir in zip(seeds, subdirs, strict=True)]
-                jobs.append(_Job(overrides, cfg, rows, notes))
+                jobs.append(_Job(overrides, cfg, rows, notes, prepared=prepared))
         return jobs
 
     def _unfinished(self, jobs: list["_Job"], sweep_dir: Path) -> list["_Job"]:
@@ -163,7 +163,7 @@ class GutlabSweeper(BasicSweeper):
         from gutlab.jobs import (
             mark_reused,
             note_inputs,
-            row_hash,
+            row_hashes,
             skip_reason,
             stored_seconds,
             verbose,
@@ -173,10 +173,11 @@ class GutlabSweeper(BasicSweeper):
         todo = []
         for job in jobs:
             missing, seconds = 0, []
-            for index, (seed, subdir) in enumerate(job.rows if job.cfg is not None else ()):
+            if job.cfg is not None:
+                job.digests = row_hashes(job.cfg, [seed for seed, _ in job.rows])
+            rows = job.rows if job.cfg is not None else []  # (a job kept whole: no rows)
+            for index, ((_, subdir), digest) in enumerate(zip(rows, job.digests, strict=True)):
                 row = sweep_dir / subdir / "result.json"
-                digest = row_hash(job.cfg, seed)
-                job.digests.append(digest)
                 if skip_reason(row, digest, report=False) is None:
                     missing += 1
                 else:
@@ -238,9 +239,15 @@ class GutlabSweeper(BasicSweeper):
         """Launch the jobs; Hydra's local launcher gets the configs already composed."""
         from hydra._internal.core_plugins.basic_launcher import BasicLauncher
 
+        from gutlab.jobs import remember_checked
+
         context = self.hydra_context
         if type(self.launcher) is not BasicLauncher:  # composed again where the job runs
             return self.launcher.launch([job.overrides for job in jobs], initial_job_idx=first)
+        for job in jobs:  # run in this process, on the very config checked: no second check
+            job.prepared.digests.update(
+                (seed, digest) for (seed, _), digest in zip(job.rows, job.digests, strict=True))
+            remember_checked(job.cfg, job.prepared)
         loader = context.config_loader
         context.config_loader = _ComposedOnce(loader, {tuple(job.overrides): job.cfg
                                                        for job in jobs})
@@ -301,6 +308,7 @@ class _Job:
     notes: list[str] = field(default_factory=list)  # each row's inputs
     digests: list[str] = field(default_factory=list)  # each row's config hash
     estimate: float = 0.0
+    prepared: Any = None  # the gutlab.jobs.Job its check made (reused by a local run)
 
 
 class _ComposedOnce:

@@ -1,0 +1,124 @@
+"""What a sweep job no longer redoes, tested by behaviour: a config file's check and parse are
+kept per text (an edited file is checked again, even with its size and time unchanged), a
+job checked by the sweeper is not checked again where it runs, one copy of a config hashes
+all its seeds as before."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from hydra import compose, initialize_config_dir
+from hydra._internal.core_plugins.file_config_source import FileConfigSource
+from omegaconf import OmegaConf, open_dict, read_write
+
+from gutlab.config_guard import CheckedFileSource, install
+from gutlab.errors import ConfigError
+from gutlab.jobs import row_hashes
+from gutlab.paths import config_dir
+from gutlab.results import config_hash
+
+GAME = "name: tiny\nstate: {n: 3}\ndescription: abcdef\n"
+HOSTILE = "name: tiny\nstate: {n: 3}\n_target_: os.system\n"  # as long as GAME
+
+
+def source(folder: Path) -> CheckedFileSource:
+    return CheckedFileSource(provider="test", path=str(folder))
+
+
+def test_an_edited_config_file_is_checked_again_even_with_its_size_and_time_kept(tmp_path):
+    assert len(HOSTILE) == len(GAME)
+    (tmp_path / "game").mkdir()
+    path = tmp_path / "game" / "tiny.yaml"
+    path.write_text(GAME)
+    stamp = path.stat().st_mtime_ns
+    assert source(tmp_path).load_config("game/tiny").config.name == "tiny"
+    assert source(tmp_path).load_config("game/tiny").config.name == "tiny"  # from the cache
+    path.write_text(HOSTILE)
+    os.utime(path, ns=(stamp, stamp))  # same size, same modification time: only the text differs
+    with pytest.raises(ConfigError, match="_target_"):
+        source(tmp_path).load_config("game/tiny")
+    path.write_text(GAME)
+    assert source(tmp_path).load_config("game/tiny").config.name == "tiny"
+
+
+def test_every_load_gets_its_own_config(tmp_path):
+    (tmp_path / "game").mkdir()
+    (tmp_path / "game" / "tiny.yaml").write_text(GAME)
+    first = source(tmp_path).load_config("game/tiny")
+    with open_dict(first.config):
+        first.config.name = "changed"
+        first.config.pop("state")
+    first.header["package"] = "elsewhere"
+    again = source(tmp_path).load_config("game/tiny")
+    assert again.config.name == "tiny" and again.config.state.n == 3
+    assert again.header["package"] is None
+
+
+@pytest.mark.parametrize("newline", ["\n", "\r\n"])
+def test_a_checked_file_parses_as_hydra_parses_it(tmp_path, newline):
+    """Every built-in config file (and one with Windows line ends) gives the config and the
+    header Hydra's own file source reads from the file."""
+    folder = tmp_path / "conf"
+    for original in sorted(config_dir().rglob("*.yaml")):
+        copy = folder / original.relative_to(config_dir())
+        copy.parent.mkdir(parents=True, exist_ok=True)
+        copy.write_bytes(original.read_text().replace("\n", newline).encode())
+    for path in sorted(folder.rglob("*.yaml")):
+        name = str(path.relative_to(folder).with_suffix(""))
+        if name == "config":
+            continue  # the root config is trusted only in gutlab's own conf/
+        ours = source(folder).load_config(name)
+        hydras = FileConfigSource(provider="test", path=str(folder)).load_config(name)
+        assert OmegaConf.to_container(ours.config) == OmegaConf.to_container(hydras.config)
+        assert ours.header == hydras.header
+        assert (ours.path, ours.provider) == (hydras.path, hydras.provider)
+
+
+def test_row_hashes_are_the_hashes_of_a_copy_per_seed():
+    install()
+    from gutlab.cli import _register_resolvers
+
+    _register_resolvers()
+    with initialize_config_dir(version_base="1.3", config_dir=str(config_dir())):
+        for overrides in (["experiment=robotarium", "scenario=robotarium_4v3", "method=gut"],
+                          ["scenario=explore_obstacles", "scenario.information=linear"]):
+            cfg = compose(config_name="config", overrides=overrides, return_hydra_config=True)
+            expected = []
+            for seed in (0, 4, 9):  # the hash as a row stores it: config minus hydra, its seed
+                task = cfg.copy()
+                with read_write(task), open_dict(task):
+                    task.pop("hydra")
+                    task.seed = seed
+                expected.append(config_hash(task))
+            assert row_hashes(cfg, [0, 4, 9]) == expected
+            assert len(set(expected)) == 3
+
+
+COUNT_CHECKS = """
+import sys
+import gutlab.jobs as jobs
+import gutlab.cli as cli
+calls = []
+inner = jobs.prepare_job
+jobs.prepare_job = lambda cfg: calls.append(1) or inner(cfg)
+try:
+    cli.main(sys.argv[1:])
+finally:
+    print("checks:", len(calls))
+"""
+
+
+def test_a_local_sweep_checks_each_job_once(tmp_path):
+    folder = tmp_path / "sweep"
+    result = subprocess.run(
+        [sys.executable, "-c", COUNT_CHECKS, "run", "-m", "experiment=interaction", "trials=2",
+         "scenario=explore_25v25", "scenario.explorers.count=4", "scenario.aliens.count=4",
+         "scenario.max_steps=30", "method=gut_fc,gut_nc", f"hydra.sweep.dir={folder}"],
+        capture_output=True, text=True, cwd=tmp_path, timeout=300, env=dict(os.environ))
+    assert result.returncode == 0, result.stderr
+    assert "checks: 2" in result.stdout  # two jobs (one per method), each checked once
+    assert len(list(folder.rglob("result.json"))) == 4
