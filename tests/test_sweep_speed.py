@@ -122,3 +122,29 @@ def test_a_local_sweep_checks_each_job_once(tmp_path):
     assert result.returncode == 0, result.stderr
     assert "checks: 2" in result.stdout  # two jobs (one per method), each checked once
     assert len(list(folder.rglob("result.json"))) == 4
+
+
+def _pid() -> int:
+    return os.getpid()
+
+
+def test_joblib_workers_started_early_are_the_ones_the_launcher_then_uses():
+    from hydra_plugins.hydra_joblib_launcher._core import process_joblib_cfg
+    from hydra_plugins.hydra_joblib_launcher.joblib_launcher import JoblibLauncher
+    from joblib import Parallel, delayed
+
+    import hydra_plugins.gutlab_sweeper.gutlab_sweeper as sweeper
+
+    launcher = JoblibLauncher(n_jobs=2, backend=None, prefer="processes", require=None,
+                              verbose=0, timeout=None, pre_dispatch="2*n_jobs",
+                              batch_size="auto", temp_folder=None, max_nbytes=None,
+                              mmap_mode="r")  # the launcher's defaults (hydra/launcher=joblib)
+    sweeper._WARMING.clear()
+    sweeper.WARM_WORKERS.clear()
+    sweeper._warm_joblib_workers(launcher)
+    sweeper._warmed()
+    assert len(sweeper.WARM_WORKERS) >= 1
+    settings = dict(launcher.joblib, backend="loky")  # what Hydra's joblib launcher runs
+    process_joblib_cfg(settings)
+    used = set(Parallel(**settings)(delayed(_pid)() for _ in range(6)))
+    assert used <= sweeper.WARM_WORKERS  # no new pool: the launcher reuses the started workers

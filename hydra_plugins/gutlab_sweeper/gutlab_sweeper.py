@@ -100,6 +100,7 @@ class GutlabSweeper(BasicSweeper):
             OmegaConf.save(self.config, sweep_dir / "multirun.yaml")
         name = str(OmegaConf.select(self.config, "experiment.name") or "sweep")
         self.inputs = None if validate_only else self._inputs()
+        self.warm = not validate_only
         first = 0
         while not self.is_done():
             batch = self.get_job_batch()
@@ -109,6 +110,8 @@ class GutlabSweeper(BasicSweeper):
             folders = [sweep_dir / _value(job, "hydra.sweep.subdir") for job in batch]
             with SweepProgress(name, folders):
                 launched = self._unfinished(jobs, sweep_dir)
+                if launched:
+                    _warmed()  # the workers' head start is over (one pool at a time)
                 results = self._launch(launched, first) if launched else []
             self._note_written(launched, sweep_dir)
             for result in results:
@@ -150,6 +153,8 @@ class GutlabSweeper(BasicSweeper):
                                  for note, subdir in zip(notes, subdirs, strict=True)):
                     jobs.append(_Job(overrides, None, list(zip(seeds, subdirs, strict=True))))
                     continue  # its rows were checked against these very inputs: kept
+                if getattr(self, "warm", False):  # a job will run: start the workers now
+                    _warm_joblib_workers(self.launcher)
                 cfg = loader.load_sweep_config(self.config, overrides)
                 prepared = check_job(cfg)
                 rows = [(check_seed(cfg.seed if seed is None else _seed(seed)), subdir)
@@ -327,6 +332,73 @@ class _ComposedOnce:
 
     def __getattr__(self, name: str) -> Any:
         return getattr(self._loader, name)
+
+
+WORKER_IMPORTS = ("gutlab.cli", "gutlab.jobs", "gutlab.domain", "gutlab.explore.domain",
+                  "gutlab.robotarium.domain", "hydra._internal.config_loader_impl")
+"""What a joblib worker imports while the sweeper checks the jobs (:func:`_warm_joblib_workers`):
+the modules every sweep job needs, a second or more of start-up per worker."""
+
+
+WARM_WORKERS: set[int] = set()
+"""The process ids of the workers :func:`_warm_joblib_workers` started."""
+_WARMING: list = []
+"""The thread that started this process's joblib workers (once per process: joblib keeps its
+workers between the sweeps of one ``gutlab paper``)."""
+
+
+def _warm_joblib_workers(launcher: Any) -> None:
+    """Start the joblib launcher's worker processes, and their imports, in a thread while this
+    process composes and checks every job (serial work that used to come first): the
+    launcher then finds them in joblib's reusable executor, since it asks for one with the
+    very same arguments. Once per process; a sweep with nothing to run never calls it."""
+    import threading
+
+    if _WARMING:
+        return
+    try:
+        from hydra_plugins.hydra_joblib_launcher._core import process_joblib_cfg
+        from hydra_plugins.hydra_joblib_launcher.joblib_launcher import JoblibLauncher
+        from joblib import Parallel, delayed, effective_n_jobs
+    except ImportError:
+        return
+    if type(launcher) is not JoblibLauncher:
+        return
+    settings = dict(launcher.joblib)
+    settings["backend"] = "loky"  # as the launcher sets it
+    process_joblib_cfg(settings)
+    workers = effective_n_jobs(settings.get("n_jobs", -1))
+    if workers < 2:
+        return
+
+    def warm() -> None:
+        try:
+            WARM_WORKERS.update(Parallel(**settings)(delayed(_import_for_jobs)()
+                                                     for _ in range(workers)))
+        except Exception:  # noqa: BLE001 - only a head start: the launcher starts its own
+            pass
+
+    thread = threading.Thread(target=warm, name="gutlab-warm-workers", daemon=True)
+    _WARMING.append(thread)
+    thread.start()
+
+
+def _warmed() -> None:
+    """Wait for the workers' start (if begun): the launcher must find them started."""
+    for thread in _WARMING:
+        thread.join()
+
+
+def _import_for_jobs() -> int:
+    """In a worker: import what every job needs (see :data:`WORKER_IMPORTS`); its pid."""
+    import importlib
+
+    for name in WORKER_IMPORTS:
+        try:
+            importlib.import_module(name)
+        except ImportError:
+            pass
+    return os.getpid()
 
 
 def _value(job: Sequence[str], key: str) -> str | None:
