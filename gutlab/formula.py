@@ -451,24 +451,27 @@ class _Compiler:
             node = node.left
         first, first_value = self.compile(node, depth)
         constant = first_value is not _NOT_CONSTANT
-        operations: list[tuple[Callable, Evaluator]] = []
+        operations: list[tuple[Callable, Evaluator, str | None]] = []
         for step, op in reversed(steps):
             right, value = self.compile(step.right, depth)
             if op is _power and value is not _NOT_CONSTANT:
                 self.check_exponent(value, step.right)
                 op = _checked_power(value)
             constant = constant and value is not _NOT_CONSTANT
-            operations.append((op, right))
+            # a declared name is read in place, without a call (the commonest operand)
+            name = step.right.id if (isinstance(step.right, ast.Name)
+                                     and step.right.id in self.names) else None
+            operations.append((op, right, name))
         if len(operations) == 1:
-            (operation, second), = operations
+            (operation, second, _), = operations
 
             def evaluate(env):
                 return operation(first(env), second(env))
         else:
             def evaluate(env):
                 result = first(env)
-                for operation, operand in operations:
-                    result = operation(result, operand(env))
+                for operation, operand, name in operations:
+                    result = operation(result, operand(env) if name is None else env[name])
                 return result
         return self.folded(evaluate, constant, steps[0][0])
 

@@ -339,7 +339,7 @@ class GameTree:
             values.flags.writeable = False  # a helper cannot write into a binding
             local[binding.name] = values
         key = f"levels.{level.name}.payoff"
-        labels = (list(level.ally.strategies), list(level.adversary.strategies))
+        labels = (level.ally.strategies, level.adversary.strategies)
         try:
             if isinstance(level.payoff, Formula):
                 values = np.asarray(level.payoff.evaluate(local), dtype=float)
