@@ -382,9 +382,10 @@ def _run_sweep_job(cfg: Any, job: Any, out: Path) -> None:
     rows = planned or [(job.seed, out)]
     talk = verbose()
     failure: BaseException | None = None
-    unknown = [seed for seed, _ in rows if seed not in job.digests]  # (the sweeper's, if local)
-    digests = {**dict(zip(unknown, row_hashes(cfg, unknown) if unknown else [], strict=True)),
-               **job.digests}
+    digests = dict(job.digests)  # the sweeper's, when it ran this job in this process
+    unknown = [seed for seed, _ in rows if seed not in digests]
+    if unknown:
+        digests.update(zip(unknown, row_hashes(cfg, unknown), strict=True))
     for seed, folder in rows:
         digest = digests[seed]
         reason = skip_reason(folder / "result.json", digest)
