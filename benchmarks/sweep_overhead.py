@@ -122,7 +122,8 @@ def breakdown(args: list[str]) -> None:
     timed(jobs, "prepare_job", "check a job (prepare_job)")
     timed(basic, "run_job", "Hydra's run_job (with the episodes)")
     timed(hydra_utils, "_save_config", "write .hydra/ files")
-    timed(jobs, "row_hashes", "row config hashes")
+    timed(jobs, "row_hashes" if hasattr(jobs, "row_hashes") else "row_hash",
+          "row config hashes")  # (an older checkout hashes seed by seed)
     timed(cli, "_episode", "episodes")
     start, start_cpu = time.perf_counter(), time.process_time()
     try:
