@@ -100,6 +100,7 @@ class GutlabSweeper(BasicSweeper):
             OmegaConf.save(self.config, sweep_dir / "multirun.yaml")
         name = str(OmegaConf.select(self.config, "experiment.name") or "sweep")
         self.inputs = None if validate_only else self._inputs()
+        self.warm = not validate_only
         first = 0
         while not self.is_done():
             batch = self.get_job_batch()
@@ -109,6 +110,8 @@ class GutlabSweeper(BasicSweeper):
             folders = [sweep_dir / _value(job, "hydra.sweep.subdir") for job in batch]
             with SweepProgress(name, folders):
                 launched = self._unfinished(jobs, sweep_dir)
+                if launched:
+                    _warmed()  # the workers' head start is over (one pool at a time)
                 results = self._launch(launched, first) if launched else []
             self._note_written(launched, sweep_dir)
             for result in results:
@@ -150,11 +153,13 @@ class GutlabSweeper(BasicSweeper):
                                  for note, subdir in zip(notes, subdirs, strict=True)):
                     jobs.append(_Job(overrides, None, list(zip(seeds, subdirs, strict=True))))
                     continue  # its rows were checked against these very inputs: kept
+                if getattr(self, "warm", False):  # a job will run: start the workers now
+                    _warm_joblib_workers(self.launcher)
                 cfg = loader.load_sweep_config(self.config, overrides)
-                check_job(cfg)
+                prepared = check_job(cfg)
                 rows = [(check_seed(cfg.seed if seed is None else _seed(seed)), subdir)
                         for seed, subdir in zip(seeds, subdirs, strict=True)]
-                jobs.append(_Job(overrides, cfg, rows, notes))
+                jobs.append(_Job(overrides, cfg, rows, notes, prepared=prepared))
         return jobs
 
     def _unfinished(self, jobs: list["_Job"], sweep_dir: Path) -> list["_Job"]:
@@ -163,7 +168,7 @@ class GutlabSweeper(BasicSweeper):
         from gutlab.jobs import (
             mark_reused,
             note_inputs,
-            row_hash,
+            row_hashes,
             skip_reason,
             stored_seconds,
             verbose,
@@ -173,10 +178,11 @@ class GutlabSweeper(BasicSweeper):
         todo = []
         for job in jobs:
             missing, seconds = 0, []
-            for index, (seed, subdir) in enumerate(job.rows if job.cfg is not None else ()):
+            if job.cfg is not None:
+                job.digests = row_hashes(job.cfg, [seed for seed, _ in job.rows])
+            rows = job.rows if job.cfg is not None else []  # (a job kept whole: no rows)
+            for index, ((_, subdir), digest) in enumerate(zip(rows, job.digests, strict=True)):
                 row = sweep_dir / subdir / "result.json"
-                digest = row_hash(job.cfg, seed)
-                job.digests.append(digest)
                 if skip_reason(row, digest, report=False) is None:
                     missing += 1
                 else:
@@ -238,9 +244,15 @@ class GutlabSweeper(BasicSweeper):
         """Launch the jobs; Hydra's local launcher gets the configs already composed."""
         from hydra._internal.core_plugins.basic_launcher import BasicLauncher
 
+        from gutlab.jobs import remember_checked
+
         context = self.hydra_context
         if type(self.launcher) is not BasicLauncher:  # composed again where the job runs
             return self.launcher.launch([job.overrides for job in jobs], initial_job_idx=first)
+        for job in jobs:  # run in this process, on the very config checked: no second check
+            job.prepared.digests.update(
+                (seed, digest) for (seed, _), digest in zip(job.rows, job.digests, strict=True))
+            remember_checked(job.cfg, job.prepared)
         loader = context.config_loader
         context.config_loader = _ComposedOnce(loader, {tuple(job.overrides): job.cfg
                                                        for job in jobs})
@@ -301,6 +313,7 @@ class _Job:
     notes: list[str] = field(default_factory=list)  # each row's inputs
     digests: list[str] = field(default_factory=list)  # each row's config hash
     estimate: float = 0.0
+    prepared: Any = None  # the gutlab.jobs.Job its check made (reused by a local run)
 
 
 class _ComposedOnce:
@@ -319,6 +332,73 @@ class _ComposedOnce:
 
     def __getattr__(self, name: str) -> Any:
         return getattr(self._loader, name)
+
+
+WORKER_IMPORTS = ("gutlab.cli", "gutlab.jobs", "gutlab.domain", "gutlab.explore.domain",
+                  "gutlab.robotarium.domain", "hydra._internal.config_loader_impl")
+"""What a joblib worker imports while the sweeper checks the jobs (:func:`_warm_joblib_workers`):
+the modules every sweep job needs, a second or more of start-up per worker."""
+
+
+WARM_WORKERS: set[int] = set()
+"""The process ids of the workers :func:`_warm_joblib_workers` started."""
+_WARMING: list = []
+"""The thread that started this process's joblib workers (once per process: joblib keeps its
+workers between the sweeps of one ``gutlab paper``)."""
+
+
+def _warm_joblib_workers(launcher: Any) -> None:
+    """Start the joblib launcher's worker processes, and their imports, in a thread while this
+    process composes and checks every job (serial work that used to come first): the
+    launcher then finds them in joblib's reusable executor, since it asks for one with the
+    very same arguments. Once per process; a sweep with nothing to run never calls it."""
+    import threading
+
+    if _WARMING:
+        return
+    try:
+        from hydra_plugins.hydra_joblib_launcher._core import process_joblib_cfg
+        from hydra_plugins.hydra_joblib_launcher.joblib_launcher import JoblibLauncher
+        from joblib import Parallel, delayed, effective_n_jobs
+    except ImportError:
+        return
+    if type(launcher) is not JoblibLauncher:
+        return
+    settings = dict(launcher.joblib)
+    settings["backend"] = "loky"  # as the launcher sets it
+    process_joblib_cfg(settings)
+    workers = effective_n_jobs(settings.get("n_jobs", -1))
+    if workers < 2:
+        return
+
+    def warm() -> None:
+        try:
+            WARM_WORKERS.update(Parallel(**settings)(delayed(_import_for_jobs)()
+                                                     for _ in range(workers)))
+        except Exception:  # noqa: BLE001 - only a head start: the launcher starts its own
+            pass
+
+    thread = threading.Thread(target=warm, name="gutlab-warm-workers", daemon=True)
+    _WARMING.append(thread)
+    thread.start()
+
+
+def _warmed() -> None:
+    """Wait for the workers' start (if begun): the launcher must find them started."""
+    for thread in _WARMING:
+        thread.join()
+
+
+def _import_for_jobs() -> int:
+    """In a worker: import what every job needs (see :data:`WORKER_IMPORTS`); its pid."""
+    import importlib
+
+    for name in WORKER_IMPORTS:
+        try:
+            importlib.import_module(name)
+        except ImportError:
+            pass
+    return os.getpid()
 
 
 def _value(job: Sequence[str], key: str) -> str | None:
