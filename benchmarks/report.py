@@ -66,12 +66,15 @@ def sweep_rows(quick: bool) -> list[Row]:
 def explore_rows(quick: bool) -> list[Row]:
     figures = _timed("Explore episodes and crowds", lambda: explore_episode.measure(
         episodes_each=2 if quick else 5, steps=60 if quick else 300))
-    per_50, per_500, per_2000 = (figures[f"step_{n}_s"] for n in (50, 500, 2000))
+    per_50, per_500, per_2000, per_5000 = (figures[f"step_{n}_s"]
+                                           for n in (50, 500, 2000, 5000))
     return [
         ("Explore per-step cost, 500 vs 50 agents (scripted)", f"{per_500 / per_50:.1f}x",
          "10x (linear)", f"{per_500 / per_50 / 10:.2f}", "<= 10x"),
         ("Explore per-step cost, 2000 vs 500 agents", f"{per_2000 / per_500:.1f}x",
          "4x (linear)", f"{per_2000 / per_500 / 4:.2f}", "<= 6x"),
+        ("Explore per-step cost, 5000 vs 2000 agents", f"{per_5000 / per_2000:.1f}x",
+         "2.5x (linear)", f"{per_5000 / per_2000 / 2.5:.2f}", "reported"),
         ("qmix_pc 25v25 episode (median)", f"{figures['qmix_pc_episode_s']:.2f} s",
          f"{figures['gut_fc_episode_s']:.2f} s (gut_fc)",
          f"{figures['qmix_pc_episode_s'] / figures['gut_fc_episode_s']:.1f}", "<= 0.3 s"),

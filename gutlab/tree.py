@@ -473,13 +473,43 @@ class GameTree:
         draws come from ``rng`` first (their means without one)."""
         drawn = ({d.name: d.sample(rng) for d in self.draws}
                  if self.draws and rng is not None else {})
-        subgames, leaves = self.expand(state, drawn)
+        try:
+            subgames, leaves = self.expand(state, drawn)
+        except ConfigError as error:
+            if not drawn:
+                raise
+            raise self._at_draws(error, state, drawn) from None
         pick = registry("rule").get(rule)
         index = pick([p for _, p in leaves], rng)
         leaf = leaves[index][0]
         path = tuple(part.split(CELL_SEPARATOR)[0] for part in leaf)
         return Decision(subgames, leaves, path, tuple(level.name for level in self.levels),
                         rule, leaf, drawn)
+
+    def _at_draws(self, error: ConfigError, state: Mapping[str, float] | None,
+                  drawn: Mapping[str, float]) -> ConfigError:
+        """``error`` of a solve at ``drawn``, naming the draw that caused it: a normal draw is
+        unbounded, so a payoff checked at the draws' means (at load) can still fail at some
+        seed; the state is blamed only if it fails at the means too."""
+        try:
+            self.expand(state)
+        except ConfigError:
+            return error  # the state's own fault, whatever the draws
+        culprits = []
+        for draw in self.draws:
+            try:
+                self.expand(state, {draw.name: drawn[draw.name]})
+            except ConfigError:
+                culprits.append(draw)
+        named = culprits[:1] or list(self.draws)  # none alone: they fail together
+        values = ", ".join(f"{d.name}={drawn[d.name]:.6g} (draws.{d.name}: {d.distribution} "
+                           f"[{d.first:g}, {d.second:g}])" for d in named)
+        which = "draw" if len(named) == 1 else "draws"
+        return ConfigError(f"{error.message} at the {which} {values} of this solve, finite "
+                           f"at the means", file=error.file, key=error.key,
+                           suggestion=f"keep the payoff finite for every value of the {which}: "
+                           "a normal draw can take any value, a uniform one stays within its "
+                           "bounds")
 
     def strategy_sets(self) -> list[tuple[str, tuple[str, ...], tuple[str, ...]]]:
         return [(lv.name, lv.ally.strategies, lv.adversary.strategies) for lv in self.levels]

@@ -35,8 +35,6 @@ def first_failure(tree, state):
     pytest.fail("no seed made the payoff NaN")
 
 
-@pytest.mark.xfail(strict=True, reason="needs the GameTree.solve change in tree.py described "
-                   "in the fitfix report (tree.py is another engineer's file)")
 def test_a_draw_that_makes_a_payoff_nan_mid_run_is_named_in_one_line():
     error = first_failure(log_draw_game(), {"x": 1.0})
     assert error.file == "drawn.yaml" and error.key == "levels.only.payoff"
