@@ -24,9 +24,11 @@ with ``scipy.optimize.least_squares`` within the declared bounds. A SE is floore
 pooled SE of its level's cells, their root mean square (a cell whose few samples agree by
 chance, SE 0, would otherwise weigh infinitely, and with few samples many do: a fight both
 sides avoid costs nothing every time; see :func:`floored_se` when every SE is 0). Held-out states
-(``holdout``) are not fitted: there the report's ``agreement`` is the share of sub-games
-where the fitted game's equilibrium support for the ally equals that of the empirical
-matrix. Observed bindings (a level's ``observe:``) take the mean of the values the
+(``holdout``) are not fitted: there the report's ``agreement`` is, of the sub-games whose
+empirical matrix tells the ally's strategies apart by more than the level's SE floor
+(``informative_subgames``), the share where the fitted game's equilibrium ally strategy is
+an equilibrium strategy of the empirical matrix up to that floor (:func:`agreement`).
+Observed bindings (a level's ``observe:``) take the mean of the values the
 engagements measured at their start. A game's draws are solved and fitted at their means,
 never at a seed's draw (an engagement plays fixed strategies and solves nothing), so a fit
 cannot meet the NaN a normal draw can give a payoff mid-run.
@@ -505,13 +507,23 @@ def _stored(path: Path, cell: Cell, samples: int, played: Mapping[str, Any]
     return data["samples"]
 
 
+def _played(cell: Cell, ctx: Context) -> tuple[Path, dict[str, float], dict[str, Any]]:
+    """The cell's file, its engagement state, and what a stored file must match."""
+    state = {**ctx.tree.state, **ctx.states[cell.index]}
+    return _cell_file(ctx.out, cell), state, {"state": state, "level": cell.depth,
+                                              "seed": ctx.spec.seed, "steps": ctx.spec.steps}
+
+
+def is_stored(cell: Cell, ctx: Context) -> bool:
+    """Whether :func:`run_cell` will reuse the cell's stored samples."""
+    path, _, played = _played(cell, ctx)
+    return _stored(path, cell, ctx.spec.samples, json.loads(json.dumps(played))) is not None
+
+
 def run_cell(cell: Cell, context: Context | None = None) -> list[dict[str, float]]:
     """The cell's engagements (stored ones reused), written to its file by atomic rename."""
     ctx = context or _CONTEXT
-    path = _cell_file(ctx.out, cell)
-    state = {**ctx.tree.state, **ctx.states[cell.index]}
-    played = {"state": state, "level": cell.depth, "seed": ctx.spec.seed,
-              "steps": ctx.spec.steps}
+    path, state, played = _played(cell, ctx)
     found = _stored(path, cell, ctx.spec.samples, json.loads(json.dumps(played)))
     if found is not None:
         (path.parent / ".reused").touch()
@@ -688,22 +700,49 @@ def r_squared(tree: Any, params: Mapping[str, float], found: Sequence[Estimate])
     return 1.0 - float(np.sum((p - o) ** 2)) / total
 
 
-def agreement(tree: Any, params: Mapping[str, float], found: Sequence[Estimate]
-              ) -> float | None:
-    """The share of sub-games whose ally equilibrium support under ``params`` equals the
-    empirical matrix's (None: no sub-game)."""
-    if not found:
-        return None
-    same = 0
+def ally_regret(matrix: np.ndarray, objective: str, strategy: np.ndarray, cache: Any) -> float:
+    """How much less than the game's value the ally strategy ``strategy`` guarantees in the
+    zero-sum game ``matrix`` (``objective`` as in :func:`ally_support`): 0 for an equilibrium
+    strategy, whichever of several it is."""
+    signed = np.asarray(matrix, dtype=float) if objective == "max" else -np.asarray(matrix,
+                                                                                   dtype=float)
+    value = cache.solve(signed).value
+    return max(0.0, float(value - (np.asarray(strategy, dtype=float) @ signed).min()))
+
+
+def informative(matrix: np.ndarray, objective: str, tolerance: float, cache: Any) -> bool:
+    """Whether the ally's choice matters in ``matrix`` beyond ``tolerance``: some pure ally
+    strategy guarantees more than ``tolerance`` below the value. A matrix whose strategies
+    the measurement cannot tell apart (constant, or equal up to noise) is not: any answer
+    agrees with it, so it says nothing about a model."""
+    rows = np.eye(np.asarray(matrix).shape[0])
+    return any(ally_regret(matrix, objective, row, cache) > tolerance for row in rows)
+
+
+def agreement(tree: Any, params: Mapping[str, float], found: Sequence[Estimate],
+              tolerance: float) -> tuple[float | None, int]:
+    """``(share, informative)``: of the :func:`informative` sub-games in ``found`` (the
+    empirical matrix tells the ally's strategies apart by more than ``tolerance``, a level's
+    SE floor), the share where the equilibrium ally strategy of the game under ``params``
+    is one of the empirical matrix's, up to ``tolerance`` (:func:`ally_regret`). The share
+    is None when no sub-game is informative. Ties are why it is not "the same support":
+    a solver picks one of several equal strategies, so equal supports at a constant matrix
+    are its tie-break, not the model's."""
+    share, count = 0, 0
     for e in found:
         objective = tree.levels[e.depth].objective
+        if not informative(e.mean, objective, tolerance, tree.cache):
+            continue
         try:
             model = level_matrix(tree, params, e.state, e.depth, e.parent, e.against)
         except GutlabError:
+            count += 1  # a model that cannot be played at the state does not agree
             continue
-        same += ally_support(model, objective, tree.cache) == ally_support(e.mean, objective,
-                                                                             tree.cache)
-    return same / len(found)
+        signed = model if objective == "max" else -model
+        strategy = tree.cache.solve(signed).ally
+        count += 1
+        share += ally_regret(e.mean, objective, strategy, tree.cache) <= tolerance
+    return (share / count if count else None), count
 
 
 # -- running ---------------------------------------------------------------------------------
@@ -813,6 +852,7 @@ def run(tree: Any, game: Mapping[str, Any], scenario: Mapping[str, Any], domain:
     cells = [c for p in plans for c in p.cells]
     context = Context(domain, tree, scenario, spec, states, out)
     start = time.perf_counter()
+    stored = sum(is_stored(c, context) for c in cells) * spec.samples  # reused below
     folders = [_cell_file(out, c).parent for c in cells]
     watcher = progress(folders) if progress is not None else None  # counts from here
     results: dict[Cell, list] = {cells[0]: run_cell(cells[0], context)}  # errors: one line
@@ -852,6 +892,7 @@ def run(tree: Any, game: Mapping[str, Any], scenario: Mapping[str, Any], domain:
     fitted = {**tree.params, **result.params}
     report = _report(tree, spec, names, found, training, testing, result, fitted,
                      len(states), total, seconds, hold)
+    report["engagements_stored"] = stored
     _write_outputs(out, tree, game, game_name, spec, names, states, plans, found, hold,
                    result, fitted, report)
     return report
@@ -865,6 +906,8 @@ def _report(tree, spec, names, found, training, testing, result, fitted, states,
             continue
         train = [e for e in training if e.depth == depth]
         test = [e for e in testing if e.depth == depth]
+        tolerance = floored_se(train, depth) if train else 0.0
+        agree = agreement(tree, fitted, test, tolerance)
         levels[level.name] = {
             "measure": level.measure,
             "cells": int(sum(e.mean.size for e in train)),
@@ -872,9 +915,10 @@ def _report(tree, spec, names, found, training, testing, result, fitted, states,
             "r2": r_squared(tree, fitted, train),
             "r2_held_out": r_squared(tree, fitted, test),
             "r2_source": r_squared(tree, tree.params, train),
-            "agreement": agreement(tree, fitted, test),
-            "agreement_source": agreement(tree, tree.params, test),
+            "agreement": agree[0],
+            "agreement_source": agreement(tree, tree.params, test, tolerance)[0],
             "held_out_subgames": len(test),
+            "informative_subgames": agree[1],
         }
     return {
         "game": names.get("game") or tree.name, "scenario": names.get("scenario"),
@@ -927,7 +971,8 @@ def fitted_text(mapping: Mapping[str, Any], game_name: str, report: Mapping[str,
     for name, level in report["levels"].items():
         r2 = "n/a" if level["r2"] is None else f"{level['r2']:.3f}"
         agree = "n/a" if level["agreement"] is None else f"{level['agreement']:.2f}"
-        header.append(f"#   {name} ({level['measure']}): r2 {r2}, agreement {agree}")
+        header.append(f"#   {name} ({level['measure']}): r2 {r2}, agreement {agree} "
+                      f"({level['informative_subgames']} informative held-out sub-games)")
     header.append("# Fitted params: " + ", ".join(
         f"{n} {p['source']:g} -> {p['fitted']:.4g} (se "
         f"{'n/a' if p['se'] is None else format(p['se'], '.2g')})"
@@ -990,13 +1035,16 @@ def _write_outputs(out, tree, game, game_name, spec, names, states, plans, found
 
 def report_markdown(report: Mapping[str, Any]) -> str:
     """The report as a short Markdown page."""
+    stored = report.get("engagements_stored") or 0
+    reused = f" ({stored} of them read from {SAMPLES_DIR}/, run before)" if stored else ""
     lines = [f"# Fit of {report['game']} against {report['scenario']}", "",
              f"{report['states']} design states ({report['design']}), "
              f"{len(report['held_out_states'])} held out; {report['samples']} samples per cell "
-             f"of {report['steps']} steps; {report['engagements']} engagements in "
-             f"{report['simulation_seconds']} s. Seeds: {report['seeds']}.", "",
+             f"of {report['steps']} steps; {report['engagements']} engagements"
+             f"{reused} in {report['simulation_seconds']} s. Seeds: {report['seeds']}.", "",
              "| level | measure | cells | R² | R² held out | R² source | agreement | "
-             "agreement source |", "|---|---|---|---|---|---|---|---|"]
+             "agreement source | informative held out |",
+             "|---|---|---|---|---|---|---|---|---|"]
 
     def shown(value: Any) -> str:
         return "n/a" if value is None else f"{value:.3f}"
@@ -1004,7 +1052,12 @@ def report_markdown(report: Mapping[str, Any]) -> str:
     for name, lv in report["levels"].items():
         lines.append(f"| {name} | {lv['measure']} | {lv['cells']} | {shown(lv['r2'])} | "
                      f"{shown(lv['r2_held_out'])} | {shown(lv['r2_source'])} | "
-                     f"{shown(lv['agreement'])} | {shown(lv['agreement_source'])} |")
+                     f"{shown(lv['agreement'])} | {shown(lv['agreement_source'])} | "
+                     f"{lv.get('informative_subgames', 'n/a')} of {lv['held_out_subgames']} |")
+    lines += ["", "Agreement: of the held-out sub-games whose empirical matrix tells the ally's "
+              "strategies apart by more than the level's SE floor (informative), the share "
+              "where the game's equilibrium ally strategy is one of the empirical matrix's "
+              "(regret within that floor); n/a: none is informative."]
     lines += ["", "| param | source | fitted | se | bounds |", "|---|---|---|---|---|"]
     for name, p in report["params"].items():
         lines.append(f"| {name} | {p['source']:g} | {shown(p['fitted'])} | {shown(p['se'])} | "

@@ -111,8 +111,13 @@ def test_an_interrupted_fit_resumes_without_recomputing_finished_samples(tmp_pat
     finished = list((tmp_path / fit.SAMPLES_DIR).glob("*/result.json"))
     assert len(finished) == 20 // 3  # whole cells only; the interrupted one left no file
     again = SyntheticDomain()
-    run_fit(tmp_path, again, game=game)
+    report = run_fit(tmp_path, again, game=game)
     assert again.calls == total - 3 * len(finished)
+    # the report says how many engagements it read back rather than ran
+    assert report["engagements"] == total
+    assert report["engagements_stored"] == 3 * len(finished)
+    page = (tmp_path / "report.md").read_text()
+    assert f"({3 * len(finished)} of them read from samples/" in page
 
 
 def test_a_folder_of_another_fit_is_refused(tmp_path):
@@ -138,16 +143,41 @@ def test_ally_support_on_constructed_matrices():
     assert fit.ally_support(pennies, "max", cache) == {0, 1}
 
 
-def test_agreement_counts_the_sub_games_with_the_same_support():
+def test_agreement_counts_informative_sub_games_where_the_model_plays_an_equilibrium():
     tree = load_game(synthetic_game(), source="synthetic.yaml")
     params = {"p": 1.0, "q": 0.0}
     model = fit.level_matrix(tree, params, {"x": 2.0}, 0, ())  # [[2, -2], [4, -4]]: row 0
-    same = fit.Estimate(0, 0, (), {"x": 2.0}, model.copy(), np.zeros((2, 2)), 1)
-    pennies = fit.Estimate(1, 0, (), {"x": 2.0}, np.array([[1.0, -1.0], [-1.0, 1.0]]),
-                           np.zeros((2, 2)), 1)
-    assert fit.agreement(tree, params, [same]) == 1.0
-    assert fit.agreement(tree, params, [pennies]) == 0.0
-    assert fit.agreement(tree, params, [same, pennies]) == 0.5
+
+    def measured(matrix):
+        return fit.Estimate(0, 0, (), {"x": 2.0}, np.asarray(matrix, dtype=float),
+                            np.zeros((2, 2)), 1)
+
+    same = measured(model)
+    pennies = measured([[1.0, -1.0], [-1.0, 1.0]])  # row 0 pure guarantees 1 below the value
+    assert fit.agreement(tree, params, [same], 0.1) == (1.0, 1)
+    assert fit.agreement(tree, params, [pennies], 0.1) == (0.0, 1)
+    assert fit.agreement(tree, params, [same, pennies], 0.1) == (0.5, 2)
+    # a matrix whose rows the measurement cannot tell apart says nothing: a constant one
+    # (nobody won anywhere), one where the other row is only weakly worse, and one whose
+    # rows differ by less than the tolerance; any model would "agree" with them
+    flat = [measured(np.zeros((2, 2))), measured([[0.0, 0.0], [0.33, 0.0]]),
+            measured([[1.0, 1.0], [1.0, 0.95]])]
+    assert fit.agreement(tree, params, flat, 0.1) == (None, 0)
+    assert fit.agreement(tree, params, [*flat, pennies], 0.1) == (0.0, 1)
+    # an equal strategy other than the solver's pick agrees: [[2, 2], [2, 0]] has row 0 as
+    # its only equilibrium; [[2, -2], [2, -2]] (rows equal) is not informative
+    assert fit.agreement(tree, params, [measured([[2.0, 2.0], [2.0, 0.0]])], 0.1) == (1.0, 1)
+    assert fit.agreement(tree, params, [measured([[0.0, 2.0], [2.0, 2.0]])], 0.1) == (0.0, 1)
+
+
+def test_ally_regret_is_zero_for_every_equilibrium_strategy():
+    cache = SolutionCache("gambit")
+    tied = np.array([[1.0, 1.0], [1.0, 1.0]])
+    assert fit.ally_regret(tied, "max", np.array([1.0, 0.0]), cache) == 0.0
+    assert fit.ally_regret(tied, "max", np.array([0.0, 1.0]), cache) == 0.0
+    costs = np.array([[3.0, 2.0], [1.0, 0.0]])  # min: row 1 guarantees 1, row 0 3
+    assert fit.ally_regret(costs, "min", np.array([0.0, 1.0]), cache) == 0.0
+    assert fit.ally_regret(costs, "min", np.array([1.0, 0.0]), cache) == pytest.approx(2.0)
 
 
 def test_the_se_floor_is_the_pooled_se_then_the_spread():

@@ -2,9 +2,9 @@
 # Design: lhs, 16 states (held out: 4), 3 samples per cell, 1500 steps per engagement, 912 engagements.
 # Seeds: SeedSequence(0, spawn_key=(state, level, row, column, sample)).
 # Residuals: chi2 1940 over 228 cells (in standard errors); per level:
-#   what (won): r2 0.620, agreement 1.00
-#   who (energy_cost): r2 0.150, agreement 0.00
-#   how (hp_cost): r2 0.020, agreement 0.25
+#   what (won): r2 0.620, agreement 1.00 (1 informative held-out sub-games)
+#   who (energy_cost): r2 0.150, agreement 0.50 (2 informative held-out sub-games)
+#   how (hp_cost): r2 0.020, agreement 1.00 (2 informative held-out sub-games)
 # Fitted params: a1 0.3 -> 1.951 (se 0.81), a2 1 -> 0.04323 (se 0.14), a3 1 -> 0.004048 (se 0.045), a4 1 -> 1.622 (se 9.8), b0 0 -> 32.04 (se 22), b1 1 -> 0.02568 (se 0.032), b2 1 -> -0.3543 (se 0.52)
 name: explore_fitted
 description: 'Explorers vs aliens: what (attack/defend), whom (target rule), how (groups)'

@@ -2,8 +2,8 @@
 # Design: lhs, 12 states (held out: 3), 4 samples per cell, 2000 steps per engagement, 384 engagements.
 # Seeds: SeedSequence(0, spawn_key=(state, level, row, column, sample)).
 # Residuals: chi2 1.165e+04 over 72 cells (in standard errors); per level:
-#   what (won_percent): r2 -0.710, agreement 1.00
-#   formation (hp_kept): r2 0.815, agreement 0.67
+#   what (won_percent): r2 -0.710, agreement n/a (0 informative held-out sub-games)
+#   formation (hp_kept): r2 0.815, agreement n/a (0 informative held-out sub-games)
 # Fitted params: a_aa 1.3 -> 0.3413 (se 2), a_ad 0.7 -> 0.4242 (se 2.5), a_da 0.6 -> 0.2029 (se 1.2), a_dd 1.4 -> 0.2522 (se 1.5)
 name: robotarium_multi_fitted
 description: 'Robotarium explorer team vs aliens: attack/defend, then triangle/diamond'

@@ -2,8 +2,8 @@
 # Design: lhs, 12 states (held out: 3), 4 samples per cell, 2000 steps per engagement, 384 engagements.
 # Seeds: SeedSequence(0, spawn_key=(state, level, row, column, sample)).
 # Residuals: chi2 4.68e+05 over 72 cells (in standard errors); per level:
-#   what (won_percent): r2 -0.993, agreement 0.00
-#   how (hp_kept): r2 -1.637, agreement 1.00
+#   what (won_percent): r2 -0.993, agreement n/a (0 informative held-out sub-games)
+#   how (hp_kept): r2 -1.637, agreement n/a (0 informative held-out sub-games)
 # Fitted params: a_aa 1.3 -> 0.1944 (se 11), a_ad 0.7 -> 0.2598 (se 15), a_da 0.6 -> 0.2669 (se 5.5), a_dd 1.4 -> 0.3567 (se 7.4)
 name: robotarium_single_fitted
 description: 'One Robotarium explorer vs aliens: attack/defend, then change speed/direction'
