@@ -91,9 +91,9 @@ def breakdown(args: list[str]) -> None:
     import collections
     import functools
 
-    import hydra._internal.core_plugins.basic_launcher as basic
     import hydra.core.utils as hydra_utils
     from hydra._internal.config_loader_impl import ConfigLoaderImpl
+    from hydra.core.hydra_config import HydraConfig
 
     import gutlab.cli as cli
     import gutlab.jobs as jobs
@@ -117,10 +117,13 @@ def breakdown(args: list[str]) -> None:
 
         setattr(owner, name, wrapper)
 
-    timed(ConfigLoaderImpl, "load_configuration", "compose the root config")
+    timed(ConfigLoaderImpl, "load_configuration", "Hydra's composition (all)")
     timed(ConfigLoaderImpl, "load_sweep_config", "compose a job's config")
     timed(jobs, "prepare_job", "check a job (prepare_job)")
-    timed(basic, "run_job", "Hydra's run_job (with the episodes)")
+    # (Hydra's plugin scan executes its launcher modules again, which then import run_job
+    # anew from hydra.core.utils: patched there, not in the launcher's module)
+    timed(hydra_utils, "run_job", "Hydra's run_job (with the episodes)")
+    timed(HydraConfig, "set_config", "HydraConfig.set_config")
     timed(hydra_utils, "_save_config", "write .hydra/ files")
     timed(jobs, "row_hashes" if hasattr(jobs, "row_hashes") else "row_hash",
           "row config hashes")  # (an older checkout hashes seed by seed)

@@ -393,19 +393,70 @@ def row_hash(cfg: Any, seed: int) -> str:
     return row_hashes(cfg, [seed])[0]
 
 
+SEED_DEPENDENT = re.compile(r"seed|hydra|now")
+"""What an interpolation's text may name for it to resolve alike for every seed and with or
+without the ``hydra`` node (:func:`row_hashes`): neither the seed, the hydra node nor the
+clock (a command-line ``+scenario.x=${seed}`` would name it)."""
+
+
 def row_hashes(cfg: Any, seeds: Sequence[int]) -> list[str]:
-    """:func:`row_hash` of each seed, copying the config once (without its ``hydra`` node,
-    the bulk of a composed config and the cost of a copy)."""
+    """:func:`row_hash` of each seed. The config without its ``hydra`` node is resolved once
+    when no interpolation in it depends on the seed (:data:`SEED_DEPENDENT`), else copied
+    once and resolved per seed (a copy without ``hydra`` costs three resolutions)."""
     from omegaconf import OmegaConf
 
     from gutlab.results import config_hash
 
-    task = OmegaConf.masked_copy(cfg, [key for key in cfg if key != "hydra"])
+    keys = [key for key in cfg if key != "hydra"]
+    plain = _resolved_alike(cfg, keys)
+    if plain is not None:
+        return [config_hash({**plain, "seed": seed}) for seed in seeds]
+    task = OmegaConf.masked_copy(cfg, keys)
     digests = []
     for seed in seeds:
         task.seed = seed
         digests.append(config_hash(task))
     return digests
+
+
+def _resolved_alike(cfg: Any, keys: Sequence[str]) -> dict[str, Any] | None:
+    """``cfg``'s ``keys`` resolved (what a copy of them resolves to), or None when an
+    interpolation among them depends on the seed, the hydra node or the clock."""
+    from omegaconf import OmegaConf
+
+    plain: dict[str, Any] = {}
+    for key in keys:
+        node = cfg._get_node(key)
+        if node._is_missing():
+            return None
+        if not OmegaConf.is_config(node) or node._is_none() or node._is_interpolation():
+            raw = node._value()
+            if isinstance(raw, str) and "${" in raw and SEED_DEPENDENT.search(raw):
+                return None
+            plain[key] = cfg[key]
+            if OmegaConf.is_config(plain[key]):  # an interpolation naming a mapping
+                return None
+            continue
+        value = OmegaConf.to_container(node, resolve=False)
+        interpolations = list(_interpolations(value))
+        if any(SEED_DEPENDENT.search(text) for text in interpolations):
+            return None
+        plain[key] = OmegaConf.to_container(node, resolve=True) if interpolations else value
+    return plain
+
+
+def _interpolations(value: Any) -> Any:
+    """The strings holding ``${`` anywhere in a plain container (keys included)."""
+    todo = [value]
+    while todo:
+        item = todo.pop()
+        if isinstance(item, dict):
+            todo.extend(item.keys())
+            todo.extend(item.values())
+        elif isinstance(item, list):
+            todo.extend(item)
+        elif isinstance(item, str) and "${" in item:
+            yield item
 
 
 def mark_reused(folder: Path) -> None:

@@ -80,10 +80,13 @@ RERUN = "run its job again"
 
 
 def config_hash(cfg: Any) -> str:
-    """A short fingerprint of the resolved job config: equal hashes, equal episodes."""
+    """A short fingerprint of the resolved job config: equal hashes, equal episodes. ``cfg``
+    is an OmegaConf config or the plain mapping it resolves to (one resolution can then serve
+    every seed of a configuration, see :func:`gutlab.jobs.row_hashes`)."""
     from omegaconf import OmegaConf
 
-    plain = OmegaConf.to_container(cfg, resolve=True)
+    plain = (OmegaConf.to_container(cfg, resolve=True) if OmegaConf.is_config(cfg)
+             else dict(cfg))
     for key in NOT_HASHED:
         plain.pop(key, None)
     text = json.dumps(plain, sort_keys=True, default=str)

@@ -148,3 +148,63 @@ def test_joblib_workers_started_early_are_the_ones_the_launcher_then_uses():
     process_joblib_cfg(settings)
     used = set(Parallel(**settings)(delayed(_pid)() for _ in range(6)))
     assert used <= sweeper.WARM_WORKERS  # no new pool: the launcher reuses the started workers
+
+
+def paper_configurations() -> list[list[str]]:
+    """The overrides of every configuration the paper's presets sweep (seeds aside)."""
+    import itertools
+
+    import yaml
+
+    from gutlab.tables import EXPERIMENTS
+
+    found = []
+    for name in EXPERIMENTS:
+        preset = yaml.safe_load((config_dir() / "experiment" / f"{name}.yaml").read_text())
+        axes = preset["axes"]
+        for values in itertools.product(*axes.values()):
+            found.append([f"experiment={name}",
+                          *(f"{key}={value}" for key, value in zip(axes, values, strict=True))])
+    return found
+
+
+def _hashes_of_copies(cfg, seeds):
+    expected = []
+    for seed in seeds:
+        task = cfg.copy()
+        with read_write(task), open_dict(task):
+            task.pop("hydra")
+            task.seed = seed
+        expected.append(config_hash(task))
+    return expected
+
+
+def test_one_resolution_hashes_every_paper_configuration_as_a_copy_per_seed_does():
+    install()
+    from gutlab.cli import _register_resolvers
+
+    _register_resolvers()
+    configurations = paper_configurations()
+    assert len(configurations) == 42  # 15 interaction, 18 prediction, 9 robotarium
+    with initialize_config_dir(version_base="1.3", config_dir=str(config_dir())):
+        for overrides in configurations:
+            cfg = compose(config_name="config", overrides=overrides, return_hydra_config=True)
+            assert row_hashes(cfg, [0, 7]) == _hashes_of_copies(cfg, [0, 7]), overrides
+
+
+@pytest.mark.parametrize("extra", ["+scenario.tag=${seed}", "+scenario.tag=seed${seed}",
+                                   "seed=${oc.select:scenario.max_steps,0}",
+                                   "+method.tag=${trials}", "+scenario.tag=${hydra:job.name}"])
+def test_an_interpolation_on_the_command_line_hashes_as_a_copy_per_seed_does(extra):
+    """One that names the seed must give each seed its own hash; the others resolve alike."""
+    install()
+    from gutlab.cli import _register_resolvers
+
+    _register_resolvers()
+    with initialize_config_dir(version_base="1.3", config_dir=str(config_dir())):
+        cfg = compose(config_name="config", overrides=["scenario=robotarium_1v1", extra],
+                      return_hydra_config=True)
+        from hydra.core.hydra_config import HydraConfig
+
+        HydraConfig.instance().set_config(cfg)
+        assert row_hashes(cfg, [0, 3]) == _hashes_of_copies(cfg, [0, 3])
