@@ -208,3 +208,59 @@ def test_an_interpolation_on_the_command_line_hashes_as_a_copy_per_seed_does(ext
 
         HydraConfig.instance().set_config(cfg)
         assert row_hashes(cfg, [0, 3]) == _hashes_of_copies(cfg, [0, 3])
+
+
+COMPARE_DERIVED = """
+import sys
+from hydra.core.plugins import Plugins
+from omegaconf import OmegaConf
+Plugins.instance()  # Hydra's plugin scan first: it executes the sweeper module again
+import gutlab.cli as cli
+from gutlab.jobs import row_hashes
+from hydra_plugins.gutlab_sweeper import gutlab_sweeper as sweeper
+
+counts = {"derived": 0}
+inner = sweeper.Compositions._derived
+
+def task_part(cfg):
+    return OmegaConf.to_container(OmegaConf.masked_copy(cfg, [k for k in cfg if k != "hydra"]),
+                                  resolve=True)
+
+def compared(self, base_overrides, base, overrides):
+    cfg = inner(self, base_overrides, base, overrides)
+    if cfg is not None:
+        hydras = self.loader.load_sweep_config(self.master, overrides)
+        assert OmegaConf.to_yaml(cfg) == OmegaConf.to_yaml(hydras), overrides
+        assert OmegaConf.to_container(cfg) == OmegaConf.to_container(hydras), overrides
+        assert task_part(cfg) == task_part(hydras), overrides
+        assert row_hashes(cfg, [0, 1]) == row_hashes(hydras, [0, 1]), overrides
+        assert OmegaConf.is_struct(cfg) and OmegaConf.is_struct(hydras)
+        assert OmegaConf.is_readonly(cfg.hydra) == OmegaConf.is_readonly(hydras.hydra)
+        assert OmegaConf.get_type(cfg, "hydra") is OmegaConf.get_type(hydras, "hydra")
+        assert OmegaConf.get_cache(cfg) == OmegaConf.get_cache(hydras)
+        counts["derived"] += 1
+    return cfg
+
+sweeper.Compositions._derived = compared
+for name in sys.argv[1:]:
+    try:
+        cli.main(["validate", "-m", f"experiment={name}", "hydra.sweep.dir=sweep"])
+    except SystemExit as stop:
+        assert stop.code in (0, None), stop.code
+print("derived:", counts["derived"])
+"""
+
+
+def test_a_derived_job_config_is_hydras_composition_for_every_paper_configuration(tmp_path):
+    """The sweeper composes the first job of a set of group choices and derives the others
+    (the second seed chunk, the other information models): for every job of the paper's
+    three presets (10 seeds: two chunks each) the derived config is the one Hydra composes."""
+    from gutlab.tables import EXPERIMENTS
+
+    result = subprocess.run([sys.executable, "-c", COMPARE_DERIVED, *EXPERIMENTS],
+                            capture_output=True, text=True, cwd=tmp_path, timeout=600,
+                            env=dict(os.environ))
+    assert result.returncode == 0, result.stderr[-3000:]
+    # 84 jobs: 30 sets of group choices composed (15 interaction, 6 prediction, 9
+    # robotarium), the other 54 derived and each compared with Hydra's own composition
+    assert "derived: 54" in result.stdout, result.stdout[-2000:]

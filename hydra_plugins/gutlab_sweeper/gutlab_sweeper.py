@@ -137,7 +137,7 @@ class GutlabSweeper(BasicSweeper):
             key = tuple(item for item in overrides
                         if not item.startswith(("seed=", "hydra.sweep.subdir=")))
             by_configuration.setdefault(key, []).append(overrides)
-        loader = self.hydra_context.config_loader
+        compositions = Compositions(self.hydra_context.config_loader, self.config)
         jobs = []
         for members in by_configuration.values():
             for start in range(0, len(members), MAX_SEEDS_PER_JOB):
@@ -155,7 +155,7 @@ class GutlabSweeper(BasicSweeper):
                     continue  # its rows were checked against these very inputs: kept
                 if getattr(self, "warm", False):  # a job will run: start the workers now
                     _warm_joblib_workers(self.launcher)
-                cfg = loader.load_sweep_config(self.config, overrides)
+                cfg = compositions.config(overrides)
                 prepared = check_job(cfg)
                 rows = [(check_seed(cfg.seed if seed is None else _seed(seed)), subdir)
                         for seed, subdir in zip(seeds, subdirs, strict=True)]
@@ -314,6 +314,118 @@ class _Job:
     digests: list[str] = field(default_factory=list)  # each row's config hash
     estimate: float = 0.0
     prepared: Any = None  # the gutlab.jobs.Job its check made (reused by a local run)
+
+
+DERIVED_KEY = re.compile(r"(\+hydra\.job\.env_set\.[A-Z_]+|hydra\.sweep\.subdir|seed|rule|solver"
+                         r"|(game|scenario|method)(\.[A-Za-z_][A-Za-z0-9_]*)+)=")
+"""The overrides in which two jobs' configurations may differ for one to be derived from the
+other's composition (:class:`Compositions`): a seed, a row folder, a job's rows, a value
+inside a group; never a group choice, which changes the files composed."""
+
+
+class Compositions:
+    """A sweep's job configs: Hydra composes the first of every set of group choices; a job
+    differing from it only in values (:data:`DERIVED_KEY`: another seed chunk, another
+    ``scenario.information``) gets a copy with those values set as Hydra sets them, and
+    Hydra's own records of its overrides (``hydra.overrides``, ``hydra.job.override_dirname``)
+    rewritten. Any override it cannot follow (a list, a deletion, a key that is a mapping in
+    the config) means a full composition, as does a base whose records do not match its
+    overrides. Use :meth:`config` before any config it returned is run (a job edits its
+    config)."""
+
+    def __init__(self, loader: Any, master: DictConfig) -> None:
+        from hydra.core.override_parser.overrides_parser import OverridesParser
+
+        self.loader = loader
+        self.master = master
+        self.parser = OverridesParser.create()
+        self.bases: dict[tuple[str, ...], tuple[list[str], DictConfig]] = {}
+        self.derived = 0
+        self._parsed: dict[str, Any] = {}
+
+    def config(self, overrides: Sequence[str]) -> DictConfig:
+        """The composed config of a job with these overrides (as ``load_sweep_config``)."""
+        overrides = list(overrides)
+        shape = tuple(found.group(0) if (found := DERIVED_KEY.match(item)) else item
+                      for item in overrides)
+        base = self.bases.get(shape)
+        if base is not None:
+            cfg = self._derived(*base, overrides)
+            if cfg is not None:
+                self.derived += 1
+                return cfg
+        cfg = self.loader.load_sweep_config(self.master, overrides)
+        self.bases.setdefault(shape, (overrides, cfg))
+        return cfg
+
+    def _override(self, line: str) -> Any:
+        found = self._parsed.get(line)
+        if found is None:
+            found = self._parsed[line] = self.parser.parse_overrides([line])[0]
+        return found
+
+    def _derived(self, base_overrides: list[str], base: DictConfig,
+                 overrides: list[str]) -> DictConfig | None:
+        import copy
+
+        from hydra._internal.config_loader_impl import get_overrides_dirname
+        from omegaconf import open_dict, read_write
+
+        changed = [(old, new) for old, new in zip(base_overrides, overrides, strict=True)
+                   if old != new]
+        parsed = [self._override(new) for _, new in changed]
+        for item in parsed:
+            value = item.value()
+            if (item.is_sweep_override() or item.is_delete() or item.is_force_add()
+                    or item.package is not None
+                    or value is not None and not isinstance(value, (str, int, float, bool))
+                    or _leaf(base, item.key_or_group) is _NO_LEAF):
+                return None
+        lines = [*OmegaConf.to_container(self.master.hydra.overrides.hydra), *base_overrides]
+        if any(lines.count(old) != 1 for old, _ in changed):
+            return None
+        records = base.hydra.overrides
+        parsed_lines = [self._override(line) for line in lines]
+        if ([line for line, item in zip(lines, parsed_lines, strict=True)
+             if item.is_hydra_override()] != list(records.hydra)
+                or [line for line, item in zip(lines, parsed_lines, strict=True)
+                    if not item.is_hydra_override()] != list(records.task)):
+            return None  # Hydra recorded the overrides otherwise than this class assumes
+        for item in parsed:  # another override of the key, or a mapping merged above it
+            key = item.key_or_group  # (``scenario=NAME`` above ``scenario.x`` is a choice)
+            if sum(other.key_or_group == key or key.startswith(other.key_or_group + ".")
+                   and isinstance(other.value(), dict) for other in parsed_lines) != 1:
+                return None
+        naming = base.hydra.job.config.override_dirname
+
+        def dirname(task: Sequence[str]) -> str:
+            return get_overrides_dirname(overrides=[self._override(line) for line in task],
+                                         exclude_keys=list(naming.exclude_keys),
+                                         item_sep=naming.item_sep, kv_sep=naming.kv_sep)
+
+        if dirname(records.task) != base.hydra.job.override_dirname:
+            return None
+        renamed = dict(changed)
+        cfg = copy.deepcopy(base)
+        OmegaConf.copy_cache(from_config=self.master, to_config=cfg)  # as load_sweep_config
+        for item in parsed:
+            OmegaConf.update(cfg, item.key_or_group, item.value(), merge=True,
+                             force_add=item.is_add())
+        task = [renamed.get(line, line) for line in records.task]
+        with read_write(cfg.hydra), open_dict(cfg.hydra):
+            cfg.hydra.overrides.task = task
+            cfg.hydra.overrides.hydra = [renamed.get(line, line) for line in records.hydra]
+            cfg.hydra.job.override_dirname = dirname(task)
+        return cfg
+
+
+_NO_LEAF = object()
+
+
+def _leaf(cfg: DictConfig, key: str) -> Any:
+    """The value at ``key`` if it is there and not a mapping or a list, else ``_NO_LEAF``."""
+    found = OmegaConf.select(cfg, key, default=_NO_LEAF, throw_on_missing=False)
+    return _NO_LEAF if OmegaConf.is_config(found) else found
 
 
 class _ComposedOnce:
