@@ -93,6 +93,7 @@ def breakdown(args: list[str]) -> None:
 
     import hydra.core.utils as hydra_utils
     from hydra._internal.config_loader_impl import ConfigLoaderImpl
+    from hydra._internal.hydra import Hydra
     from hydra.core.hydra_config import HydraConfig
 
     import gutlab.cli as cli
@@ -117,6 +118,8 @@ def breakdown(args: list[str]) -> None:
 
         setattr(owner, name, wrapper)
 
+    timed(cli, "run_hydra", "one sweep, start-up included")
+    timed(Hydra, "multirun", "one sweep (Hydra's multirun)")
     timed(ConfigLoaderImpl, "load_configuration", "Hydra's composition (all)")
     timed(ConfigLoaderImpl, "load_sweep_config", "compose a job's config")
     timed(jobs, "prepare_job", "check a job (prepare_job)")

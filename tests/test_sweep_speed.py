@@ -5,6 +5,7 @@ all its seeds as before."""
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -264,3 +265,50 @@ def test_a_derived_job_config_is_hydras_composition_for_every_paper_configuratio
     # 84 jobs: 30 sets of group choices composed (15 interaction, 6 prediction, 9
     # robotarium), the other 54 derived and each compared with Hydra's own composition
     assert "derived: 54" in result.stdout, result.stdout[-2000:]
+
+
+COUNT_WORKER_COMPOSITIONS = """
+import os
+
+from hydra._internal import config_loader_impl
+
+inner = config_loader_impl.ConfigLoaderImpl.load_sweep_config
+
+
+def counted(self, master, overrides):
+    with open(os.environ["GUTLAB_TEST_COMPOSED"], "a") as out:
+        out.write(f"{os.getpid()}\\n")
+    return inner(self, master, overrides)
+
+
+config_loader_impl.ConfigLoaderImpl.load_sweep_config = counted
+"""
+
+
+def test_joblib_workers_run_the_configs_the_sweeper_composed(tmp_path):
+    """Every process that composes a job's config notes its pid: with two joblib workers
+    only the sweeper's process composes (two jobs of two seeds), and the rows are the ones
+    Hydra's local launcher writes."""
+    hook = tmp_path / "hook"
+    hook.mkdir()
+    (hook / "sitecustomize.py").write_text(COUNT_WORKER_COMPOSITIONS)
+    composed = tmp_path / "composed.txt"
+    env = dict(os.environ, GUTLAB_TEST_COMPOSED=str(composed),
+               PYTHONPATH=os.pathsep.join([str(hook), os.environ.get("PYTHONPATH", "")]))
+    rows = {}
+    for launcher in ("joblib", "basic"):
+        folder = tmp_path / launcher
+        result = subprocess.run(
+            [sys.executable, "-m", "gutlab", "run", "-m", "experiment=interaction", "trials=2",
+             "scenario=explore_25v25", "scenario.explorers.count=4", "scenario.aliens.count=4",
+             "scenario.max_steps=30", "method=gut_fc,gut_nc",
+             f"hydra.sweep.dir={folder}", f"hydra/launcher={launcher}",
+             *(["hydra.launcher.n_jobs=2"] if launcher == "joblib" else [])],
+            capture_output=True, text=True, cwd=tmp_path, timeout=300, env=env)
+        assert result.returncode == 0, result.stderr
+        if launcher == "joblib":
+            pids = composed.read_text().split()
+            assert len(set(pids)) == 1, pids  # no worker composed a job
+        rows[launcher] = {str(p.relative_to(folder)): json.loads(p.read_text())["config_hash"]
+                          for p in folder.rglob("result.json")}
+    assert len(rows["joblib"]) == 4 and rows["joblib"] == rows["basic"]

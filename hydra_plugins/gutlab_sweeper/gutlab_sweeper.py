@@ -22,6 +22,7 @@ launcher: local cores, Slurm, Ray), kept rows included.
 registering them, and dataclasses then cannot resolve string types.)
 """
 
+import logging
 import os
 import re
 from collections.abc import Sequence
@@ -247,6 +248,8 @@ class GutlabSweeper(BasicSweeper):
         from gutlab.jobs import remember_checked
 
         context = self.hydra_context
+        if _is_joblib(self.launcher):
+            return _launch_joblib(self.launcher, jobs, first)
         if type(self.launcher) is not BasicLauncher:  # composed again where the job runs
             return self.launcher.launch([job.overrides for job in jobs], initial_job_idx=first)
         for job in jobs:  # run in this process, on the very config checked: no second check
@@ -511,6 +514,55 @@ def _import_for_jobs() -> int:
         except ImportError:
             pass
     return os.getpid()
+
+
+def _is_joblib(launcher: Any) -> bool:
+    try:
+        from hydra_plugins.hydra_joblib_launcher.joblib_launcher import JoblibLauncher
+    except ImportError:
+        return False
+    return type(launcher) is JoblibLauncher
+
+
+def _launch_joblib(launcher: Any, jobs: list["_Job"], first: int) -> Any:
+    """Hydra's joblib launch (``hydra_joblib_launcher._core.launch``), the workers given the
+    configs the sweeper composed and checked instead of composing each job again."""
+    from hydra.core.singleton import Singleton
+    from hydra.core.utils import configure_log, setup_globals
+    from hydra_plugins.hydra_joblib_launcher._core import process_joblib_cfg
+    from joblib import Parallel, delayed
+
+    setup_globals()
+    configure_log(launcher.config.hydra.hydra_logging, launcher.config.hydra.verbose)
+    Path(str(launcher.config.hydra.sweep.dir)).mkdir(parents=True, exist_ok=True)
+    settings = launcher.joblib
+    settings["backend"] = "loky"  # as the launcher sets it: threads are no use to Hydra
+    process_joblib_cfg(settings)
+    logging.getLogger(__name__).info(f"Joblib.Parallel is launching {len(jobs)} jobs, "
+                                     "each on the config the sweeper composed")
+    state = Singleton.get_state()
+    return Parallel(**settings)(
+        delayed(_run_composed)(first + index, job.cfg, launcher.hydra_context,
+                               launcher.task_function, state)
+        for index, job in enumerate(jobs))
+
+
+def _run_composed(index: int, cfg: DictConfig, hydra_context: Any, task_function: Any,
+                  singleton_state: dict) -> Any:
+    """In a joblib worker: Hydra's ``execute_job`` on a config composed by the sweeper."""
+    from hydra.core.hydra_config import HydraConfig
+    from hydra.core.singleton import Singleton
+    from hydra.core.utils import run_job, setup_globals
+    from omegaconf import open_dict
+
+    setup_globals()
+    Singleton.set_state(singleton_state)
+    with open_dict(cfg):
+        cfg.hydra.job.id = f"{cfg.hydra.job.name}_{index}"
+        cfg.hydra.job.num = index
+    HydraConfig.instance().set_config(cfg)
+    return run_job(hydra_context=hydra_context, config=cfg, task_function=task_function,
+                   job_dir_key="hydra.sweep.dir", job_subdir_key="hydra.sweep.subdir")
 
 
 def _value(job: Sequence[str], key: str) -> str | None:
