@@ -15,9 +15,12 @@ own checks on it, the ones ``gutlab validate`` runs, so a sweep fails before its
 not in its hundredth; a job whose rows all exist with its config hash is not launched at all,
 and a row whose folder notes the very inputs it was checked against (``.inputs``: the config
 files' digest, the versions, the job's overrides) is kept without even composing. Jobs with
-stored timings are handed out longest first. Hydra's local launcher is given the configs
-already composed. While the launcher runs, a progress line counts the rows that appear (any
-launcher: local cores, Slurm, Ray), kept rows included.
+stored timings are handed out longest first. Hydra composes the first job of each set of
+group choices; a job differing from it only in values (another seed chunk, another
+``scenario.information``) is derived from it (:class:`Compositions`). Hydra's local launcher
+and the joblib workers are given the configs already composed. While the launcher runs, a
+progress line counts the rows that appear (any launcher: local cores, Slurm, Ray), kept rows
+included.
 (No ``from __future__ import annotations`` here: Hydra executes plugin modules without
 registering them, and dataclasses then cannot resolve string types.)
 """
