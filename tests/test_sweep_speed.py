@@ -312,3 +312,38 @@ def test_joblib_workers_run_the_configs_the_sweeper_composed(tmp_path):
         rows[launcher] = {str(p.relative_to(folder)): json.loads(p.read_text())["config_hash"]
                           for p in folder.rglob("result.json")}
     assert len(rows["joblib"]) == 4 and rows["joblib"] == rows["basic"]
+
+
+@pytest.mark.parametrize(("first", "second", "derived"), [
+    ("seed=0", "seed=3", 1),
+    ("scenario.max_steps=300", "scenario.max_steps=400", 1),
+    ("scenario.max_steps=300", "scenario.max_steps=[3]", 0),  # a list: composed by Hydra
+    ("scenario.end=all_lost", "~scenario.end", 0),  # another kind of override
+    ("scenario=robotarium_1v1", "scenario=robotarium_1v2", 0),  # another group choice
+])
+def test_a_job_is_derived_only_from_values_it_can_set_as_hydra_does(first, second, derived):
+    from hydra.core.global_hydra import GlobalHydra
+
+    import hydra_plugins.gutlab_sweeper.gutlab_sweeper as sweeper
+
+    install()
+    from gutlab.cli import _register_resolvers
+
+    _register_resolvers()
+    rest = ["method=gut", "hydra.sweep.dir=sweep", "hydra.sweep.subdir=a"]
+    with initialize_config_dir(version_base="1.3", config_dir=str(config_dir())):
+        master = compose(config_name="config", overrides=["experiment=robotarium"],
+                         return_hydra_config=True)
+        loader = GlobalHydra.instance().config_loader()
+        compositions = sweeper.Compositions(loader, master)
+        base = ["scenario=robotarium_1v1", first, *rest]
+        if second.startswith("scenario="):
+            base = ["scenario.end=all_lost", first, *rest]
+            second = ["scenario.end=all_lost", second, *rest]
+        else:
+            second = ["scenario=robotarium_1v1", second, *rest]
+        compositions.config(base)
+        cfg = compositions.config(second)
+        assert compositions.derived == derived
+        assert OmegaConf.to_yaml(cfg) == OmegaConf.to_yaml(loader.load_sweep_config(master,
+                                                                                    second))

@@ -414,9 +414,12 @@ class Compositions:
         renamed = dict(changed)
         cfg = copy.deepcopy(base)
         OmegaConf.copy_cache(from_config=self.master, to_config=cfg)  # as load_sweep_config
-        for item in parsed:
-            OmegaConf.update(cfg, item.key_or_group, item.value(), merge=True,
-                             force_add=item.is_add())
+        try:
+            for item in parsed:
+                OmegaConf.update(cfg, item.key_or_group, item.value(), merge=True,
+                                 force_add=item.is_add())
+        except Exception:  # noqa: BLE001 - a value refused: Hydra's composition reports it
+            return None
         task = [renamed.get(line, line) for line in records.task]
         with read_write(cfg.hydra), open_dict(cfg.hydra):
             cfg.hydra.overrides.task = task
@@ -430,7 +433,10 @@ _NO_LEAF = object()
 
 def _leaf(cfg: DictConfig, key: str) -> Any:
     """The value at ``key`` if it is there and not a mapping or a list, else ``_NO_LEAF``."""
-    found = OmegaConf.select(cfg, key, default=_NO_LEAF, throw_on_missing=False)
+    try:
+        found = OmegaConf.select(cfg, key, default=_NO_LEAF, throw_on_missing=False)
+    except Exception:  # noqa: BLE001 - e.g. an interpolation that fails: Hydra's to report
+        return _NO_LEAF
     return _NO_LEAF if OmegaConf.is_config(found) else found
 
 
