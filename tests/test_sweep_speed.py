@@ -5,6 +5,7 @@ all its seeds as before."""
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -148,3 +149,201 @@ def test_joblib_workers_started_early_are_the_ones_the_launcher_then_uses():
     process_joblib_cfg(settings)
     used = set(Parallel(**settings)(delayed(_pid)() for _ in range(6)))
     assert used <= sweeper.WARM_WORKERS  # no new pool: the launcher reuses the started workers
+
+
+def paper_configurations() -> list[list[str]]:
+    """The overrides of every configuration the paper's presets sweep (seeds aside)."""
+    import itertools
+
+    import yaml
+
+    from gutlab.tables import EXPERIMENTS
+
+    found = []
+    for name in EXPERIMENTS:
+        preset = yaml.safe_load((config_dir() / "experiment" / f"{name}.yaml").read_text())
+        axes = preset["axes"]
+        for values in itertools.product(*axes.values()):
+            found.append([f"experiment={name}",
+                          *(f"{key}={value}" for key, value in zip(axes, values, strict=True))])
+    return found
+
+
+def _hashes_of_copies(cfg, seeds):
+    expected = []
+    for seed in seeds:
+        task = cfg.copy()
+        with read_write(task), open_dict(task):
+            task.pop("hydra")
+            task.seed = seed
+        expected.append(config_hash(task))
+    return expected
+
+
+def test_one_resolution_hashes_every_paper_configuration_as_a_copy_per_seed_does():
+    install()
+    from gutlab.cli import _register_resolvers
+
+    _register_resolvers()
+    configurations = paper_configurations()
+    assert len(configurations) == 42  # 15 interaction, 18 prediction, 9 robotarium
+    with initialize_config_dir(version_base="1.3", config_dir=str(config_dir())):
+        for overrides in configurations:
+            cfg = compose(config_name="config", overrides=overrides, return_hydra_config=True)
+            assert row_hashes(cfg, [0, 7]) == _hashes_of_copies(cfg, [0, 7]), overrides
+
+
+@pytest.mark.parametrize("extra", ["+scenario.tag=${seed}", "+scenario.tag=seed${seed}",
+                                   "seed=${oc.select:scenario.max_steps,0}",
+                                   "+method.tag=${trials}", "+scenario.tag=${hydra:job.name}"])
+def test_an_interpolation_on_the_command_line_hashes_as_a_copy_per_seed_does(extra):
+    """One that names the seed must give each seed its own hash; the others resolve alike."""
+    install()
+    from gutlab.cli import _register_resolvers
+
+    _register_resolvers()
+    with initialize_config_dir(version_base="1.3", config_dir=str(config_dir())):
+        cfg = compose(config_name="config", overrides=["scenario=robotarium_1v1", extra],
+                      return_hydra_config=True)
+        from hydra.core.hydra_config import HydraConfig
+
+        HydraConfig.instance().set_config(cfg)
+        assert row_hashes(cfg, [0, 3]) == _hashes_of_copies(cfg, [0, 3])
+
+
+COMPARE_DERIVED = """
+import sys
+from hydra.core.plugins import Plugins
+from omegaconf import OmegaConf
+Plugins.instance()  # Hydra's plugin scan first: it executes the sweeper module again
+import gutlab.cli as cli
+from gutlab.jobs import row_hashes
+from hydra_plugins.gutlab_sweeper import gutlab_sweeper as sweeper
+
+counts = {"derived": 0}
+inner = sweeper.Compositions._derived
+
+def task_part(cfg):
+    return OmegaConf.to_container(OmegaConf.masked_copy(cfg, [k for k in cfg if k != "hydra"]),
+                                  resolve=True)
+
+def compared(self, base_overrides, base, overrides):
+    cfg = inner(self, base_overrides, base, overrides)
+    if cfg is not None:
+        hydras = self.loader.load_sweep_config(self.master, overrides)
+        assert OmegaConf.to_yaml(cfg) == OmegaConf.to_yaml(hydras), overrides
+        assert OmegaConf.to_container(cfg) == OmegaConf.to_container(hydras), overrides
+        assert task_part(cfg) == task_part(hydras), overrides
+        assert row_hashes(cfg, [0, 1]) == row_hashes(hydras, [0, 1]), overrides
+        assert OmegaConf.is_struct(cfg) and OmegaConf.is_struct(hydras)
+        assert OmegaConf.is_readonly(cfg.hydra) == OmegaConf.is_readonly(hydras.hydra)
+        assert OmegaConf.get_type(cfg, "hydra") is OmegaConf.get_type(hydras, "hydra")
+        assert OmegaConf.get_cache(cfg) == OmegaConf.get_cache(hydras)
+        counts["derived"] += 1
+    return cfg
+
+sweeper.Compositions._derived = compared
+for name in sys.argv[1:]:
+    try:
+        cli.main(["validate", "-m", f"experiment={name}", "hydra.sweep.dir=sweep"])
+    except SystemExit as stop:
+        assert stop.code in (0, None), stop.code
+print("derived:", counts["derived"])
+"""
+
+
+def test_a_derived_job_config_is_hydras_composition_for_every_paper_configuration(tmp_path):
+    """The sweeper composes the first job of a set of group choices and derives the others
+    (the second seed chunk, the other information models): for every job of the paper's
+    three presets (10 seeds: two chunks each) the derived config is the one Hydra composes."""
+    from gutlab.tables import EXPERIMENTS
+
+    result = subprocess.run([sys.executable, "-c", COMPARE_DERIVED, *EXPERIMENTS],
+                            capture_output=True, text=True, cwd=tmp_path, timeout=600,
+                            env=dict(os.environ))
+    assert result.returncode == 0, result.stderr[-3000:]
+    # 84 jobs: 30 sets of group choices composed (15 interaction, 6 prediction, 9
+    # robotarium), the other 54 derived and each compared with Hydra's own composition
+    assert "derived: 54" in result.stdout, result.stdout[-2000:]
+
+
+COUNT_WORKER_COMPOSITIONS = """
+import os
+
+from hydra._internal import config_loader_impl
+
+inner = config_loader_impl.ConfigLoaderImpl.load_sweep_config
+
+
+def counted(self, master, overrides):
+    with open(os.environ["GUTLAB_TEST_COMPOSED"], "a") as out:
+        out.write(f"{os.getpid()}\\n")
+    return inner(self, master, overrides)
+
+
+config_loader_impl.ConfigLoaderImpl.load_sweep_config = counted
+"""
+
+
+def test_joblib_workers_run_the_configs_the_sweeper_composed(tmp_path):
+    """Every process that composes a job's config notes its pid: with two joblib workers
+    only the sweeper's process composes (two jobs of two seeds), and the rows are the ones
+    Hydra's local launcher writes."""
+    hook = tmp_path / "hook"
+    hook.mkdir()
+    (hook / "sitecustomize.py").write_text(COUNT_WORKER_COMPOSITIONS)
+    composed = tmp_path / "composed.txt"
+    env = dict(os.environ, GUTLAB_TEST_COMPOSED=str(composed),
+               PYTHONPATH=os.pathsep.join([str(hook), os.environ.get("PYTHONPATH", "")]))
+    rows = {}
+    for launcher in ("joblib", "basic"):
+        folder = tmp_path / launcher
+        result = subprocess.run(
+            [sys.executable, "-m", "gutlab", "run", "-m", "experiment=interaction", "trials=2",
+             "scenario=explore_25v25", "scenario.explorers.count=4", "scenario.aliens.count=4",
+             "scenario.max_steps=30", "method=gut_fc,gut_nc",
+             f"hydra.sweep.dir={folder}", f"hydra/launcher={launcher}",
+             *(["hydra.launcher.n_jobs=2"] if launcher == "joblib" else [])],
+            capture_output=True, text=True, cwd=tmp_path, timeout=300, env=env)
+        assert result.returncode == 0, result.stderr
+        if launcher == "joblib":
+            pids = composed.read_text().split()
+            assert len(set(pids)) == 1, pids  # no worker composed a job
+        rows[launcher] = {str(p.relative_to(folder)): json.loads(p.read_text())["config_hash"]
+                          for p in folder.rglob("result.json")}
+    assert len(rows["joblib"]) == 4 and rows["joblib"] == rows["basic"]
+
+
+@pytest.mark.parametrize(("first", "second", "derived"), [
+    ("seed=0", "seed=3", 1),
+    ("scenario.max_steps=300", "scenario.max_steps=400", 1),
+    ("scenario.max_steps=300", "scenario.max_steps=[3]", 0),  # a list: composed by Hydra
+    ("scenario.end=all_lost", "~scenario.end", 0),  # another kind of override
+    ("scenario=robotarium_1v1", "scenario=robotarium_1v2", 0),  # another group choice
+])
+def test_a_job_is_derived_only_from_values_it_can_set_as_hydra_does(first, second, derived):
+    from hydra.core.global_hydra import GlobalHydra
+
+    import hydra_plugins.gutlab_sweeper.gutlab_sweeper as sweeper
+
+    install()
+    from gutlab.cli import _register_resolvers
+
+    _register_resolvers()
+    rest = ["method=gut", "hydra.sweep.dir=sweep", "hydra.sweep.subdir=a"]
+    with initialize_config_dir(version_base="1.3", config_dir=str(config_dir())):
+        master = compose(config_name="config", overrides=["experiment=robotarium"],
+                         return_hydra_config=True)
+        loader = GlobalHydra.instance().config_loader()
+        compositions = sweeper.Compositions(loader, master)
+        base = ["scenario=robotarium_1v1", first, *rest]
+        if second.startswith("scenario="):
+            base = ["scenario.end=all_lost", first, *rest]
+            second = ["scenario.end=all_lost", second, *rest]
+        else:
+            second = ["scenario=robotarium_1v1", second, *rest]
+        compositions.config(base)
+        cfg = compositions.config(second)
+        assert compositions.derived == derived
+        assert OmegaConf.to_yaml(cfg) == OmegaConf.to_yaml(loader.load_sweep_config(master,
+                                                                                    second))
