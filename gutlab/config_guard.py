@@ -16,7 +16,8 @@ file, :func:`check_config_text` checks its text, without running or expanding an
 - a ``defaults`` list may only name other files of the same group (``- explore_base``) and
   ``_self_``; a scenario or a method may also pick its game
   (``- override /game@_global_.game: NAME``), which only selects another file of the ``game``
-  group, itself checked the same way;
+  group, itself checked the same way (a scenario and a method picking different games are
+  refused by :mod:`gutlab.jobs` unless the command line says ``game=``);
 - no interpolations (``${...}``): a resolver call (``${oc.env:HOME}``) reads the machine, and
   references to collections double in size at each step when resolved (an "interpolation
   bomb"); a config file writes its values out.
@@ -29,6 +30,7 @@ trusted file: it configures Hydra itself.
 
 from __future__ import annotations
 
+import functools
 import re
 from pathlib import Path
 
@@ -44,7 +46,12 @@ MAX_CONFIG_NODES = 10_000
 MAX_CACHED_CONFIGS = 1024
 """Checked and parsed config files one process keeps (:func:`_checked_result`), keyed on
 their text: a sweep composes every job from the same few dozen files (the paper's: about
-30, Hydra's own included), at most 64 KiB each, so the cache stays a few megabytes."""
+30, Hydra's own included)."""
+MAX_CACHED_TEXT = 512 * 1024
+"""Total characters of config text the cache of checked files holds (:func:`_checked_result`;
+a file alone larger than this is checked every time, never kept). A parsed file costs about a
+hundred times its text (7 MB for a 57 KB file of 9,500 values), so this bounds the cache near
+60 MB whatever a stranger's config directory holds; the paper's files total about 60 KB."""
 
 USER_GROUPS = ("game", "scenario", "method", "experiment")
 """The config groups a file may belong to; anything else in a config directory is refused."""
@@ -225,6 +232,47 @@ def _check_scalar(node, path: str, file: str) -> None:
                       suggestion="config files are data: write the value out")
 
 
+def game_pick(path: str) -> str | None:
+    """The game a checked scenario or method file picks in its own defaults list (``-
+    override /game@_global_.game: NAME``), or None (no pick, or not a file here)."""
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except (OSError, ValueError):
+        return None
+    return _pick_in(text) if len(text) <= MAX_CONFIG_BYTES else None  # (checked at load)
+
+
+@functools.lru_cache(maxsize=256)
+def _pick_in(text: str) -> str | None:
+    import yaml
+
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError:
+        return None
+    for entry in (data.get("defaults") or []) if isinstance(data, dict) else []:
+        if isinstance(entry, dict) and len(entry) == 1:
+            (key, value), = entry.items()
+            if isinstance(key, str) and _GAME_CHOICE.match(key.strip()):
+                return str(value)
+    return None
+
+
+def _is_name(node) -> bool:
+    """A scalar YAML reads as a string: ``explore``, not ``null``, ``true``, ``1`` or ``1e3``
+    (which :data:`NAME` would match as text, and Hydra would then refuse without a file)."""
+    import yaml
+    from omegaconf._utils import get_yaml_loader
+
+    if not isinstance(node, yaml.ScalarNode) or node.tag != "tag:yaml.org,2002:str":
+        return False
+    if node.style:  # quoted (libyaml gives a plain scalar the style "", PyYAML None)
+        return True
+    # a plain scalar as OmegaConf's loader reads it (it takes 1e3 for a float, PyYAML not)
+    return (get_yaml_loader()("").resolve(yaml.ScalarNode, node.value, (True, False))
+            == "tag:yaml.org,2002:str")
+
+
 def _check_defaults(node, file: str, group: str | None) -> None:
     import yaml
 
@@ -238,12 +286,11 @@ def _check_defaults(node, file: str, group: str | None) -> None:
     game_choices = 0
     for index, item in enumerate(node.value):
         key = f"defaults[{index}]"
-        if isinstance(item, yaml.ScalarNode) and (item.value == "_self_"
-                                                  or NAME.match(item.value)):
+        if _is_name(item) and (item.value == "_self_" or NAME.match(item.value)):
             continue
         if (group in GAME_PICKERS and isinstance(item, yaml.MappingNode) and len(item.value) == 1
                 and isinstance(item.value[0][0], yaml.ScalarNode)
-                and isinstance(item.value[0][1], yaml.ScalarNode)
+                and _is_name(item.value[0][1])
                 and _GAME_CHOICE.match(item.value[0][0].value.strip())
                 and NAME.match(item.value[0][1].value)):
             game_choices += 1
@@ -336,9 +383,11 @@ def _checked_result(source, normalized: str, text: str, shown: str, trusted: boo
     if found is None:
         _check_source_file(source.provider, normalized, text, shown, trusted=trusted)
         found = _parsed(source, text)
-        if len(_CHECKED) >= MAX_CACHED_CONFIGS:
-            _CHECKED.clear()
-        _CHECKED[key] = found
+        if len(text) <= MAX_CACHED_TEXT:
+            held = sum(len(k[-1]) for k in _CHECKED)
+            if len(_CHECKED) >= MAX_CACHED_CONFIGS or held + len(text) > MAX_CACHED_TEXT:
+                _CHECKED.clear()
+            _CHECKED[key] = found
     return _copied(found)
 
 

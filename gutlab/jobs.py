@@ -168,6 +168,7 @@ def prepare_job(cfg: Any) -> Job:
     method = _container(cfg, "method")
     scenario_file = source_file(cfg, "scenario", choices.get("scenario", "scenario"))
     method_file = source_file(cfg, "method", choices.get("method", "method"))
+    _check_game_picks(cfg, scenario_file, method_file)
     profile_name = scenario.get("profile")
     if profile_name is None:
         raise ConfigError("the scenario has no 'profile' key", file=scenario_file,
@@ -187,6 +188,33 @@ def prepare_job(cfg: Any) -> Job:
     world.check(scenario, method, game=tree, scenario_file=scenario_file,
                 method_file=method_file)
     return Job(scenario, method, world, tree, seed, trials, choices)
+
+
+def _check_game_picks(cfg: Any, scenario_file: str, method_file: str) -> None:
+    """A scenario and a method that pick different games leave the choice to the command
+    line: Hydra would let the method's pick win without a word."""
+    from gutlab.config_guard import game_pick
+
+    scenario_pick, method_pick = game_pick(scenario_file), game_pick(method_file)
+    if scenario_pick is None or method_pick is None or scenario_pick == method_pick:
+        return
+    node = cfg.hydra if "hydra" in cfg else _hydra_config()
+    task = [str(item) for item in (node.overrides.task if node is not None else [])]
+    if any(item.split("=", 1)[0].lstrip("+") == "game" for item in task):
+        return
+    raise ConfigError(f"the scenario picks game {scenario_pick!r} ({scenario_file}) and the "
+                      f"method picks {method_pick!r}", file=method_file, key="defaults",
+                      suggestion=f"say which on the command line: game={method_pick} or "
+                      f"game={scenario_pick}")
+
+
+def _hydra_config() -> Any:
+    from hydra.core.hydra_config import HydraConfig
+
+    try:
+        return HydraConfig.get()
+    except ValueError:
+        return None
 
 
 def _plugin(kind: str, name: Any) -> None:

@@ -130,3 +130,24 @@ def test_a_method_of_another_domain_is_refused(tmp_path):
     assert result.returncode == 2
     assert "is for the 'explore' domain but scenario 'robotarium_1v1' is 'robotarium'" in (
         result.stderr)
+
+
+def test_a_scenario_and_a_method_picking_different_games_leave_it_to_the_command_line(
+        tmp_path):
+    conf = tmp_path / "conf" / "scenario"
+    conf.mkdir(parents=True)
+    (conf / "s_code.yaml").write_text(
+        "defaults:\n  - explore_25v25\n  - override /game@_global_.game: explore_code\n"
+        "  - _self_\nname: s_code\n")
+    base = ("validate", "--config-dir", str(tmp_path / "conf"), "scenario=s_code")
+    refused = gutlab(*base, "method=gut_fc_brief", cwd=tmp_path)
+    assert refused.returncode == 2 and "Traceback" not in refused.stderr
+    assert refused.stderr.count("\n") == 1
+    assert ("gut_fc_brief.yaml: defaults: the scenario picks game 'explore_code'"
+            in refused.stderr and "game=explore or game=explore_code" in refused.stderr)
+    for extra, game in ((["method=gut_fc_brief", "game=explore_code"], "explore_code"),
+                        (["method=gut_fc_brief", "game=explore"], "explore"),
+                        (["method=gut_fc"], "explore_code")):  # gut_fc picks none
+        result = gutlab(*base, *extra, cwd=tmp_path)
+        assert result.returncode == 0, result.stderr
+        assert f"ok: game {game!r}" in result.stdout

@@ -194,6 +194,14 @@ def test_scenarios_and_methods_may_pick_their_game_and_nothing_else():
     for group in ("game", "experiment"):
         with pytest.raises(ConfigError, match="not allowed"):
             check_config_text(ok, file="s.yaml", group=group)
+    for value in ("null", "true", "1", "1e3", "~"):  # names as text, not as YAML reads them
+        with pytest.raises(ConfigError, match="not allowed") as error:
+            check_config_text(ok.replace("robotarium_single", value), file="m.yaml",
+                              group="method")
+        assert error.value.file == "m.yaml" and error.value.key == "defaults[0]"
+        with pytest.raises(ConfigError, match="not allowed"):
+            check_config_text(f"defaults:\n  - {value}\n", file="s.yaml", group="scenario")
+    check_config_text(ok.replace("robotarium_single", "'1e3'"), file="m.yaml", group="method")
     twice = ok.replace("  - _self_", "  - override /game@_global_.game: explore\n  - _self_")
     with pytest.raises(ConfigError, match="a method picks its game once"):
         check_config_text(twice, file="m.yaml", group="method")

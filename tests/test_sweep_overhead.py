@@ -139,3 +139,53 @@ def test_kept_sensing_groups_see_explorers_that_were_far_apart_come_together():
         view = _view(positions, alive, radius)
         assert groups(view) == communication_groups("partial", view), step
     assert groups(view) == [(0, 1)]
+
+
+PARALLEL_SPY = '''
+import os
+import joblib
+
+_call = joblib.Parallel.__call__
+
+
+def _spied(self, iterable):
+    with open(os.environ["GUTLAB_TEST_PARALLEL_LOG"], "a") as log:
+        log.write("parallel\\n")
+    return _call(self, iterable)
+
+
+joblib.Parallel.__call__ = _spied
+'''
+
+
+def test_joblib_workers_start_only_when_a_row_is_missing(tmp_path):
+    """A rerun whose rows all exist starts no worker, even when a config file's text changed
+    (its jobs are composed and checked again, and every row is kept)."""
+    spy = tmp_path / "spy"
+    spy.mkdir()
+    (spy / "sitecustomize.py").write_text(PARALLEL_SPY)
+    log = tmp_path / "parallel.log"
+    conf = tmp_path / "conf" / "method"
+    conf.mkdir(parents=True)
+    method = conf / "my_fc.yaml"
+    method.write_text("name: gut_fc\nreplan_every: 10\n")
+    env = dict(os.environ, GUTLAB_TEST_PARALLEL_LOG=str(log),
+               PYTHONPATH=os.pathsep.join([str(spy), os.environ.get("PYTHONPATH", "")]))
+
+    def joblib_sweep() -> subprocess.CompletedProcess:
+        result = subprocess.run(
+            [sys.executable, "-m", "gutlab", "run", "-m", "experiment=interaction", "trials=2",
+             *SMALL, "--config-dir", str(tmp_path / "conf"), "method=my_fc",
+             "hydra/launcher=joblib", "hydra.launcher.n_jobs=2",
+             f"hydra.sweep.dir={tmp_path / 'sweep'}"],
+            capture_output=True, text=True, cwd=tmp_path, timeout=300, env=env)
+        assert result.returncode == 0, result.stderr
+        return result
+
+    joblib_sweep()
+    assert log.is_file()  # the spy sees joblib at work when rows are missing
+    log.unlink()
+    method.write_text("# the same method, a comment added\nname: gut_fc\nreplan_every: 10\n")
+    again = joblib_sweep()
+    assert "2/2 jobs (2 already done)" in again.stderr
+    assert not log.exists()

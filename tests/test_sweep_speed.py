@@ -46,6 +46,24 @@ def test_an_edited_config_file_is_checked_again_even_with_its_size_and_time_kept
     assert source(tmp_path).load_config("game/tiny").config.name == "tiny"
 
 
+def test_the_cache_of_checked_files_holds_a_bounded_amount_of_text(tmp_path, monkeypatch):
+    import gutlab.config_guard as guard
+
+    monkeypatch.setattr(guard, "MAX_CACHED_TEXT", 3 * len(GAME))
+    monkeypatch.setattr(guard, "_CHECKED", {})
+    (tmp_path / "game").mkdir()
+    for i in range(10):
+        (tmp_path / "game" / f"g{i}.yaml").write_text(GAME)
+        assert source(tmp_path).load_config(f"game/g{i}").config.name == "tiny"
+        assert sum(len(key[-1]) for key in guard._CHECKED) <= 3 * len(GAME)
+    assert guard._CHECKED  # small files are kept
+    big = GAME + "notes: '" + "x" * (3 * len(GAME)) + "'\n"
+    (tmp_path / "game" / "big.yaml").write_text(big)
+    guard._CHECKED.clear()
+    assert source(tmp_path).load_config("game/big").config.name == "tiny"
+    assert not guard._CHECKED  # larger than the bound alone: checked, never kept
+
+
 def test_every_load_gets_its_own_config(tmp_path):
     (tmp_path / "game").mkdir()
     (tmp_path / "game" / "tiny.yaml").write_text(GAME)

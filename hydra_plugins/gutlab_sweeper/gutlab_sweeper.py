@@ -157,8 +157,11 @@ class GutlabSweeper(BasicSweeper):
                                  for note, subdir in zip(notes, subdirs, strict=True)):
                     jobs.append(_Job(overrides, None, list(zip(seeds, subdirs, strict=True))))
                     continue  # its rows were checked against these very inputs: kept
-                if getattr(self, "warm", False):  # a job will run: start the workers now
-                    _warm_joblib_workers(self.launcher)
+                if getattr(self, "warm", False) and any(
+                        not (self._folder(subdir) / "result.json").is_file()
+                        for subdir in subdirs):  # a row is missing: a job will run, start
+                    _warm_joblib_workers(self.launcher)  # the workers now (rows present
+                    # with changed inputs may all be kept: no workers for them)
                 cfg = compositions.config(overrides)
                 prepared = check_job(cfg)
                 rows = [(check_seed(cfg.seed if seed is None else _seed(seed)), subdir)
@@ -475,7 +478,7 @@ def _warm_joblib_workers(launcher: Any) -> None:
     """Start the joblib launcher's worker processes, and their imports, in a thread while this
     process composes and checks every job (serial work that used to come first): the
     launcher then finds them in joblib's reusable executor, since it asks for one with the
-    very same arguments. Once per process; a sweep with nothing to run never calls it."""
+    very same arguments. Once per process; a sweep whose rows all exist never calls it."""
     import threading
 
     if _WARMING:
