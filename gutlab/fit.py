@@ -507,27 +507,19 @@ def _stored(path: Path, cell: Cell, samples: int, played: Mapping[str, Any]
     return data["samples"]
 
 
-def _played(cell: Cell, ctx: Context) -> tuple[Path, dict[str, float], dict[str, Any]]:
-    """The cell's file, its engagement state, and what a stored file must match."""
-    state = {**ctx.tree.state, **ctx.states[cell.index]}
-    return _cell_file(ctx.out, cell), state, {"state": state, "level": cell.depth,
-                                              "seed": ctx.spec.seed, "steps": ctx.spec.steps}
-
-
-def is_stored(cell: Cell, ctx: Context) -> bool:
-    """Whether :func:`run_cell` will reuse the cell's stored samples."""
-    path, _, played = _played(cell, ctx)
-    return _stored(path, cell, ctx.spec.samples, json.loads(json.dumps(played))) is not None
-
-
-def run_cell(cell: Cell, context: Context | None = None) -> list[dict[str, float]]:
-    """The cell's engagements (stored ones reused), written to its file by atomic rename."""
+def run_cell(cell: Cell, context: Context | None = None
+             ) -> tuple[list[dict[str, float]], bool]:
+    """The cell's engagements, written to its file by atomic rename, and whether they are the
+    stored ones (reused: none was run)."""
     ctx = context or _CONTEXT
-    path, state, played = _played(cell, ctx)
+    path = _cell_file(ctx.out, cell)
+    state = {**ctx.tree.state, **ctx.states[cell.index]}
+    played = {"state": state, "level": cell.depth, "seed": ctx.spec.seed,
+              "steps": ctx.spec.steps}
     found = _stored(path, cell, ctx.spec.samples, json.loads(json.dumps(played)))
     if found is not None:
         (path.parent / ".reused").touch()
-        return found
+        return found, True
     samples = []
     for s in range(ctx.spec.samples):
         measured = ctx.domain.engage(ctx.scenario, state, cell.ally_path, cell.adversary_path,
@@ -541,10 +533,10 @@ def run_cell(cell: Cell, context: Context | None = None) -> list[dict[str, float
                                      "adversary_path": list(cell.adversary_path),
                                      "samples": samples}), encoding="utf-8")
     os.replace(temporary, path)
-    return samples
+    return samples, False
 
 
-def _run_cell_in_worker(cell: Cell) -> list[dict[str, float]]:
+def _run_cell_in_worker(cell: Cell) -> tuple[list[dict[str, float]], bool]:
     return run_cell(cell)
 
 
@@ -852,10 +844,10 @@ def run(tree: Any, game: Mapping[str, Any], scenario: Mapping[str, Any], domain:
     cells = [c for p in plans for c in p.cells]
     context = Context(domain, tree, scenario, spec, states, out)
     start = time.perf_counter()
-    stored = sum(is_stored(c, context) for c in cells) * spec.samples  # reused below
     folders = [_cell_file(out, c).parent for c in cells]
     watcher = progress(folders) if progress is not None else None  # counts from here
-    results: dict[Cell, list] = {cells[0]: run_cell(cells[0], context)}  # errors: one line
+    ran: dict[Cell, tuple[list, bool]] = {cells[0]: run_cell(cells[0], context)}  # errors:
+    # one line
     _claim(out, ident, write=True)
     for folder in folders:
         folder.mkdir(parents=True, exist_ok=True)
@@ -874,16 +866,18 @@ def run(tree: Any, game: Mapping[str, Any], scenario: Mapping[str, Any], domain:
                                          ) as pool:
                     for cell, found in zip(rest, pool.map(_run_cell_in_worker, rest,
                                                           chunksize=1), strict=True):
-                        results[cell] = found
+                        ran[cell] = found
             finally:
                 _CONTEXT = None
         else:
             for cell in rest:
-                results[cell] = run_cell(cell, context)
+                ran[cell] = run_cell(cell, context)
     finally:
         if watcher is not None:
             watcher.__exit__(None, None, None)
     seconds = time.perf_counter() - start
+    results = {cell: samples for cell, (samples, _) in ran.items()}
+    stored = sum(reused for _, reused in ran.values()) * spec.samples
     found = estimates(tree, plans, results, states)
     hold = held_out(len(states), spec)
     training = [e for e in found if e.index not in hold]

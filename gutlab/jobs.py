@@ -168,7 +168,6 @@ def prepare_job(cfg: Any) -> Job:
     method = _container(cfg, "method")
     scenario_file = source_file(cfg, "scenario", choices.get("scenario", "scenario"))
     method_file = source_file(cfg, "method", choices.get("method", "method"))
-    _check_game_picks(cfg, scenario_file, method_file)
     profile_name = scenario.get("profile")
     if profile_name is None:
         raise ConfigError("the scenario has no 'profile' key", file=scenario_file,
@@ -179,6 +178,7 @@ def prepare_job(cfg: Any) -> Job:
                           f"domain but scenario {choices.get('scenario')!r} is "
                           f"{profile_name!r}", file=method_file, key="profile",
                           suggestion="pick a method of that domain (gutlab list method)")
+    _check_game_picks(cfg, scenario_file, method_file)  # (after: another domain's method)
     try:
         world = domain(str(profile_name))
     except GutlabError as error:

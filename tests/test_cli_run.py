@@ -124,8 +124,9 @@ def test_a_robotarium_scenario_brings_its_own_game(tmp_path):
         assert f"ok: game {game!r}" in result.stdout
 
 
-def test_a_method_of_another_domain_is_refused(tmp_path):
-    result = gutlab("run", "scenario=robotarium_1v1", "method=gut_fc",
+@pytest.mark.parametrize("method", ["gut_fc", "gut_fc_brief"])  # brief picks its game too
+def test_a_method_of_another_domain_is_refused(tmp_path, method):
+    result = gutlab("run", "scenario=robotarium_1v1", f"method={method}",
                     f"hydra.run.dir={tmp_path}", cwd=tmp_path)
     assert result.returncode == 2
     assert "is for the 'explore' domain but scenario 'robotarium_1v1' is 'robotarium'" in (
