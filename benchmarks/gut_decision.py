@@ -2,7 +2,7 @@
 
 Prints median times over a set of varied states and the framework's overhead as a ratio to
 solving the same sub-games directly with pygambit (``Game.from_arrays`` + ``lp_solve``).
-Run: ``python benchmarks/gut_decision.py [--states 40] [--repeats 5]``.
+Run: ``python benchmarks/gut_decision.py [--states 40] [--repeats 5] [--game explore]``.
 """
 
 from __future__ import annotations
@@ -44,30 +44,43 @@ def raw_gambit(matrix: np.ndarray) -> None:
     pygambit.nash.lp_solve(game, rational=False)
 
 
-def measure(n_states: int = 40, repeats: int = 5, *, show: bool = True) -> dict[str, float]:
-    """The figures (medians, µs): ``miss``, ``raw_gambit``, ``matrix_cache_hit`` (a decision on
-    a state whose sub-games were all solved before: the matrices are rebuilt) and
-    ``decision_lookup`` (the very same state again)."""
-    config = yaml.safe_load((ROOT / "conf" / "game" / "explore.yaml").read_text())
-    tree = load_game(config, source="explore.yaml")
-    cases = states(n_states, np.random.default_rng(0))
-    args = argparse.Namespace(states=n_states, repeats=repeats)
+GAMES = ("explore", "explore_fitted")
+"""The trees timed: the paper's forms, and the fitted game GUT methods play by default."""
 
-    miss, memo_hit, cache_hit, raw = [], [], [], []
+
+def measure(n_states: int = 40, repeats: int = 5, *, show: bool = True,
+            game: str = "explore") -> dict[str, float]:
+    """The figures of ``game`` (medians, µs): ``miss``, ``raw_gambit``, ``matrix_cache_hit``
+    (a decision on a state whose sub-games were all solved before, with the matrices rebuilt:
+    the decision memo and the tree's store of sub-games by inputs cleared), ``input_hit``
+    (the same state with only the decision memo cleared: every sub-game found by its
+    inputs, nothing built) and ``decision_lookup`` (the very same state again)."""
+    config = yaml.safe_load((ROOT / "conf" / "game" / f"{game}.yaml").read_text())
+    tree = load_game(config, source=f"{game}.yaml")
+    cases = states(n_states, np.random.default_rng(0))
+
+    miss, memo_hit, cache_hit, input_hit, raw = [], [], [], [], []
     mixed_ours, mixed_raw = [], []
     mixed = total = 0
     for state in cases:
-        for _ in range(args.repeats):
+        for _ in range(repeats):
             tree.cache.clear()
             tree._memo.clear()
+            tree._built.clear()
             start = time.perf_counter()
             decision = tree.solve(state)
             miss.append(time.perf_counter() - start)
 
             tree._memo.clear()  # matrices rebuilt, every sub-game found in the matrix cache
+            tree._built.clear()
             start = time.perf_counter()
             tree.solve(state)
             cache_hit.append(time.perf_counter() - start)
+
+            tree._memo.clear()  # every sub-game found by its inputs
+            start = time.perf_counter()
+            tree.solve(state)
+            input_hit.append(time.perf_counter() - start)
 
             start = time.perf_counter()  # the same state again: one lookup
             tree.solve(state)
@@ -94,10 +107,11 @@ def measure(n_states: int = 40, repeats: int = 5, *, show: bool = True) -> dict[
         mixed += sum(not sub.solution.pure for sub in decision.subgames)
 
     figures = {"miss": median_us(miss), "raw_gambit": median_us(raw),
-               "matrix_cache_hit": median_us(cache_hit), "decision_lookup": median_us(memo_hit)}
+               "matrix_cache_hit": median_us(cache_hit), "input_hit": median_us(input_hit),
+               "decision_lookup": median_us(memo_hit)}
     if not show:
         return figures
-    print(f"explore tree, {len(cases)} states x {args.repeats} repeats; "
+    print(f"{game} tree, {len(cases)} states x {repeats} repeats; "
           f"{total / len(cases):.1f} sub-games per decision, {mixed / total:.0%} mixed")
     print(f"  cache miss (build + saddle check + gambit):   {median_us(miss):9.1f} us")
     print(f"  raw pygambit on the same sub-games:            {median_us(raw):9.1f} us")
@@ -106,6 +120,7 @@ def measure(n_states: int = 40, repeats: int = 5, *, show: bool = True) -> dict[
         print(f"  one mixed sub-game, solve_zero_sum / raw:      {median_us(mixed_ours):7.1f} /"
               f" {median_us(mixed_raw):.1f} us = {median(mixed_ours) / median(mixed_raw):.2f} x")
     print(f"  matrix cache hit (matrices rebuilt):           {median_us(cache_hit):9.1f} us")
+    print(f"  same inputs (sub-games by inputs, no build):   {median_us(input_hit):9.1f} us")
     print(f"  repeated state (decision lookup):              {median_us(memo_hit):9.2f} us")
     return figures
 
@@ -114,8 +129,11 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--states", type=int, default=40)
     parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--game", choices=GAMES, action="append",
+                        help="a tree to time (repeatable; default: every one of GAMES)")
     args = parser.parse_args()
-    measure(args.states, args.repeats)
+    for game in args.game or GAMES:
+        measure(args.states, args.repeats, game=game)
 
 
 def median(samples: list[float]) -> float:

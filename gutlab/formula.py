@@ -9,12 +9,18 @@ keyword arguments, calls of anything that is not a plain function name, names st
 ``_``, any character that is not ASCII) is refused at load with the file, the key, what was
 wrong and a short excerpt of the formula. Powers are bounded: a literal exponent above
 :data:`MAX_EXPONENT` is refused at load, a computed one at evaluation. The checked tree is
-turned into closures over numpy in one pass (sub-expressions of literals are folded once), so
-compiling is linear in the formula's length, evaluation never goes through ``eval``, and one
-call yields a whole matrix when the bindings are row and column vectors.
+turned, in one pass, into straight-line code over numpy: one assignment per operation, built
+as a syntax tree of the compiler's own (never from the formula's text) and compiled to one
+Python function (:class:`_Program`). Sub-expressions of literals are folded once, each name is
+read once, a repeated sub-expression is computed once, so compiling is linear in the formula's
+length, evaluation never goes through ``eval`` or ``exec``, and one call yields a whole matrix
+when the bindings are row and column vectors. Every operation is the one numpy (or, for
+``+ - *`` and a division of two floats, Python's identical IEEE arithmetic) performs on the
+same operands in the same order, so results are bit for bit those of evaluating the formula
+node by node.
 
 (simpleeval would do the whitelisting, but it evaluates scalars node by node at every call and
-its power bound is a global; a small compiler to closures is both faster and stricter.)
+its power bound is a global; a small compiler is both faster and stricter.)
 """
 
 from __future__ import annotations
@@ -24,6 +30,7 @@ import inspect
 import math
 import operator
 import re
+import types
 import unicodedata
 from collections.abc import Callable, Collection, Mapping, Sequence
 from typing import Any
@@ -172,26 +179,51 @@ def _power(base, exponent):
     return np.power(np.asarray(base, dtype=float), exponent_array)
 
 
-def _checked_power(exponent: Any) -> Callable:
-    """``base ** exponent`` for a literal exponent already checked at load: the very ufunc
-    call :func:`_power` makes, without checking the bound again at every evaluation."""
-    exponent_array = np.asarray(exponent, dtype=float)
+def _literal_power(base, exponent_array):
+    """``base ** exponent`` for a literal exponent already checked at load (and held as a
+    float array): the very ufunc call :func:`_power` makes, without the check."""
+    return np.power(np.asarray(base, dtype=float), exponent_array)
 
-    def power(base, _exponent):
-        return np.power(np.asarray(base, dtype=float), exponent_array)
 
-    return power
+def _divide(numerator, denominator):
+    """``numerator / denominator`` as numpy divides (a zero denominator gives inf or nan, never
+    an exception). Two Python floats are divided by Python: the same IEEE division, without a
+    ufunc's fixed cost on a scalar."""
+    if denominator.__class__ is float and numerator.__class__ is float and denominator:
+        return numerator / denominator
+    return np.true_divide(numerator, denominator)
+
+
+def _compare_chain(*comparisons: Callable) -> Callable:
+    """``a < b <= c``: every comparison evaluated, joined with a logical and, as floats."""
+    first, *rest = comparisons
+
+    def compare(*values):
+        result = first(values[0], values[1])
+        for i, op in enumerate(rest, start=1):
+            result = np.logical_and(result, op(values[i], values[i + 1]))
+        return np.asarray(result, dtype=float)
+
+    return compare
+
+
+def _as_number(result):
+    """A logical result (``and``/``or``) as floats, like a comparison's."""
+    return result.astype(float) if isinstance(result, np.ndarray) else float(result)
 
 
 _BINARY = {
     ast.Add: operator.add,
     ast.Sub: operator.sub,
     ast.Mult: operator.mul,
-    ast.Div: np.true_divide,
+    ast.Div: _divide,
     ast.FloorDiv: np.floor_divide,
     ast.Mod: np.mod,
     ast.Pow: _power,
 }
+_INFIX = (ast.Add, ast.Sub, ast.Mult)
+"""Operators the compiled code writes as Python operators: on floats and numpy arrays they
+are the very operation ``operator.add`` etc. performs, without a call."""
 _UNARY = {ast.USub: operator.neg, ast.UAdd: operator.pos, ast.Not: np.logical_not}
 _COMPARE = {
     ast.Lt: np.less,
@@ -300,7 +332,15 @@ def compile_formula(
         raise FormulaError(f"cannot parse {excerpt(source)}: it nests too deeply for the "
                            f"parser", file=file, key=key,
                            suggestion=f"the limit is {MAX_DEPTH} levels") from None
-    evaluate, value = compiler.compile(tree.body, 0)
+    compiler.program.share = not any(  # a helper might keep state: call it every time
+        isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
+        and node.func.id in compiler.functions for node in ast.walk(tree))
+    result, value = compiler.compile(tree.body, 0)
+    if value is _NOT_CONSTANT:
+        evaluate = compiler.program.function(result)
+    else:
+        def evaluate(env):
+            return value
     return Formula(text, evaluate, frozenset(compiler.used), file=file, key=key,
                    constant=None if value is _NOT_CONSTANT else value)
 
@@ -322,6 +362,7 @@ class _Compiler:
         self.file = file
         self.key = key
         self.used: set[str] = set()
+        self.program = _Program(share=True)
         self.line_starts = [0]
         for line in source.split("\n")[:-1]:
             self.line_starts.append(self.line_starts[-1] + len(line) + 1)
@@ -360,7 +401,9 @@ class _Compiler:
                             file=self.file, key=self.key, suggestion=suggestion)
 
     # -- compiling --------------------------------------------------------------------------
-    def compile(self, node: ast.AST, depth: int) -> tuple[Evaluator, Any]:
+    def compile(self, node: ast.AST, depth: int) -> tuple[str, Any]:
+        """Emit the code of ``node``; returns the variable holding its value, and the value
+        itself when it is literals only (folded here, once), else :data:`_NOT_CONSTANT`."""
         if depth > MAX_DEPTH:
             raise self.refuse(f"nesting deeper than {MAX_DEPTH}", node,
                               "split the formula with 'derived' values")
@@ -372,20 +415,21 @@ class _Compiler:
         if isinstance(node, ast.BinOp):
             return self.chain(node, deeper)
         if isinstance(node, ast.UnaryOp):
-            op = _UNARY.get(type(node.op))
-            if op is None:
+            kind = type(node.op)
+            if kind not in _UNARY:
                 raise self.refuse("the operator '~'", node)
-            operand, value = self.compile(node.operand, deeper)
-            return self.folded(lambda env: op(operand(env)), value is not _NOT_CONSTANT, node)
+            operand = self.compile(node.operand, deeper)
+            if kind is ast.Not:
+                return self.apply(_UNARY[kind], [operand], node)
+            return self.operate(_UNARY[kind], [operand], node,
+                                lambda a: ast.UnaryOp(kind(), a))
         if isinstance(node, ast.Compare):
             return self.comparison(node, deeper)
         if isinstance(node, ast.BoolOp):
             return self.boolean(node, deeper)
         if isinstance(node, ast.IfExp):
             parts = [self.compile(n, deeper) for n in (node.test, node.body, node.orelse)]
-            (test, _), (body, _), (orelse, _) = parts
-            return self.folded(lambda env: np.where(test(env), body(env), orelse(env)),
-                               all(v is not _NOT_CONSTANT for _, v in parts), node)
+            return self.apply(np.where, parts, node)
         if isinstance(node, ast.Call):
             return self.call(node, deeper)
         if isinstance(node, ast.Attribute):
@@ -395,21 +439,33 @@ class _Compiler:
         kind = type(node).__name__
         raise self.refuse(_READABLE.get(kind, f"the construct {kind}"), node)
 
-    def folded(self, evaluate: Evaluator, constant: bool, node: ast.AST
-               ) -> tuple[Evaluator, Any]:
-        """A sub-expression of literals only is evaluated once, here, and becomes a literal."""
-        if not constant:
-            return evaluate, _NOT_CONSTANT
-        try:
-            with np.errstate(all="ignore"):
-                value = evaluate({})
-        except _EVALUATION_ERRORS as error:
-            raise self.refuse(f"this expression ({_one_line(error)})", node) from None
-        if isinstance(value, np.ndarray):
-            value = value[()]  # an immutable scalar: nothing can write into a shared literal
-        return (lambda env: value), value
+    def operate(self, function: Callable, operands: Sequence[tuple[str, Any]], node: ast.AST,
+                code: Callable[..., ast.expr], *, fold: bool = True) -> tuple[str, Any]:
+        """``function`` of ``operands`` (each a variable and its constant value): folded to a
+        literal when every operand is one (and ``fold``), else one line of code ``code``
+        builds from the operands' variables."""
+        if fold and all(value is not _NOT_CONSTANT for _, value in operands):
+            try:
+                with np.errstate(all="ignore"):
+                    value = function(*(value for _, value in operands))
+            except _EVALUATION_ERRORS as error:
+                raise self.refuse(f"this expression ({_one_line(error)})", node) from None
+            if isinstance(value, np.ndarray):
+                value = value[()]  # an immutable scalar: nothing can write into a literal
+            return self.program.literal(value), value
+        variables = [ast.Name(variable, ast.Load()) for variable, _ in operands]
+        key = (function, *(variable for variable, _ in operands))
+        return self.program.assign(code(*variables), key), _NOT_CONSTANT
 
-    def constant(self, node: ast.Constant) -> tuple[Evaluator, Any]:
+    def apply(self, function: Callable, operands: Sequence[tuple[str, Any]], node: ast.AST,
+              *, fold: bool = True) -> tuple[str, Any]:
+        """:meth:`operate` with the code a call of ``function``."""
+        callee = self.program.global_(function)
+        return self.operate(function, operands, node,
+                            lambda *args: ast.Call(ast.Name(callee, ast.Load()), list(args),
+                                                   []), fold=fold)
+
+    def constant(self, node: ast.Constant) -> tuple[str, Any]:
         value = node.value
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise self.refuse(f"the constant {short_repr(value)}", node,
@@ -421,18 +477,18 @@ class _Compiler:
         if not math.isfinite(number):
             raise self.refuse("a number this large", node, "numbers must fit a float "
                               "(about 1.8e308 at most)")
-        return (lambda env: number), number
+        return self.program.literal(number), number
 
-    def name(self, node: ast.Name) -> tuple[Evaluator, Any]:
+    def name(self, node: ast.Name) -> tuple[str, Any]:
         name = node.id
         if name.startswith("_"):
             raise self.refuse(f"the name {name!r} (names starting with '_')", node)
         if name in self.names:
             self.used.add(name)
-            return (lambda env: env[name]), _NOT_CONSTANT
+            return self.program.read(name), _NOT_CONSTANT
         if name in CONSTANTS:
             value = CONSTANTS[name]
-            return (lambda env: value), value
+            return self.program.literal(value), value
         if name in self.functions or name in _BUILTINS:
             raise self.refuse(f"the function {name!r} used as a value", node,
                               f"call it: {name}(...)")
@@ -440,40 +496,30 @@ class _Compiler:
                            or "declare it under params, state or derived, or bind it in a "
                            "strategy")
 
-    def chain(self, node: ast.BinOp, depth: int) -> tuple[Evaluator, Any]:
-        """``a + b - c * d``: the left spine of binary operators is one flat chain."""
-        steps: list[tuple[ast.BinOp, Callable]] = []
+    def chain(self, node: ast.BinOp, depth: int) -> tuple[str, Any]:
+        """``a + b - c * d``: the left spine of binary operators is one flat chain, one line
+        of code per operator."""
+        steps: list[ast.BinOp] = []
         while isinstance(node, ast.BinOp):
-            op = _BINARY.get(type(node.op))
-            if op is None:
+            if type(node.op) not in _BINARY:
                 raise self.refuse(f"the operator {_SYMBOLS.get(type(node.op), '?')!r}", node)
-            steps.append((node, op))
+            steps.append(node)
             node = node.left
-        first, first_value = self.compile(node, depth)
-        constant = first_value is not _NOT_CONSTANT
-        operations: list[tuple[Callable, Evaluator, str | None]] = []
-        for step, op in reversed(steps):
-            right, value = self.compile(step.right, depth)
-            if op is _power and value is not _NOT_CONSTANT:
-                self.check_exponent(value, step.right)
-                op = _checked_power(value)
-            constant = constant and value is not _NOT_CONSTANT
-            # a declared name is read in place, without a call (the commonest operand)
-            name = step.right.id if (isinstance(step.right, ast.Name)
-                                     and step.right.id in self.names) else None
-            operations.append((op, right, name))
-        if len(operations) == 1:
-            (operation, second, _), = operations
-
-            def evaluate(env):
-                return operation(first(env), second(env))
-        else:
-            def evaluate(env):
-                result = first(env)
-                for operation, operand, name in operations:
-                    result = operation(result, operand(env) if name is None else env[name])
-                return result
-        return self.folded(evaluate, constant, steps[0][0])
+        result = self.compile(node, depth)
+        for step in reversed(steps):
+            right = self.compile(step.right, depth)
+            kind = type(step.op)
+            if kind is ast.Pow and right[1] is not _NOT_CONSTANT:
+                self.check_exponent(right[1], step.right)
+                exponent = np.asarray(right[1], dtype=float)
+                right = (self.program.literal(exponent), exponent)
+                result = self.apply(_literal_power, [result, right], step)
+            elif kind in _INFIX:
+                result = self.operate(_BINARY[kind], [result, right], step,
+                                      lambda a, b, op=kind: ast.BinOp(a, op(), b))
+            else:
+                result = self.apply(_BINARY[kind], [result, right], step)
+        return result
 
     def check_exponent(self, value: Any, node: ast.AST) -> None:
         """Refuse, at load time, a literal exponent beyond the limit (a computed one is
@@ -482,7 +528,7 @@ class _Compiler:
         if not size <= MAX_EXPONENT:
             raise self.refuse(f"an exponent of {size:g} (the limit is {MAX_EXPONENT:g})", node)
 
-    def comparison(self, node: ast.Compare, depth: int) -> tuple[Evaluator, Any]:
+    def comparison(self, node: ast.Compare, depth: int) -> tuple[str, Any]:
         ops = []
         for op in node.ops:
             function = _COMPARE.get(type(op))
@@ -491,31 +537,25 @@ class _Compiler:
                                   "use <, <=, >, >=, == or !=")
             ops.append(function)
         parts = [self.compile(n, depth) for n in (node.left, *node.comparators)]
-        operands = [evaluate for evaluate, _ in parts]
+        return self.apply(_compare_chain(*ops), parts, node)
 
-        def compare(env):
-            values = [operand(env) for operand in operands]
-            result = ops[0](values[0], values[1])
-            for i, op in enumerate(ops[1:], start=1):
-                result = np.logical_and(result, op(values[i], values[i + 1]))
-            return np.asarray(result, dtype=float)
-
-        return self.folded(compare, all(v is not _NOT_CONSTANT for _, v in parts), node)
-
-    def boolean(self, node: ast.BoolOp, depth: int) -> tuple[Evaluator, Any]:
+    def boolean(self, node: ast.BoolOp, depth: int) -> tuple[str, Any]:
         combine = np.logical_and if isinstance(node.op, ast.And) else np.logical_or
-        compiled = [self.compile(value, depth) for value in node.values]
-        parts = [evaluate for evaluate, _ in compiled]
+        parts = [self.compile(value, depth) for value in node.values]
+        if all(value is not _NOT_CONSTANT for _, value in parts):
+            def whole(*values):
+                combined = values[0]
+                for value in values[1:]:
+                    combined = combine(combined, value)
+                return _as_number(combined)
 
-        def boolean(env):
-            result = parts[0](env)
-            for part in parts[1:]:
-                result = combine(result, part(env))
-            return result.astype(float) if isinstance(result, np.ndarray) else float(result)
+            return self.apply(whole, parts, node)
+        result = parts[0]
+        for part in parts[1:]:
+            result = self.apply(combine, [result, part], node, fold=False)
+        return self.apply(_as_number, [result], node, fold=False)
 
-        return self.folded(boolean, all(v is not _NOT_CONSTANT for _, v in compiled), node)
-
-    def call(self, node: ast.Call, depth: int) -> tuple[Evaluator, Any]:
+    def call(self, node: ast.Call, depth: int) -> tuple[str, Any]:
         if not isinstance(node.func, ast.Name):
             if isinstance(node.func, ast.Attribute):
                 raise self.refuse(f"calling a method ('.{node.func.attr}(...)')", node)
@@ -541,17 +581,83 @@ class _Compiler:
             raise self.fail(f"{name}() takes {takes} argument{'s' * (most != 1)}, got {count}",
                             self.column(node), f"write {name}({', '.join(['x'] * fewest)}"
                             f"{', ...' if most > fewest else ''})")
-        args = [self.compile(arg, depth)[0] for arg in node.args]
-        if count == 1:
-            (a,) = args
-            return (lambda env: function(a(env))), _NOT_CONSTANT
-        if count == 2:
-            a, b = args
-            return (lambda env: function(a(env), b(env))), _NOT_CONSTANT
-        if count == 3:
-            a, b, c = args
-            return (lambda env: function(a(env), b(env), c(env))), _NOT_CONSTANT
-        return (lambda env: function(*[arg(env) for arg in args])), _NOT_CONSTANT
+        args = [self.compile(arg, depth) for arg in node.args]
+        return self.apply(function, args, node, fold=False)  # a call is evaluated each time
+
+
+class _Program:
+    """The straight-line code a checked formula becomes: one assignment per operation, in the
+    order the operations are evaluated, compiled to one Python function.
+
+    The code is built as an :mod:`ast` tree by :class:`_Compiler`, never from text: its only
+    identifiers are ``env`` and the program's own variables (``_v0``, ``_v1``, ...), which
+    hold the declared names read (``env['x']``: a declared name is only ever a string key),
+    the operations' results, and the literals and functions (globals of the program, whose
+    builtins are empty). Each name is read once. With ``share``, an operation already
+    computed on the same variables is not computed again (``sqrt((ax - bx) ** 2 ...)``
+    written twice is evaluated once: the same operations on the same values, so the same
+    bits); a formula calling a registered helper shares nothing, in case a helper keeps state.
+    """
+
+    def __init__(self, share: bool) -> None:
+        self.share = share
+        self.namespace: dict[str, Any] = {"__builtins__": {}}
+        self.body: list[ast.stmt] = []
+        self.known: dict[tuple, str] = {}  # what a variable holds -> the variable
+        self.count = 0
+
+    def _variable(self) -> str:
+        self.count += 1
+        return f"_v{self.count}"
+
+    def global_(self, value: Any) -> str:
+        """The global variable holding a function (one per function)."""
+        key = ("function", id(value))
+        if key not in self.known:
+            self.known[key] = variable = self._variable()
+            self.namespace[variable] = value
+        return self.known[key]
+
+    def literal(self, value: Any) -> str:
+        """The global variable holding a literal (one per type and exact bits)."""
+        array = np.asarray(value)
+        key = ("literal", type(value), array.dtype.str, array.shape, array.tobytes())
+        if key not in self.known:
+            self.known[key] = variable = self._variable()
+            self.namespace[variable] = value
+        return self.known[key]
+
+    def read(self, name: str) -> str:
+        """The variable holding ``env[name]``."""
+        key = ("read", name)
+        if key not in self.known:
+            subscript = ast.Subscript(ast.Name("env", ast.Load()), ast.Constant(name),
+                                      ast.Load())
+            self.known[key] = self.assign(subscript, None)
+        return self.known[key]
+
+    def assign(self, expression: ast.expr, key: tuple | None) -> str:
+        """A new line ``variable = expression``; with ``share``, an earlier variable computed
+        by the same ``key`` (operation and operand variables) instead."""
+        if self.share and key is not None and key in self.known:
+            return self.known[key]
+        variable = self._variable()
+        self.body.append(ast.Assign([ast.Name(variable, ast.Store())], expression))
+        if self.share and key is not None:
+            self.known[key] = variable
+        return variable
+
+    def function(self, result: str) -> Evaluator:
+        """The compiled function returning ``result``."""
+        body = [*self.body, ast.Return(ast.Name(result, ast.Load()))]
+        arguments = ast.arguments(posonlyargs=[], args=[ast.arg("env")], kwonlyargs=[],
+                                  kw_defaults=[], defaults=[])
+        definition = ast.FunctionDef("formula", arguments, body, [], None)
+        module = ast.fix_missing_locations(ast.Module([definition], []))
+        # the function's code object is taken from the compiled module without running it
+        code = next(c for c in compile(module, "<formula>", "exec").co_consts
+                    if isinstance(c, types.CodeType))
+        return types.FunctionType(code, dict(self.namespace), "formula")
 
 
 def check_finite(

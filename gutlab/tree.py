@@ -21,7 +21,9 @@ from __future__ import annotations
 
 import hashlib
 import math
+import operator
 import re
+import struct
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -93,6 +95,10 @@ MAX_TREE_FORMULAS = 200_000
 strategy, payoff cells, in every sub-game (the paper: about 100); a fraction of a second."""
 MAX_LABEL_LENGTH = 40
 """Longest level or strategy name (the paper's longest: 11 characters)."""
+MAX_BUILT = 4096
+"""Sub-games a tree keeps by their inputs (see :meth:`GameTree.solve_level`) before it forgets
+them all: an episode's decisions meet a few hundred distinct encounters; each entry is one
+small matrix and its solution."""
 MAX_FILE_STEM = 200
 """Longest file stem :meth:`SubGame.file_stem` gives (file systems allow 255 bytes)."""
 LABEL = re.compile(r"[A-Za-z][A-Za-z0-9_-]*\Z")
@@ -271,13 +277,23 @@ class GameTree:
     observed_keys: frozenset[str] = field(init=False, default=frozenset())
     _bindings: dict[str, tuple[_Binding, ...]] = field(init=False, default_factory=dict)
     _constants: dict[str, float] = field(init=False, default_factory=dict)
-    _reads: tuple[tuple[str, ...], ...] = field(init=False, default=())
+    _by_cell: tuple[bool, ...] = field(init=False, default=())  # per level: next is by cell
+    _input_names: dict[str, tuple[str, ...]] = field(init=False, default_factory=dict)
+    _inputs: dict[str, tuple[Callable, Callable]] = field(init=False, default_factory=dict)
+    _built: dict[tuple, tuple[np.ndarray, Solution]] = field(init=False, default_factory=dict,
+                                                             repr=False)
+    built_hits: int = field(init=False, default=0)
 
     def __post_init__(self) -> None:
         self.cache = SolutionCache(self.solver)
         self._bindings = {level.name: _bindings_of(level) for level in self.levels}
         self._constants = {**self.params, **{d.name: d.mean for d in self.draws}}
-        self._reads = _ancestor_reads(self.levels)
+        self._by_cell = tuple(depth + 1 < len(self.levels)
+                              and self.levels[depth + 1].branch == "cell"
+                              for depth in range(len(self.levels)))
+        for level in self.levels:
+            names = self._input_names[level.name] = _level_inputs(level)
+            self._inputs[level.name] = (_reader(names), struct.Struct(f"{len(names)}d").pack)
         self.observed_keys = frozenset(
             level.observed_key(strategy, binding)
             for level in self.levels
@@ -338,8 +354,6 @@ class GameTree:
                 raise _not_one_number(formulas, env) from None
             values.flags.writeable = False  # a helper cannot write into a binding
             local[binding.name] = values
-        key = f"levels.{level.name}.payoff"
-        labels = (level.ally.strategies, level.adversary.strategies)
         try:
             if isinstance(level.payoff, Formula):
                 values = np.asarray(level.payoff.evaluate(local), dtype=float)
@@ -349,16 +363,21 @@ class GameTree:
                 values = np.empty((rows, cols))
                 for g, row in enumerate(level.payoff):
                     for k, cell in enumerate(row):
-                        values[g, k] = np.broadcast_to(cell.evaluate(local),
-                                                       (rows, cols))[g, k]
+                        value = cell.evaluate(local)
+                        if value.__class__ is not float:  # an array: its own cell of it
+                            value = np.broadcast_to(value, (rows, cols))[g, k]
+                        values[g, k] = value
         except (TypeError, ValueError) as error:
             raise ConfigError(f"the payoff is not a number or a {rows}x{cols} matrix here "
                               f"({str(error).splitlines()[0][:120] if str(error) else error!r})",
-                              file=self.source, key=key, suggestion="combine the bindings "
-                              "with arithmetic; a helper must return one value per cell"
-                              ) from None
-        check_finite(values, file=self.source, key=key, labels=labels)
-        return np.array(values, dtype=float)
+                              file=self.source, key=f"levels.{level.name}.payoff",
+                              suggestion="combine the bindings with arithmetic; a helper must "
+                              "return one value per cell") from None
+        matrix = np.array(values, dtype=float)
+        if not np.isfinite(matrix).all():
+            check_finite(matrix, file=self.source, key=f"levels.{level.name}.payoff",
+                         labels=(level.ally.strategies, level.adversary.strategies))
+        return matrix
 
     def solve_level(self, level: Level, env: Mapping[str, Any], path: tuple[str, ...]) -> SubGame:
         """Build and solve one sub-game (through the matrix cache)."""
@@ -367,7 +386,23 @@ class GameTree:
 
     def _solve_level(self, level: Level, env: Mapping[str, Any], path: tuple[str, ...]
                      ) -> SubGame:
-        """:meth:`solve_level` for a caller already inside ``np.errstate(all="ignore")``."""
+        """:meth:`solve_level` for a caller already inside ``np.errstate(all="ignore")``.
+
+        A sub-game is a function of the values its level reads (params, state, derived values,
+        ancestors' bindings, measured values): a level met again with the very same values
+        (bit for bit: -0.0 is not 0.0) is taken from the store, neither built nor solved."""
+        read, pack = self._inputs[level.name]
+        try:
+            key = (level.name, pack(*read(env)))
+        except (KeyError, struct.error):  # an absent measured value: exact values, or None
+            names = self._input_names[level.name]
+            key = (level.name, *(_exactly(env.get(name)) for name in names))
+        found = self._built.get(key)
+        if found is not None:
+            self.built_hits += 1
+            matrix, solution = found
+            return SubGame(level.name, path, level.ally.strategies, level.adversary.strategies,
+                           matrix.copy(), level.objective, solution)
         matrix = self._matrix(level, env)
         if level.objective == "max":
             solution = self.cache.solve(matrix)
@@ -375,6 +410,11 @@ class GameTree:
             negated = self.cache.solve(-matrix)
             solution = Solution(negated.ally, negated.adversary, -negated.value,
                                 negated.pure, negated.solver)
+        if len(self._built) >= MAX_BUILT:
+            self._built.clear()
+        kept = matrix.copy()
+        kept.flags.writeable = False
+        self._built[key] = (kept, solution)
         return SubGame(level.name, path, level.ally.strategies, level.adversary.strategies,
                        matrix, level.objective, solution)
 
@@ -392,37 +432,30 @@ class GameTree:
         env = self.environment(state, drawn)
         subgames: list[SubGame] = []
         leaves: list[tuple[tuple[str, ...], float]] = []
-        # Sub-games of one level that read the same ancestor bindings are the same game (the
-        # rest of their scope is this decision's environment): built and solved once.
-        built: dict[tuple, SubGame] = {}
+        levels, by_cell = self.levels, self._by_cell
 
+        # Sub-games of one level that read the same values (siblings whose payoff reads no
+        # differing ancestor binding) are the same game: the store by inputs builds it once.
         def visit(depth: int, scope: dict[str, Any], path: tuple[str, ...], p: float) -> None:
-            if depth == len(self.levels):
+            if depth == len(levels):
                 leaves.append((path, p))
                 return
-            level = self.levels[depth]
-            reads = self._reads[depth]
-            key = (depth, *[_exactly(scope.get(name)) for name in reads]) if reads else depth
-            same = built.get(key)
-            if same is None:
-                sub = built[key] = self._solve_level(level, scope, path)
-            else:
-                sub = SubGame(same.level, path, same.ally, same.adversary, same.matrix.copy(),
-                              same.objective, same.solution)
+            level = levels[depth]
+            sub = self._solve_level(level, scope, path)
             subgames.append(sub)
-            by_cell = depth + 1 < len(self.levels) and self.levels[depth + 1].branch == "cell"
-            for g, name in enumerate(level.ally.strategies):
-                weight = float(sub.solution.ally[g])
+            adversary = sub.solution.adversary.tolist() if by_cell[depth] else ()
+            for g, weight in enumerate(sub.solution.ally.tolist()):
                 if weight <= PROBABILITY_FLOOR:
                     continue
+                name = level.ally.strategies[g]
                 child = _bound(level, level.ally, g, scope)
-                if not by_cell:
+                if not by_cell[depth]:
                     visit(depth + 1, child, (*path, name), p * weight)
                     continue
-                for k, other in enumerate(level.adversary.strategies):
-                    against = float(sub.solution.adversary[k])
+                for k, against in enumerate(adversary):
                     if against <= PROBABILITY_FLOOR:
                         continue
+                    other = level.adversary.strategies[k]
                     cell = {**child, **_bound(level, level.adversary, k, scope, only=True)}
                     visit(depth + 1, cell, (*path, f"{name}{CELL_SEPARATOR}{other}"),
                           p * weight * against)
@@ -527,20 +560,30 @@ def _is_number(value: Any) -> bool:
         return False
 
 
-def _ancestor_reads(levels: Sequence[Level]) -> tuple[tuple[str, ...], ...]:
-    """Per level, the bindings of earlier levels its payoff and bindings read: all that can
-    differ between two of its sub-games in one decision."""
-    reads = []
-    earlier: set[str] = set()
-    for level in levels:
-        payoff = ((level.payoff,) if isinstance(level.payoff, Formula)
-                  else tuple(cell for row in level.payoff for cell in row))
-        formulas = (*payoff, *(f for side in (level.ally, level.adversary)
-                               for fs in side.bindings.values() for f in fs))
-        used = set().union(*(f.names_used for f in formulas))
-        reads.append(tuple(sorted(used & earlier)))
-        earlier |= set(level.ally.bindings) | set(level.adversary.bindings)
-    return tuple(reads)
+def _level_inputs(level: Level) -> tuple[str, ...]:
+    """Every value a level's sub-game is built from: the names its payoff and bindings read
+    (but its own bindings) and the state keys of its measured bindings."""
+    payoff = ((level.payoff,) if isinstance(level.payoff, Formula)
+              else tuple(cell for row in level.payoff for cell in row))
+    formulas = (*payoff, *(f for side in (level.ally, level.adversary)
+                           for fs in side.bindings.values() for f in fs))
+    own = set(level.ally.bindings) | set(level.adversary.bindings)
+    used = set().union(*(f.names_used for f in formulas)) - own
+    measured = [level.observed_key(strategy, binding)
+                for side in (level.ally, level.adversary)
+                for binding in side.bindings if binding in level.observe
+                for strategy in side.strategies]
+    return (*sorted(used), *measured)
+
+
+def _reader(names: tuple[str, ...]) -> Callable[[Mapping[str, Any]], tuple]:
+    """A function giving the values of ``names`` in a mapping, as a tuple."""
+    if len(names) > 1:
+        return operator.itemgetter(*names)
+    if names:
+        (name,) = names
+        return lambda env: (env[name],)
+    return lambda env: ()
 
 
 def _exactly(value: Any) -> Any:

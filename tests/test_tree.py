@@ -200,10 +200,14 @@ def test_minimised_level_reports_cost_value(explore):
 def test_cache_makes_repeated_states_lookups(explore):
     tree = load_game(explore_config(), source="explore.yaml")
     tree.solve({"n": 9})
-    hits = tree.cache.hits
-    tree._memo.clear()
+    hits, misses, built = tree.cache.hits, tree.cache.misses, tree.built_hits
+    tree._memo.clear()  # the same inputs again: every sub-game from the store, none built
     tree.solve({"n": 9})
-    assert tree.cache.hits > hits
+    assert tree.built_hits > built and tree.cache.misses == misses
+    tree._memo.clear()
+    tree._built.clear()  # matrices rebuilt: the matrix cache has every solution
+    tree.solve({"n": 9})
+    assert tree.cache.hits > hits and tree.cache.misses == misses
 
 
 def test_code_variant_loads_and_reads_the_ratio_tables():
