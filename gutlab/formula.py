@@ -186,11 +186,16 @@ def _literal_power(base, exponent_array):
 
 
 def _divide(numerator, denominator):
-    """``numerator / denominator`` as numpy divides (a zero denominator gives inf or nan, never
-    an exception). Two Python floats are divided by Python: the same IEEE division, without a
-    ufunc's fixed cost on a scalar."""
-    if denominator.__class__ is float and numerator.__class__ is float and denominator:
-        return numerator / denominator
+    """``numerator / denominator`` as numpy divides: a zero denominator gives inf or nan,
+    never an exception. Python's ``/`` is that very division for arrays and numpy scalars
+    (their ``/`` is ``np.true_divide``) and the same IEEE division for two floats, without a
+    ufunc call's fixed cost; only what it refuses (floats divided by zero) or would divide
+    otherwise (two ints, exactly) goes to numpy."""
+    if numerator.__class__ is not int or denominator.__class__ is not int:
+        try:
+            return numerator / denominator
+        except (ArithmeticError, TypeError):
+            pass
     return np.true_divide(numerator, denominator)
 
 

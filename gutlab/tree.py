@@ -275,6 +275,7 @@ class GameTree:
     cache: SolutionCache = field(init=False)
     _memo: dict[tuple, tuple] = field(init=False, default_factory=dict)
     observed_keys: frozenset[str] = field(init=False, default=frozenset())
+    _state_keys: frozenset[str] = field(init=False, default=frozenset())  # what a state may set
     _bindings: dict[str, tuple[_Binding, ...]] = field(init=False, default_factory=dict)
     _constants: dict[str, float] = field(init=False, default_factory=dict)
     _by_cell: tuple[bool, ...] = field(init=False, default=())  # per level: next is by cell
@@ -300,33 +301,40 @@ class GameTree:
             for side in (level.ally, level.adversary)
             for binding in side.bindings if binding in level.observe
             for strategy in side.strategies)
+        self._state_keys = frozenset(self.state) | self.observed_keys
 
     # -- evaluation -------------------------------------------------------------------------
     def environment(self, state: Mapping[str, float] | None = None,
                     drawn: Mapping[str, float] | None = None) -> dict[str, float]:
         """Params, draws (``drawn``, else their means), the state (defaults overridden by
         ``state``) and the derived values."""
-        values = dict(self.state)
+        with np.errstate(all="ignore"):  # once for every derived value
+            return self._environment(state, drawn)
+
+    def _environment(self, state: Mapping[str, float] | None,
+                     drawn: Mapping[str, float] | None) -> dict[str, float]:
+        """:meth:`environment` for a caller already inside ``np.errstate(all="ignore")``."""
+        given = {}
         if state:
-            unknown = state.keys() - values.keys() - self.observed_keys
-            if unknown:
-                name = sorted(unknown)[0]
+            if not self._state_keys.issuperset(state):
+                name = sorted(state.keys() - self._state_keys)[0]
                 raise ConfigError(f"unknown state variable {name!r}", file=self.source,
-                                  key="state", suggestion=did_you_mean(name, values)
-                                  or f"declared: {', '.join(values)}")
+                                  key="state", suggestion=did_you_mean(name, self.state)
+                                  or f"declared: {', '.join(self.state)}")
             try:
-                values.update({k: float(v) for k, v in state.items()})
+                given = {k: float(v) for k, v in state.items()}
             except (TypeError, ValueError, OverflowError):
                 name, bad = next((k, v) for k, v in state.items() if not _is_number(v))
                 raise ConfigError(f"state variable {name!r} must be a finite number, got "
                                   f"{short_repr(bad)}", file=self.source,
                                   key=f"state.{name}") from None
-        env = {**self._constants, **(drawn or {}), **values}
-        with np.errstate(all="ignore"):  # once for every derived value
-            for name, formula in self.derived.items():
-                value = formula.evaluate(env)
+        env = {**self._constants, **(drawn or {}), **self.state, **given}
+        for name, formula in self.derived.items():
+            value = formula.evaluate(env)
+            if value.__class__ is not float or not math.isfinite(value):
                 check_finite(value, file=self.source, key=f"derived.{name}")
-                env[name] = float(value)
+                value = float(value)
+            env[name] = value
         return env
 
     def matrix(self, level: Level, env: Mapping[str, Any]) -> np.ndarray:
@@ -429,7 +437,6 @@ class GameTree:
             key, found = None, None
         if found is not None:
             return found
-        env = self.environment(state, drawn)
         subgames: list[SubGame] = []
         leaves: list[tuple[tuple[str, ...], float]] = []
         levels, by_cell = self.levels, self._by_cell
@@ -460,8 +467,8 @@ class GameTree:
                     visit(depth + 1, cell, (*path, f"{name}{CELL_SEPARATOR}{other}"),
                           p * weight * against)
 
-        with np.errstate(all="ignore"):  # the ally bindings of every child evaluate bare
-            visit(0, env, (), 1.0)
+        with np.errstate(all="ignore"):  # once: every formula below evaluates bare
+            visit(0, self._environment(state, drawn), (), 1.0)
         result = (tuple(subgames), tuple(leaves))
         if len(self._memo) > 4096:
             self._memo.clear()

@@ -170,6 +170,14 @@ def test_divisions_of_scalars_and_arrays_are_numpy_divisions(text):
         assert_matches(text, names, env)
 
 
+def test_divisions_of_what_helpers_return_are_numpy_divisions():
+    helpers = {"big": lambda v: 2 ** 60 + 3, "three": lambda v: 3, "pair": lambda v: [v, -v],
+               "huge": lambda v: 10 ** 400}
+    for text in ("big(x) / three(x)", "pair(x) / x", "x / pair(x)", "three(x) / 0",
+                 "huge(x) / x"):
+        assert_matches(text, {"x"}, {"x": 2.0}, helpers)
+
+
 def shipped_formulas():
     """(game, key, formula text) of every formula in conf/game."""
     for path in sorted(CONF.glob("*.yaml")):
