@@ -1,7 +1,11 @@
-"""Benchmark: one three-level explore decision, with and without the cache, vs raw pygambit.
+"""Benchmark: one three-level explore decision, with and without the caches, vs raw pygambit.
 
 Prints median times over a set of varied states and the framework's overhead as a ratio to
-solving the same sub-games directly with pygambit (``Game.from_arrays`` + ``lp_solve``).
+solving the same sub-games directly with pygambit (``Game.from_arrays`` + ``lp_solve``), for
+the paper's explore tree and for explore_fitted, the game GUT methods play by default. A
+state met before costs a decision lookup; with the decision memo cleared, its sub-games are
+found by their inputs (nothing built); with that store cleared too, the matrices are rebuilt
+and every solution comes from the matrix cache.
 Run: ``python benchmarks/gut_decision.py [--states 40] [--repeats 5] [--game explore]``.
 """
 

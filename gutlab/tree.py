@@ -388,7 +388,8 @@ class GameTree:
         return matrix
 
     def solve_level(self, level: Level, env: Mapping[str, Any], path: tuple[str, ...]) -> SubGame:
-        """Build and solve one sub-game (through the matrix cache)."""
+        """Build and solve one sub-game (through the store by inputs, then the matrix
+        cache)."""
         with np.errstate(all="ignore"):
             return self._solve_level(level, env, path)
 
