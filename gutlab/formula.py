@@ -339,7 +339,8 @@ def compile_formula(
                            suggestion=f"the limit is {MAX_DEPTH} levels") from None
     compiler.program.share = not any(  # a helper might keep state: call it every time
         isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
-        and node.func.id in compiler.functions for node in ast.walk(tree))
+        and node.func.id in compiler.functions for node in ast.walk(tree)
+    ) if any(name in source for name in compiler.functions) else True
     result, value = compiler.compile(tree.body, 0)
     if value is _NOT_CONSTANT:
         evaluate = compiler.program.function(result)
@@ -427,7 +428,7 @@ class _Compiler:
             if kind is ast.Not:
                 return self.apply(_UNARY[kind], [operand], node)
             return self.operate(_UNARY[kind], [operand], node,
-                                lambda a: ast.UnaryOp(kind(), a))
+                                lambda a: _node(ast.UnaryOp, kind(), a))
         if isinstance(node, ast.Compare):
             return self.comparison(node, deeper)
         if isinstance(node, ast.BoolOp):
@@ -458,7 +459,7 @@ class _Compiler:
             if isinstance(value, np.ndarray):
                 value = value[()]  # an immutable scalar: nothing can write into a literal
             return self.program.literal(value), value
-        variables = [ast.Name(variable, ast.Load()) for variable, _ in operands]
+        variables = [_node(ast.Name, variable, ast.Load()) for variable, _ in operands]
         key = (function, *(variable for variable, _ in operands))
         return self.program.assign(code(*variables), key), _NOT_CONSTANT
 
@@ -467,8 +468,8 @@ class _Compiler:
         """:meth:`operate` with the code a call of ``function``."""
         callee = self.program.global_(function)
         return self.operate(function, operands, node,
-                            lambda *args: ast.Call(ast.Name(callee, ast.Load()), list(args),
-                                                   []), fold=fold)
+                            lambda *args: _node(ast.Call, _node(ast.Name, callee, ast.Load()),
+                                                list(args), []), fold=fold)
 
     def constant(self, node: ast.Constant) -> tuple[str, Any]:
         value = node.value
@@ -521,7 +522,7 @@ class _Compiler:
                 result = self.apply(_literal_power, [result, right], step)
             elif kind in _INFIX:
                 result = self.operate(_BINARY[kind], [result, right], step,
-                                      lambda a, b, op=kind: ast.BinOp(a, op(), b))
+                                      lambda a, b, op=kind: _node(ast.BinOp, a, op(), b))
             else:
                 result = self.apply(_BINARY[kind], [result, right], step)
         return result
@@ -590,6 +591,11 @@ class _Compiler:
         return self.apply(function, args, node, fold=False)  # a call is evaluated each time
 
 
+def _node(kind: type, *fields: Any) -> Any:
+    """A node of the compiled code, at line 1 (the code has no source text to point into)."""
+    return kind(*fields, lineno=1, col_offset=0, end_lineno=1, end_col_offset=0)
+
+
 class _Program:
     """The straight-line code a checked formula becomes: one assignment per operation, in the
     order the operations are evaluated, compiled to one Python function.
@@ -636,8 +642,8 @@ class _Program:
         """The variable holding ``env[name]``."""
         key = ("read", name)
         if key not in self.known:
-            subscript = ast.Subscript(ast.Name("env", ast.Load()), ast.Constant(name),
-                                      ast.Load())
+            subscript = _node(ast.Subscript, _node(ast.Name, "env", ast.Load()),
+                              _node(ast.Constant, name), ast.Load())
             self.known[key] = self.assign(subscript, None)
         return self.known[key]
 
@@ -647,18 +653,18 @@ class _Program:
         if self.share and key is not None and key in self.known:
             return self.known[key]
         variable = self._variable()
-        self.body.append(ast.Assign([ast.Name(variable, ast.Store())], expression))
+        self.body.append(_node(ast.Assign, [_node(ast.Name, variable, ast.Store())], expression))
         if self.share and key is not None:
             self.known[key] = variable
         return variable
 
     def function(self, result: str) -> Evaluator:
         """The compiled function returning ``result``."""
-        body = [*self.body, ast.Return(ast.Name(result, ast.Load()))]
-        arguments = ast.arguments(posonlyargs=[], args=[ast.arg("env")], kwonlyargs=[],
+        body = [*self.body, _node(ast.Return, _node(ast.Name, result, ast.Load()))]
+        arguments = ast.arguments(posonlyargs=[], args=[_node(ast.arg, "env")], kwonlyargs=[],
                                   kw_defaults=[], defaults=[])
-        definition = ast.FunctionDef("formula", arguments, body, [], None)
-        module = ast.fix_missing_locations(ast.Module([definition], []))
+        definition = _node(ast.FunctionDef, "formula", arguments, body, [], None)
+        module = ast.Module([definition], [])
         # the function's code object is taken from the compiled module without running it
         code = next(c for c in compile(module, "<formula>", "exec").co_consts
                     if isinstance(c, types.CodeType))
