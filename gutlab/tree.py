@@ -279,6 +279,7 @@ class GameTree:
     _bindings: dict[str, tuple[_Binding, ...]] = field(init=False, default_factory=dict)
     _constants: dict[str, float] = field(init=False, default_factory=dict)
     _by_cell: tuple[bool, ...] = field(init=False, default=())  # per level: next is by cell
+    _sides: tuple = field(init=False, default=(), repr=False)  # per level: _strategy_bindings
     _input_names: dict[str, tuple[str, ...]] = field(init=False, default_factory=dict)
     _inputs: dict[str, tuple[Callable, Callable]] = field(init=False, default_factory=dict)
     _built: dict[tuple, tuple[np.ndarray, Solution]] = field(init=False, default_factory=dict,
@@ -289,6 +290,9 @@ class GameTree:
         self.cache = SolutionCache(self.solver)
         self._bindings = {level.name: _bindings_of(level) for level in self.levels}
         self._constants = {**self.params, **{d.name: d.mean for d in self.draws}}
+        self._sides = tuple((_strategy_bindings(level, level.ally),
+                             _strategy_bindings(level, level.adversary))
+                            for level in self.levels)
         self._by_cell = tuple(depth + 1 < len(self.levels)
                               and self.levels[depth + 1].branch == "cell"
                               for depth in range(len(self.levels)))
@@ -456,7 +460,7 @@ class GameTree:
                 if weight <= PROBABILITY_FLOOR:
                     continue
                 name = level.ally.strategies[g]
-                child = _bound(level, level.ally, g, scope)
+                child = _bound(self._sides[depth][0][g], scope)
                 if not by_cell[depth]:
                     visit(depth + 1, child, (*path, name), p * weight)
                     continue
@@ -464,7 +468,7 @@ class GameTree:
                     if against <= PROBABILITY_FLOOR:
                         continue
                     other = level.adversary.strategies[k]
-                    cell = {**child, **_bound(level, level.adversary, k, scope, only=True)}
+                    cell = {**child, **_bound(self._sides[depth][1][k], scope, only=True)}
                     visit(depth + 1, cell, (*path, f"{name}{CELL_SEPARATOR}{other}"),
                           p * weight * against)
 
@@ -492,12 +496,12 @@ class GameTree:
             self._matrix(level, scope)
             by_cell = depth + 1 < len(self.levels) and self.levels[depth + 1].branch == "cell"
             for g in range(len(level.ally.strategies)):
-                child = _bound(level, level.ally, g, scope)
+                child = _bound(self._sides[depth][0][g], scope)
                 if not by_cell:
                     visit(depth + 1, child)
                     continue
                 for k in range(len(level.adversary.strategies)):
-                    visit(depth + 1, {**child, **_bound(level, level.adversary, k, scope,
+                    visit(depth + 1, {**child, **_bound(self._sides[depth][1][k], scope,
                                                         only=True)})
 
         with np.errstate(all="ignore"):  # the bindings evaluate bare, as in expand
@@ -599,20 +603,37 @@ def _exactly(value: Any) -> Any:
     return (value, math.copysign(1.0, value)) if isinstance(value, float) else value
 
 
-def _bound(level: Level, side: Side, index: int, scope: Mapping[str, Any], *,
+_StrategyBinding = tuple[str, Formula, float | None, str | None]
+"""One binding of one strategy, worked out once per tree: its name, its formula, the formula's
+value if it is literals only, and the state key of its measured value if it is observed."""
+
+
+def _strategy_bindings(level: Level, side: Side) -> tuple[tuple[_StrategyBinding, ...], ...]:
+    """Per strategy of ``side``, its bindings as :func:`_bound` reads them."""
+    return tuple(
+        tuple((binding, formulas[index],
+               None if formulas[index].constant is None else float(formulas[index].constant),
+               level.observed_key(name, binding) if binding in level.observe else None)
+              for binding, formulas in side.bindings.items())
+        for index, name in enumerate(side.strategies))
+
+
+def _bound(bindings: tuple[_StrategyBinding, ...], scope: Mapping[str, Any], *,
            only: bool = False) -> dict[str, Any]:
-    """``scope`` (unless ``only``) plus the bindings of strategy ``index`` of ``side``: the
-    domain's measured value of an observed binding, else the declared formula's."""
-    name = side.strategies[index]
+    """``scope`` (unless ``only``) plus one strategy's ``bindings``: the domain's measured
+    value of an observed binding, else the declared formula's."""
     out = {} if only else dict(scope)
-    for binding, formulas in side.bindings.items():
-        measured = (scope.get(level.observed_key(name, binding))
-                    if binding in level.observe else None)
-        try:
-            out[binding] = (float(formulas[index].evaluate(scope)) if measured is None
-                            else measured)
-        except (TypeError, ValueError):
-            raise _not_one_number(formulas[index:index + 1], scope) from None
+    for binding, formula, constant, observed in bindings:
+        measured = None if observed is None else scope.get(observed)
+        if measured is not None:
+            out[binding] = measured
+        elif constant is not None:
+            out[binding] = constant
+        else:
+            try:
+                out[binding] = float(formula.evaluate(scope))
+            except (TypeError, ValueError):
+                raise _not_one_number((formula,), scope) from None
     return out
 
 
