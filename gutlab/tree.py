@@ -280,6 +280,7 @@ class GameTree:
     _constants: dict[str, float] = field(init=False, default_factory=dict)
     _by_cell: tuple[bool, ...] = field(init=False, default=())  # per level: next is by cell
     _sides: tuple = field(init=False, default=(), repr=False)  # per level: _strategy_bindings
+    _rules: dict[str, Callable] = field(init=False, default_factory=dict, repr=False)
     _input_names: dict[str, tuple[str, ...]] = field(init=False, default_factory=dict)
     _inputs: dict[str, tuple[Callable, Callable]] = field(init=False, default_factory=dict)
     _built: dict[tuple, tuple[np.ndarray, Solution]] = field(init=False, default_factory=dict,
@@ -524,7 +525,9 @@ class GameTree:
             if not drawn:
                 raise
             raise self._at_draws(error, state, drawn) from None
-        pick = registry("rule").get(rule)
+        pick = self._rules.get(rule)
+        if pick is None:  # resolved once per tree: a registry lookup costs microseconds
+            pick = self._rules[rule] = registry("rule").get(rule)
         index = pick([p for _, p in leaves], rng)
         leaf = leaves[index][0]
         path = tuple(part.split(CELL_SEPARATOR)[0] for part in leaf)
