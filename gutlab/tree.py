@@ -408,10 +408,13 @@ class GameTree:
         read, pack = self._inputs[level.name]
         try:
             key = (level.name, pack(*read(env)))
-        except (KeyError, struct.error):  # an absent measured value: exact values, or None
+        except (KeyError, struct.error, TypeError):  # an absent value, or not a float
             names = self._input_names[level.name]
             key = (level.name, *(_exactly(env.get(name)) for name in names))
-        found = self._built.get(key)
+        try:
+            found = self._built.get(key)
+        except TypeError:  # a caller's environment holding an array: built, never kept
+            found = key = None
         if found is not None:
             self.built_hits += 1
             matrix, solution = found
@@ -424,11 +427,12 @@ class GameTree:
             negated = self.cache.solve(-matrix)
             solution = Solution(negated.ally, negated.adversary, -negated.value,
                                 negated.pure, negated.solver)
-        if len(self._built) >= MAX_BUILT:
-            self._built.clear()
-        kept = matrix.copy()
-        kept.flags.writeable = False
-        self._built[key] = (kept, solution)
+        if key is not None:
+            if len(self._built) >= MAX_BUILT:
+                self._built.clear()
+            kept = matrix.copy()
+            kept.flags.writeable = False
+            self._built[key] = (kept, solution)
         return SubGame(level.name, path, level.ally.strategies, level.adversary.strategies,
                        matrix, level.objective, solution)
 

@@ -333,3 +333,17 @@ def test_absent_measured_values_are_kept_apart_from_given_ones():
     tree._memo.clear()
     assert same_decision(tree.solve(), default)
     assert same_decision(default, explore().solve())
+
+
+def test_an_environment_holding_an_array_is_built_and_not_kept():
+    tree = explore()
+    level = tree.levels[2]  # 'how' reads e_e
+    tree.solve_level(level, tree.environment(), ())
+    assert len(tree._built) == 1
+    column = np.array([[100.0], [50.0], [20.0]])  # a caller's own environment: one per row
+    env = {**tree.environment(), "e_e": column}
+    sub = tree.solve_level(level, env, ())
+    assert len(tree._built) == 1  # an array is no key: built, solved, not kept
+    rows = [tree.solve_level(level, {**tree.environment({"e_e": float(e)})}, ()).matrix[g]
+            for g, e in enumerate(column.ravel())]
+    assert same_bits(sub.matrix, np.array(rows))
