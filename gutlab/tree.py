@@ -21,7 +21,9 @@ from __future__ import annotations
 
 import hashlib
 import math
+import operator
 import re
+import struct
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -93,6 +95,10 @@ MAX_TREE_FORMULAS = 200_000
 strategy, payoff cells, in every sub-game (the paper: about 100); a fraction of a second."""
 MAX_LABEL_LENGTH = 40
 """Longest level or strategy name (the paper's longest: 11 characters)."""
+MAX_BUILT = 4096
+"""Sub-games a tree keeps by their inputs (see :meth:`GameTree.solve_level`) before it forgets
+them all: an episode's decisions meet a few hundred distinct encounters; each entry is one
+small matrix and its solution."""
 MAX_FILE_STEM = 200
 """Longest file stem :meth:`SubGame.file_stem` gives (file systems allow 255 bytes)."""
 LABEL = re.compile(r"[A-Za-z][A-Za-z0-9_-]*\Z")
@@ -269,48 +275,71 @@ class GameTree:
     cache: SolutionCache = field(init=False)
     _memo: dict[tuple, tuple] = field(init=False, default_factory=dict)
     observed_keys: frozenset[str] = field(init=False, default=frozenset())
+    _state_keys: frozenset[str] = field(init=False, default=frozenset())  # what a state may set
     _bindings: dict[str, tuple[_Binding, ...]] = field(init=False, default_factory=dict)
     _constants: dict[str, float] = field(init=False, default_factory=dict)
-    _reads: tuple[tuple[str, ...], ...] = field(init=False, default=())
+    _by_cell: tuple[bool, ...] = field(init=False, default=())  # per level: next is by cell
+    _sides: tuple = field(init=False, default=(), repr=False)  # per level: _strategy_bindings
+    _rules: dict[str, Callable] = field(init=False, default_factory=dict, repr=False)
+    _input_names: dict[str, tuple[str, ...]] = field(init=False, default_factory=dict)
+    _inputs: dict[str, tuple[Callable, Callable]] = field(init=False, default_factory=dict)
+    _built: dict[tuple, tuple[np.ndarray, Solution]] = field(init=False, default_factory=dict,
+                                                             repr=False)
+    built_hits: int = field(init=False, default=0)
 
     def __post_init__(self) -> None:
         self.cache = SolutionCache(self.solver)
         self._bindings = {level.name: _bindings_of(level) for level in self.levels}
         self._constants = {**self.params, **{d.name: d.mean for d in self.draws}}
-        self._reads = _ancestor_reads(self.levels)
+        self._sides = tuple((_strategy_bindings(level, level.ally),
+                             _strategy_bindings(level, level.adversary))
+                            for level in self.levels)
+        self._by_cell = tuple(depth + 1 < len(self.levels)
+                              and self.levels[depth + 1].branch == "cell"
+                              for depth in range(len(self.levels)))
+        for level in self.levels:
+            names = self._input_names[level.name] = _level_inputs(level)
+            self._inputs[level.name] = (_reader(names), struct.Struct(f"{len(names)}d").pack)
         self.observed_keys = frozenset(
             level.observed_key(strategy, binding)
             for level in self.levels
             for side in (level.ally, level.adversary)
             for binding in side.bindings if binding in level.observe
             for strategy in side.strategies)
+        self._state_keys = frozenset(self.state) | self.observed_keys
 
     # -- evaluation -------------------------------------------------------------------------
     def environment(self, state: Mapping[str, float] | None = None,
                     drawn: Mapping[str, float] | None = None) -> dict[str, float]:
         """Params, draws (``drawn``, else their means), the state (defaults overridden by
         ``state``) and the derived values."""
-        values = dict(self.state)
+        with np.errstate(all="ignore"):  # once for every derived value
+            return self._environment(state, drawn)
+
+    def _environment(self, state: Mapping[str, float] | None,
+                     drawn: Mapping[str, float] | None) -> dict[str, float]:
+        """:meth:`environment` for a caller already inside ``np.errstate(all="ignore")``."""
+        given = {}
         if state:
-            unknown = state.keys() - values.keys() - self.observed_keys
-            if unknown:
-                name = sorted(unknown)[0]
+            if not self._state_keys.issuperset(state):
+                name = sorted(state.keys() - self._state_keys)[0]
                 raise ConfigError(f"unknown state variable {name!r}", file=self.source,
-                                  key="state", suggestion=did_you_mean(name, values)
-                                  or f"declared: {', '.join(values)}")
+                                  key="state", suggestion=did_you_mean(name, self.state)
+                                  or f"declared: {', '.join(self.state)}")
             try:
-                values.update({k: float(v) for k, v in state.items()})
+                given = {k: float(v) for k, v in state.items()}
             except (TypeError, ValueError, OverflowError):
                 name, bad = next((k, v) for k, v in state.items() if not _is_number(v))
                 raise ConfigError(f"state variable {name!r} must be a finite number, got "
                                   f"{short_repr(bad)}", file=self.source,
                                   key=f"state.{name}") from None
-        env = {**self._constants, **(drawn or {}), **values}
-        with np.errstate(all="ignore"):  # once for every derived value
-            for name, formula in self.derived.items():
-                value = formula.evaluate(env)
+        env = {**self._constants, **(drawn or {}), **self.state, **given}
+        for name, formula in self.derived.items():
+            value = formula.evaluate(env)
+            if value.__class__ is not float or not math.isfinite(value):
                 check_finite(value, file=self.source, key=f"derived.{name}")
-                env[name] = float(value)
+                value = float(value)
+            env[name] = value
         return env
 
     def matrix(self, level: Level, env: Mapping[str, Any]) -> np.ndarray:
@@ -338,8 +367,6 @@ class GameTree:
                 raise _not_one_number(formulas, env) from None
             values.flags.writeable = False  # a helper cannot write into a binding
             local[binding.name] = values
-        key = f"levels.{level.name}.payoff"
-        labels = (level.ally.strategies, level.adversary.strategies)
         try:
             if isinstance(level.payoff, Formula):
                 values = np.asarray(level.payoff.evaluate(local), dtype=float)
@@ -349,25 +376,50 @@ class GameTree:
                 values = np.empty((rows, cols))
                 for g, row in enumerate(level.payoff):
                     for k, cell in enumerate(row):
-                        values[g, k] = np.broadcast_to(cell.evaluate(local),
-                                                       (rows, cols))[g, k]
+                        value = cell.evaluate(local)
+                        if value.__class__ is not float:  # an array: its own cell of it
+                            value = np.broadcast_to(value, (rows, cols))[g, k]
+                        values[g, k] = value
         except (TypeError, ValueError) as error:
             raise ConfigError(f"the payoff is not a number or a {rows}x{cols} matrix here "
                               f"({str(error).splitlines()[0][:120] if str(error) else error!r})",
-                              file=self.source, key=key, suggestion="combine the bindings "
-                              "with arithmetic; a helper must return one value per cell"
-                              ) from None
-        check_finite(values, file=self.source, key=key, labels=labels)
-        return np.array(values, dtype=float)
+                              file=self.source, key=f"levels.{level.name}.payoff",
+                              suggestion="combine the bindings with arithmetic; a helper must "
+                              "return one value per cell") from None
+        matrix = np.array(values, dtype=float)
+        if not np.isfinite(matrix).all():
+            check_finite(matrix, file=self.source, key=f"levels.{level.name}.payoff",
+                         labels=(level.ally.strategies, level.adversary.strategies))
+        return matrix
 
     def solve_level(self, level: Level, env: Mapping[str, Any], path: tuple[str, ...]) -> SubGame:
-        """Build and solve one sub-game (through the matrix cache)."""
+        """Build and solve one sub-game (through the store by inputs, then the matrix
+        cache)."""
         with np.errstate(all="ignore"):
             return self._solve_level(level, env, path)
 
     def _solve_level(self, level: Level, env: Mapping[str, Any], path: tuple[str, ...]
                      ) -> SubGame:
-        """:meth:`solve_level` for a caller already inside ``np.errstate(all="ignore")``."""
+        """:meth:`solve_level` for a caller already inside ``np.errstate(all="ignore")``.
+
+        A sub-game is a function of the values its level reads (params, state, derived values,
+        ancestors' bindings, measured values): a level met again with the very same values
+        (bit for bit: -0.0 is not 0.0) is taken from the store, neither built nor solved."""
+        read, pack = self._inputs[level.name]
+        try:
+            key = (level.name, pack(*read(env)))
+        except (KeyError, struct.error, TypeError):  # an absent value, or not a float
+            names = self._input_names[level.name]
+            key = (level.name, *(_exactly(env.get(name)) for name in names))
+        try:
+            found = self._built.get(key)
+        except TypeError:  # a caller's environment holding an array: built, never kept
+            found = key = None
+        if found is not None:
+            self.built_hits += 1
+            matrix, solution = found
+            return SubGame(level.name, path, level.ally.strategies, level.adversary.strategies,
+                           matrix.copy(), level.objective, solution)
         matrix = self._matrix(level, env)
         if level.objective == "max":
             solution = self.cache.solve(matrix)
@@ -375,6 +427,12 @@ class GameTree:
             negated = self.cache.solve(-matrix)
             solution = Solution(negated.ally, negated.adversary, -negated.value,
                                 negated.pure, negated.solver)
+        if key is not None:
+            if len(self._built) >= MAX_BUILT:
+                self._built.clear()
+            kept = matrix.copy()
+            kept.flags.writeable = False
+            self._built[key] = (kept, solution)
         return SubGame(level.name, path, level.ally.strategies, level.adversary.strategies,
                        matrix, level.objective, solution)
 
@@ -389,46 +447,38 @@ class GameTree:
             key, found = None, None
         if found is not None:
             return found
-        env = self.environment(state, drawn)
         subgames: list[SubGame] = []
         leaves: list[tuple[tuple[str, ...], float]] = []
-        # Sub-games of one level that read the same ancestor bindings are the same game (the
-        # rest of their scope is this decision's environment): built and solved once.
-        built: dict[tuple, SubGame] = {}
+        levels, by_cell = self.levels, self._by_cell
 
+        # Sub-games of one level that read the same values (siblings whose payoff reads no
+        # differing ancestor binding) are the same game: the store by inputs builds it once.
         def visit(depth: int, scope: dict[str, Any], path: tuple[str, ...], p: float) -> None:
-            if depth == len(self.levels):
+            if depth == len(levels):
                 leaves.append((path, p))
                 return
-            level = self.levels[depth]
-            reads = self._reads[depth]
-            key = (depth, *[_exactly(scope.get(name)) for name in reads]) if reads else depth
-            same = built.get(key)
-            if same is None:
-                sub = built[key] = self._solve_level(level, scope, path)
-            else:
-                sub = SubGame(same.level, path, same.ally, same.adversary, same.matrix.copy(),
-                              same.objective, same.solution)
+            level = levels[depth]
+            sub = self._solve_level(level, scope, path)
             subgames.append(sub)
-            by_cell = depth + 1 < len(self.levels) and self.levels[depth + 1].branch == "cell"
-            for g, name in enumerate(level.ally.strategies):
-                weight = float(sub.solution.ally[g])
+            adversary = sub.solution.adversary.tolist() if by_cell[depth] else ()
+            for g, weight in enumerate(sub.solution.ally.tolist()):
                 if weight <= PROBABILITY_FLOOR:
                     continue
-                child = _bound(level, level.ally, g, scope)
-                if not by_cell:
+                name = level.ally.strategies[g]
+                child = _bound(self._sides[depth][0][g], scope)
+                if not by_cell[depth]:
                     visit(depth + 1, child, (*path, name), p * weight)
                     continue
-                for k, other in enumerate(level.adversary.strategies):
-                    against = float(sub.solution.adversary[k])
+                for k, against in enumerate(adversary):
                     if against <= PROBABILITY_FLOOR:
                         continue
-                    cell = {**child, **_bound(level, level.adversary, k, scope, only=True)}
+                    other = level.adversary.strategies[k]
+                    cell = {**child, **_bound(self._sides[depth][1][k], scope, only=True)}
                     visit(depth + 1, cell, (*path, f"{name}{CELL_SEPARATOR}{other}"),
                           p * weight * against)
 
-        with np.errstate(all="ignore"):  # the ally bindings of every child evaluate bare
-            visit(0, env, (), 1.0)
+        with np.errstate(all="ignore"):  # once: every formula below evaluates bare
+            visit(0, self._environment(state, drawn), (), 1.0)
         result = (tuple(subgames), tuple(leaves))
         if len(self._memo) > 4096:
             self._memo.clear()
@@ -451,12 +501,12 @@ class GameTree:
             self._matrix(level, scope)
             by_cell = depth + 1 < len(self.levels) and self.levels[depth + 1].branch == "cell"
             for g in range(len(level.ally.strategies)):
-                child = _bound(level, level.ally, g, scope)
+                child = _bound(self._sides[depth][0][g], scope)
                 if not by_cell:
                     visit(depth + 1, child)
                     continue
                 for k in range(len(level.adversary.strategies)):
-                    visit(depth + 1, {**child, **_bound(level, level.adversary, k, scope,
+                    visit(depth + 1, {**child, **_bound(self._sides[depth][1][k], scope,
                                                         only=True)})
 
         with np.errstate(all="ignore"):  # the bindings evaluate bare, as in expand
@@ -479,7 +529,9 @@ class GameTree:
             if not drawn:
                 raise
             raise self._at_draws(error, state, drawn) from None
-        pick = registry("rule").get(rule)
+        pick = self._rules.get(rule)
+        if pick is None:  # resolved once per tree: a registry lookup costs microseconds
+            pick = self._rules[rule] = registry("rule").get(rule)
         index = pick([p for _, p in leaves], rng)
         leaf = leaves[index][0]
         path = tuple(part.split(CELL_SEPARATOR)[0] for part in leaf)
@@ -527,20 +579,30 @@ def _is_number(value: Any) -> bool:
         return False
 
 
-def _ancestor_reads(levels: Sequence[Level]) -> tuple[tuple[str, ...], ...]:
-    """Per level, the bindings of earlier levels its payoff and bindings read: all that can
-    differ between two of its sub-games in one decision."""
-    reads = []
-    earlier: set[str] = set()
-    for level in levels:
-        payoff = ((level.payoff,) if isinstance(level.payoff, Formula)
-                  else tuple(cell for row in level.payoff for cell in row))
-        formulas = (*payoff, *(f for side in (level.ally, level.adversary)
-                               for fs in side.bindings.values() for f in fs))
-        used = set().union(*(f.names_used for f in formulas))
-        reads.append(tuple(sorted(used & earlier)))
-        earlier |= set(level.ally.bindings) | set(level.adversary.bindings)
-    return tuple(reads)
+def _level_inputs(level: Level) -> tuple[str, ...]:
+    """Every value a level's sub-game is built from: the names its payoff and bindings read
+    (but its own bindings) and the state keys of its measured bindings."""
+    payoff = ((level.payoff,) if isinstance(level.payoff, Formula)
+              else tuple(cell for row in level.payoff for cell in row))
+    formulas = (*payoff, *(f for side in (level.ally, level.adversary)
+                           for fs in side.bindings.values() for f in fs))
+    own = set(level.ally.bindings) | set(level.adversary.bindings)
+    used = set().union(*(f.names_used for f in formulas)) - own
+    measured = [level.observed_key(strategy, binding)
+                for side in (level.ally, level.adversary)
+                for binding in side.bindings if binding in level.observe
+                for strategy in side.strategies]
+    return (*sorted(used), *measured)
+
+
+def _reader(names: tuple[str, ...]) -> Callable[[Mapping[str, Any]], tuple]:
+    """A function giving the values of ``names`` in a mapping, as a tuple."""
+    if len(names) > 1:
+        return operator.itemgetter(*names)
+    if names:
+        (name,) = names
+        return lambda env: (env[name],)
+    return lambda env: ()
 
 
 def _exactly(value: Any) -> Any:
@@ -548,20 +610,37 @@ def _exactly(value: Any) -> Any:
     return (value, math.copysign(1.0, value)) if isinstance(value, float) else value
 
 
-def _bound(level: Level, side: Side, index: int, scope: Mapping[str, Any], *,
+_StrategyBinding = tuple[str, Formula, float | None, str | None]
+"""One binding of one strategy, worked out once per tree: its name, its formula, the formula's
+value if it is literals only, and the state key of its measured value if it is observed."""
+
+
+def _strategy_bindings(level: Level, side: Side) -> tuple[tuple[_StrategyBinding, ...], ...]:
+    """Per strategy of ``side``, its bindings as :func:`_bound` reads them."""
+    return tuple(
+        tuple((binding, formulas[index],
+               None if formulas[index].constant is None else float(formulas[index].constant),
+               level.observed_key(name, binding) if binding in level.observe else None)
+              for binding, formulas in side.bindings.items())
+        for index, name in enumerate(side.strategies))
+
+
+def _bound(bindings: tuple[_StrategyBinding, ...], scope: Mapping[str, Any], *,
            only: bool = False) -> dict[str, Any]:
-    """``scope`` (unless ``only``) plus the bindings of strategy ``index`` of ``side``: the
-    domain's measured value of an observed binding, else the declared formula's."""
-    name = side.strategies[index]
+    """``scope`` (unless ``only``) plus one strategy's ``bindings``: the domain's measured
+    value of an observed binding, else the declared formula's."""
     out = {} if only else dict(scope)
-    for binding, formulas in side.bindings.items():
-        measured = (scope.get(level.observed_key(name, binding))
-                    if binding in level.observe else None)
-        try:
-            out[binding] = (float(formulas[index].evaluate(scope)) if measured is None
-                            else measured)
-        except (TypeError, ValueError):
-            raise _not_one_number(formulas[index:index + 1], scope) from None
+    for binding, formula, constant, observed in bindings:
+        measured = None if observed is None else scope.get(observed)
+        if measured is not None:
+            out[binding] = measured
+        elif constant is not None:
+            out[binding] = constant
+        else:
+            try:
+                out[binding] = float(formula.evaluate(scope))
+            except (TypeError, ValueError):
+                raise _not_one_number((formula,), scope) from None
     return out
 
 
