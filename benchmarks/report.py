@@ -82,11 +82,16 @@ def explore_rows(quick: bool) -> list[Row]:
 
 
 def decision_rows(quick: bool) -> list[Row]:
-    figures = _timed("GUT decisions", lambda: gut_decision.measure(
-        10 if quick else 40, 2 if quick else 5, show=False))
-    return [("decision on a repeated-matrix state", f"{figures['matrix_cache_hit']:.0f} µs",
-             f"{figures['decision_lookup']:.1f} µs (cache lookup)",
-             f"{figures['matrix_cache_hit'] / figures['decision_lookup']:.0f}", "<= 60 µs")]
+    game = "explore_fitted"  # the game the GUT methods play (conf/config.yaml)
+    figures = _timed(f"GUT decisions ({game})", lambda: gut_decision.measure(
+        10 if quick else 40, 2 if quick else 5, show=False, game=game))
+    lookup = figures["decision_lookup"]
+    return [(f"decision, sub-games met again by their inputs ({game})",
+             f"{figures['input_hit']:.0f} µs", f"{lookup:.1f} µs (cache lookup)",
+             f"{figures['input_hit'] / lookup:.0f}", "<= 60 µs"),
+            (f"decision on a repeated-matrix state, matrices rebuilt ({game})",
+             f"{figures['matrix_cache_hit']:.0f} µs", f"{lookup:.1f} µs (cache lookup)",
+             f"{figures['matrix_cache_hit'] / lookup:.0f}", "<= 60 µs")]
 
 
 def start_rows(quick: bool) -> list[Row]:
