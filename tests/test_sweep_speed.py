@@ -238,17 +238,18 @@ import gutlab.cli as cli
 from gutlab.jobs import row_hashes
 from hydra_plugins.gutlab_sweeper import gutlab_sweeper as sweeper
 
-counts = {"derived": 0}
-inner = sweeper.Compositions._derived
+counts = {"derived": 0, "swapped": 0}
+inner = sweeper.Compositions.config
 
 def task_part(cfg):
     return OmegaConf.to_container(OmegaConf.masked_copy(cfg, [k for k in cfg if k != "hydra"]),
                                   resolve=True)
 
-def compared(self, base_overrides, base, overrides):
-    cfg = inner(self, base_overrides, base, overrides)
-    if cfg is not None:
-        hydras = self.loader.load_sweep_config(self.master, overrides)
+def compared(self, overrides):
+    derived, swapped = self.derived, self.swapped
+    cfg = inner(self, overrides)
+    if self.derived != derived:
+        hydras = self.loader.load_sweep_config(self.master, list(overrides))
         assert OmegaConf.to_yaml(cfg) == OmegaConf.to_yaml(hydras), overrides
         assert OmegaConf.to_container(cfg) == OmegaConf.to_container(hydras), overrides
         assert task_part(cfg) == task_part(hydras), overrides
@@ -257,16 +258,21 @@ def compared(self, base_overrides, base, overrides):
         assert OmegaConf.is_readonly(cfg.hydra) == OmegaConf.is_readonly(hydras.hydra)
         assert OmegaConf.get_type(cfg, "hydra") is OmegaConf.get_type(hydras, "hydra")
         assert OmegaConf.get_cache(cfg) == OmegaConf.get_cache(hydras)
+        for key in cfg:
+            node, theirs = cfg._get_node(key), hydras._get_node(key)
+            assert node._metadata == theirs._metadata, (overrides, key)
+            assert node._get_parent() is cfg, (overrides, key)
         counts["derived"] += 1
+        counts["swapped"] += self.swapped - swapped
     return cfg
 
-sweeper.Compositions._derived = compared
+sweeper.Compositions.config = compared
 for name in sys.argv[1:]:
     try:
         cli.main(["validate", "-m", f"experiment={name}", "hydra.sweep.dir=sweep"])
     except SystemExit as stop:
         assert stop.code in (0, None), stop.code
-print("derived:", counts["derived"])
+print("derived:", counts["derived"], "swapped:", counts["swapped"])
 """
 
 
@@ -280,9 +286,12 @@ def test_a_derived_job_config_is_hydras_composition_for_every_paper_configuratio
                             capture_output=True, text=True, cwd=tmp_path, timeout=600,
                             env=dict(os.environ))
     assert result.returncode == 0, result.stderr[-3000:]
-    # 84 jobs: 30 sets of group choices composed (15 interaction, 6 prediction, 9
-    # robotarium), the other 54 derived and each compared with Hydra's own composition
-    assert "derived: 54" in result.stdout, result.stdout[-2000:]
+    # 84 jobs: 18 composed (interaction: the first scenario's 5 methods and the other 2
+    # scenarios' first method; the 6 prediction scenarios; robotarium: 3 + 2), the other 66
+    # derived, 24 of them with another composition's scenario, method and game nodes
+    # (interaction's other 8 pairs, robotarium's 4, two seed chunks each), each compared
+    # with Hydra's own composition
+    assert "derived: 66 swapped: 24" in result.stdout, result.stdout[-2000:]
 
 
 COUNT_WORKER_COMPOSITIONS = """

@@ -329,7 +329,21 @@ DERIVED_KEY = re.compile(r"(\+hydra\.job\.env_set\.[A-Z_]+|hydra\.sweep\.subdir|
                          r"|(game|scenario|method)(\.[A-Za-z_][A-Za-z0-9_]*)+)=")
 """The overrides in which two jobs' configurations may differ for one to be derived from the
 other's composition (:class:`Compositions`): a seed, a row folder, a job's rows, a value
-inside a group; never a group choice, which changes the files composed."""
+inside a group; a group choice only as :data:`SWAPPED_CHOICE` says."""
+SWAPPED_CHOICE = re.compile(r"(scenario|method)=([A-Za-z0-9_][A-Za-z0-9_.\-]*)\Z")
+"""A scenario or method choice a job may take from another composition (:class:`Compositions`):
+each such file writes only its own group's node and may pick a game (the config guard refuses
+any other package or defaults entry), so its node is the same in every composition with the
+same choice and the same other overrides."""
+ROW_KEY = re.compile(r"(\+hydra\.job\.env_set\.[A-Z_]+|hydra\.sweep\.subdir|seed)=")
+"""The overrides that set no group's node (a seed, a row folder, a job's rows)."""
+MAX_DEFAULTS_DEPTH = 16
+"""Deepest chain of a group's defaults (``- explore_base``) followed to find the game it
+picks; the paper's files chain 2 deep. A deeper chain is composed by Hydra."""
+_CONFLICT = object()
+"""A game choice the sweeper cannot tell without Hydra (two picks differ, a file elsewhere)."""
+COMMAND_LINE = "game= on the command line"
+"""The game prediction of a job whose overrides choose the game: the same for all its jobs."""
 
 
 class Compositions:
@@ -337,10 +351,14 @@ class Compositions:
     differing from it only in values (:data:`DERIVED_KEY`: another seed chunk, another
     ``scenario.information``) gets a copy with those values set as Hydra sets them, and
     Hydra's own records of its overrides (``hydra.overrides``, ``hydra.job.override_dirname``)
-    rewritten. Any override it cannot follow (a list, a deletion, a key that is a mapping in
-    the config) means a full composition, as does a base whose records do not match its
-    overrides. Use :meth:`config` before any config it returned is run (a job edits its
-    config)."""
+    rewritten. A job whose scenario or method choice is new but was composed with the very
+    same other overrides (``scenario=a method=y`` after ``scenario=a method=x`` and
+    ``scenario=b method=y``) takes those groups' nodes from those compositions, and its game
+    from a composition whose files pick the same game (:meth:`_game`; every composition Hydra
+    makes checks that rule, and a miss stops the swapping). Any override it cannot follow (a
+    list, a deletion, a key that is a mapping in the config) means a full composition, as
+    does a base whose records do not match its overrides. Use :meth:`config` before any
+    config it returned is run (a job edits its config)."""
 
     def __init__(self, loader: Any, master: DictConfig) -> None:
         from hydra.core.override_parser.overrides_parser import OverridesParser
@@ -350,7 +368,12 @@ class Compositions:
         self.parser = OverridesParser.create()
         self.bases: dict[tuple[str, ...], tuple[list[str], DictConfig]] = {}
         self.derived = 0
+        self.swapped = 0
         self._parsed: dict[str, Any] = {}
+        self._templates: dict[tuple[str, ...], tuple[list[str], DictConfig]] = {}
+        self._donors: dict[tuple[Any, ...], DictConfig] = {}
+        self._games: dict[tuple[Any, ...], str] = {}
+        self._swapping = True
 
     def config(self, overrides: Sequence[str]) -> DictConfig:
         """The composed config of a job with these overrides (as ``load_sweep_config``)."""
@@ -363,8 +386,16 @@ class Compositions:
             if cfg is not None:
                 self.derived += 1
                 return cfg
+        else:
+            swapped = self._swapped(overrides)
+            cfg = None if swapped is None else self._derived(*swapped, overrides, fresh=True)
+            if cfg is not None:
+                self.derived += 1
+                self.swapped += 1
+                return cfg
         cfg = self.loader.load_sweep_config(self.master, overrides)
         self.bases.setdefault(shape, (overrides, cfg))
+        self._donate(overrides, cfg)
         return cfg
 
     def _override(self, line: str) -> Any:
@@ -373,11 +404,123 @@ class Compositions:
             found = self._parsed[line] = self.parser.parse_overrides([line])[0]
         return found
 
-    def _derived(self, base_overrides: list[str], base: DictConfig,
-                 overrides: list[str]) -> DictConfig | None:
+    @staticmethod
+    def _masked(overrides: Sequence[str]) -> tuple[str, ...]:
+        """The overrides with what a swap may change left out: rows, seeds, the choices."""
+        out = []
+        for item in overrides:
+            if found := ROW_KEY.match(item):
+                out.append(found.group(0))
+            elif found := SWAPPED_CHOICE.match(item):
+                out.append(found.group(1) + "=")
+            else:
+                out.append(item)
+        return tuple(out)
+
+    def _donate(self, overrides: list[str], cfg: DictConfig) -> None:
+        """Keep Hydra's composition as the source of its scenario, method and game nodes."""
+        masked = self._masked(overrides)
+        self._templates.setdefault(masked, (overrides, cfg))
+        for item in overrides:
+            if found := SWAPPED_CHOICE.match(item):
+                self._donors.setdefault((masked, *found.groups()), cfg)
+        game = self._game(overrides, cfg)
+        if game is _CONFLICT:
+            return  # (no game foretold for these files: no job takes its game from here)
+        actual = str(cfg.hydra.runtime.choices.get("game"))
+        known = self._games.setdefault((masked, game), actual)
+        if known != actual or game not in (None, COMMAND_LINE, actual):
+            self._swapping = False  # Hydra chose otherwise than _game foretold: compose all
+            return
+        self._donors.setdefault((masked, "game", game), cfg)
+
+    def _swapped(self, overrides: list[str]) -> tuple[list[str], DictConfig] | None:
+        """A composed base with the job's scenario and method choices swapped in, and the
+        overrides it stands for (the job's choices, the template's other values)."""
         import copy
 
+        from omegaconf import open_dict, read_write
+
+        if not self._swapping:
+            return None
+        masked = self._masked(overrides)
+        template = self._templates.get(masked)
+        if template is None:
+            return None
+        base_overrides, base = template
+        target = [new if SWAPPED_CHOICE.match(new) else old
+                  for old, new in zip(base_overrides, overrides, strict=True)]
+        nodes: dict[str, tuple[DictConfig, str]] = {}
+        for item in target:
+            if found := SWAPPED_CHOICE.match(item):
+                group, choice = found.groups()
+                donor = self._donors.get((masked, group, choice))
+                if donor is None or group in nodes:
+                    return None
+                nodes[group] = (donor, choice)
+        game = self._game(target, base)
+        donor = self._donors.get((masked, "game", game))
+        if game is _CONFLICT or donor is None:
+            return None
+        nodes["game"] = (donor, str(donor.hydra.runtime.choices.game))
+        renamed = {old: new for old, new in zip(base_overrides, target, strict=True)
+                   if old != new}
+        cfg = copy.deepcopy(base)
+        choices = cfg.hydra.runtime.choices
+        with read_write(cfg), open_dict(cfg):
+            for group, (donor, choice) in nodes.items():
+                if str(choices.get(group)) != choice:
+                    cfg[group] = donor._get_node(group)  # (a copy, its parent this config)
+        with read_write(cfg.hydra), open_dict(cfg.hydra):
+            for group, (_, choice) in nodes.items():
+                choices[group] = choice
+            records = cfg.hydra.overrides
+            records.task = [renamed.get(line, line) for line in records.task]
+            records.hydra = [renamed.get(line, line) for line in records.hydra]
+            cfg.hydra.job.override_dirname = self._dirname(cfg, records.task)
+        return target, cfg
+
+    def _game(self, overrides: Sequence[str], cfg: DictConfig) -> Any:
+        """The game the job's files pick (None: the root's default), :data:`COMMAND_LINE`,
+        or ``_CONFLICT`` when only Hydra can tell."""
+        from gutlab.jobs import source_file
+
+        if any(item.lstrip("+~").startswith("game") and not item.startswith("game.")
+               for item in overrides):
+            return COMMAND_LINE if any(re.match(r"game=[A-Za-z0-9_][A-Za-z0-9_.\-]*\Z", item)
+                                       for item in overrides) else _CONFLICT
+        chosen = {str(k): str(v) for k, v in cfg.hydra.runtime.choices.items()}
+        for item in overrides:
+            if found := SWAPPED_CHOICE.match(item):
+                chosen[found.group(1)] = found.group(2)
+        picks = []
+        for group in ("scenario", "method"):
+            if group not in chosen:
+                return _CONFLICT
+            pick = _chain_pick(cfg, group, chosen[group], source_file)
+            if pick is _CONFLICT:
+                return _CONFLICT
+            picks.append(pick)
+        scenario_pick, method_pick = picks
+        if scenario_pick is not None and method_pick is not None and scenario_pick != method_pick:
+            return _CONFLICT  # (refused by the job's check unless game= says which)
+        return method_pick or scenario_pick
+
+    def _dirname(self, cfg: DictConfig, task: Sequence[str]) -> str:
+        """``hydra.job.override_dirname`` of these task overrides, as Hydra writes it."""
         from hydra._internal.config_loader_impl import get_overrides_dirname
+
+        naming = cfg.hydra.job.config.override_dirname
+        return get_overrides_dirname(overrides=[self._override(line) for line in task],
+                                     exclude_keys=list(naming.exclude_keys),
+                                     item_sep=naming.item_sep, kv_sep=naming.kv_sep)
+
+    def _derived(self, base_overrides: list[str], base: DictConfig,
+                 overrides: list[str], *, fresh: bool = False) -> DictConfig | None:
+        """``base`` (a copy of it, unless ``fresh``: made for this job) with the values of
+        ``overrides`` that differ from ``base_overrides``; None if Hydra must compose."""
+        import copy
+
         from omegaconf import open_dict, read_write
 
         changed = [(old, new) for old, new in zip(base_overrides, overrides, strict=True)
@@ -405,17 +548,10 @@ class Compositions:
             if sum(other.key_or_group == key or key.startswith(other.key_or_group + ".")
                    and isinstance(other.value(), dict) for other in parsed_lines) != 1:
                 return None
-        naming = base.hydra.job.config.override_dirname
-
-        def dirname(task: Sequence[str]) -> str:
-            return get_overrides_dirname(overrides=[self._override(line) for line in task],
-                                         exclude_keys=list(naming.exclude_keys),
-                                         item_sep=naming.item_sep, kv_sep=naming.kv_sep)
-
-        if dirname(records.task) != base.hydra.job.override_dirname:
+        if self._dirname(base, records.task) != base.hydra.job.override_dirname:
             return None
         renamed = dict(changed)
-        cfg = copy.deepcopy(base)
+        cfg = base if fresh else copy.deepcopy(base)
         OmegaConf.copy_cache(from_config=self.master, to_config=cfg)  # as load_sweep_config
         try:
             for item in parsed:
@@ -427,8 +563,60 @@ class Compositions:
         with read_write(cfg.hydra), open_dict(cfg.hydra):
             cfg.hydra.overrides.task = task
             cfg.hydra.overrides.hydra = [renamed.get(line, line) for line in records.hydra]
-            cfg.hydra.job.override_dirname = dirname(task)
+            cfg.hydra.job.override_dirname = self._dirname(base, task)
         return cfg
+
+
+def _chain_pick(cfg: DictConfig, group: str, choice: str, locate: Any) -> Any:
+    """The game that ``group/choice.yaml`` and the files of its group it names in its
+    defaults pick (None: none picks); ``_CONFLICT`` if two differ or a file is not found in
+    a folder of the config's sources (a package's file: Hydra composes)."""
+    from gutlab.config_guard import game_pick
+
+    picks, todo, seen = set(), [choice], set()
+    while todo:
+        name = todo.pop()
+        if name in seen:
+            continue
+        seen.add(name)
+        if len(seen) > MAX_DEFAULTS_DEPTH:
+            return _CONFLICT
+        path = Path(locate(cfg, group, name))
+        if not path.is_file():
+            return _CONFLICT
+        entries = _defaults_entries(path)
+        if entries is None:
+            return _CONFLICT
+        todo.extend(entry for entry in entries if isinstance(entry, str) and entry != "_self_")
+        pick = game_pick(str(path))
+        if pick is not None:
+            picks.add(pick)
+    return _CONFLICT if len(picks) > 1 else next(iter(picks), None)
+
+
+def _defaults_entries(path: Path) -> list | None:
+    """A checked config file's defaults list (None if it is not one this module follows:
+    names of its group, ``_self_`` and the game's override)."""
+    import yaml
+
+    from gutlab.config_guard import MAX_CONFIG_BYTES
+
+    try:
+        text = path.read_text(encoding="utf-8")
+        data = yaml.safe_load(text) if len(text) <= MAX_CONFIG_BYTES else None
+    except (OSError, ValueError, yaml.YAMLError):
+        return None
+    entries = (data.get("defaults") or []) if isinstance(data, dict) else None
+    if not isinstance(entries, list):
+        return None
+    for entry in entries:
+        if isinstance(entry, dict):
+            if len(entry) != 1 or not re.fullmatch(r"override\s+/game@_global_\.game",
+                                                   str(next(iter(entry))).strip()):
+                return None
+        elif not isinstance(entry, str) or not SAFE_SEGMENT.match(entry):
+            return None
+    return entries
 
 
 _NO_LEAF = object()
