@@ -10,10 +10,11 @@ exit status is 2; set ``GUTLAB_TRACEBACK=1`` to see the traceback instead.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -860,7 +861,8 @@ def run_hydra(command: str, args: Sequence[str], task: Callable[[Any], None],
     sys.argv = [f"gutlab {command}", *flags, *extra, *overrides]
     os.environ["HYDRA_FULL_ERROR"] = "1"  # Hydra raises; gutlab reports in one line
     try:
-        app()
+        with _mode_from_command_line(overrides):
+            app()
     except GutlabError as error:
         _fail(error)
     except SystemExit as stop:
@@ -876,6 +878,30 @@ def run_hydra(command: str, args: Sequence[str], task: Callable[[Any], None],
             os.environ.pop("HYDRA_FULL_ERROR", None)
         else:
             os.environ["HYDRA_FULL_ERROR"] = saved_env
+
+
+@contextlib.contextmanager
+def _mode_from_command_line(overrides: Sequence[str]) -> Iterator[None]:
+    """Hydra composes the whole config once more before every command only to read
+    ``hydra.mode`` (``Hydra.get_mode``, about 90 ms); no gutlab config file can set it (the
+    root leaves it unset, the config guard refuses ``hydra:`` keys and files of Hydra's
+    groups), so unless the command line names it the answer is Hydra's default, None."""
+    from hydra._internal.hydra import Hydra
+
+    if any("mode" in item for item in overrides):
+        yield
+        return
+    asked = Hydra.get_mode
+    Hydra.get_mode = _unset_mode
+    try:
+        yield
+    finally:
+        Hydra.get_mode = asked
+
+
+def _unset_mode(self: Any, config_name: str | None, overrides: list[str]) -> None:
+    """``Hydra.get_mode`` for a config that leaves ``hydra.mode`` unset."""
+    return None
 
 
 SEARCHPATH = "hydra.searchpath="
