@@ -286,12 +286,11 @@ def test_a_derived_job_config_is_hydras_composition_for_every_paper_configuratio
                             capture_output=True, text=True, cwd=tmp_path, timeout=600,
                             env=dict(os.environ))
     assert result.returncode == 0, result.stderr[-3000:]
-    # 84 jobs: 18 composed (interaction: the first scenario's 5 methods and the other 2
-    # scenarios' first method; the 6 prediction scenarios; robotarium: 3 + 2), the other 66
-    # derived, 24 of them with another composition's scenario, method and game nodes
-    # (interaction's other 8 pairs, robotarium's 4, two seed chunks each), each compared
-    # with Hydra's own composition
-    assert "derived: 66 swapped: 24" in result.stdout, result.stdout[-2000:]
+    # 84 jobs: 14 composed (interaction: 5 pairs covering its 3 scenarios and 5 methods;
+    # the 6 prediction scenarios; robotarium: its diagonal), the other 70 derived, 32 of
+    # them with other compositions' scenario, method and game nodes (interaction's other 10
+    # pairs, robotarium's other 6, two seed chunks each), each compared with Hydra's own
+    assert "derived: 70 swapped: 32" in result.stdout, result.stdout[-2000:]
 
 
 COUNT_WORKER_COMPOSITIONS = """

@@ -142,7 +142,8 @@ class GutlabSweeper(BasicSweeper):
                         if not item.startswith(("seed=", "hydra.sweep.subdir=")))
             by_configuration.setdefault(key, []).append(overrides)
         compositions = Compositions(self.hydra_context.config_loader, self.config)
-        jobs = []
+        jobs: list = []
+        pending: list[tuple[int, list[str], list, list[str], list[str]]] = []
         for members in by_configuration.values():
             for start in range(0, len(members), MAX_SEEDS_PER_JOB):
                 chunk = members[start:start + MAX_SEEDS_PER_JOB]
@@ -162,11 +163,14 @@ class GutlabSweeper(BasicSweeper):
                         for subdir in subdirs):  # a row is missing: a job will run, start
                     _warm_joblib_workers(self.launcher)  # the workers now (rows present
                     # with changed inputs may all be kept: no workers for them)
-                cfg = compositions.config(overrides)
-                prepared = check_job(cfg)
-                rows = [(check_seed(cfg.seed if seed is None else _seed(seed)), subdir)
-                        for seed, subdir in zip(seeds, subdirs, strict=True)]
-                jobs.append(_Job(overrides, cfg, rows, notes, prepared=prepared))
+                pending.append((len(jobs), overrides, seeds, subdirs, notes))
+                jobs.append(None)
+        for index, overrides, seeds, subdirs, notes in _new_choices_first(pending):
+            cfg = compositions.config(overrides)
+            prepared = check_job(cfg)
+            rows = [(check_seed(cfg.seed if seed is None else _seed(seed)), subdir)
+                    for seed, subdir in zip(seeds, subdirs, strict=True)]
+            jobs[index] = _Job(overrides, cfg, rows, notes, prepared=prepared)
         return jobs
 
     def _unfinished(self, jobs: list["_Job"], sweep_dir: Path) -> list["_Job"]:
@@ -565,6 +569,23 @@ class Compositions:
             cfg.hydra.overrides.hydra = [renamed.get(line, line) for line in records.hydra]
             cfg.hydra.job.override_dirname = self._dirname(base, task)
         return cfg
+
+
+def _new_choices_first(pending: list[tuple]) -> list[tuple]:
+    """The jobs in the order to compose them: first each job whose scenario and method
+    choices are all new, then the others in their order, so that :class:`Compositions`
+    composes as few as it can (a 3 x 3 sweep: the 3 of the diagonal; the job list keeps its
+    order)."""
+    seen: set[str] = set()
+    first, rest = [], []
+    for job in pending:
+        choices = {item for item in job[1] if SWAPPED_CHOICE.match(item)}
+        if choices and not choices & seen:
+            first.append(job)
+            seen |= choices
+        else:
+            rest.append(job)
+    return first + rest
 
 
 def _chain_pick(cfg: DictConfig, group: str, choice: str, locate: Any) -> Any:
