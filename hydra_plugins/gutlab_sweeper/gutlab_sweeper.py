@@ -17,7 +17,9 @@ and a row whose folder notes the very inputs it was checked against (``.inputs``
 files' digest, the versions, the job's overrides) is kept without even composing. Jobs with
 stored timings are handed out longest first. Hydra composes the first job of each set of
 group choices; a job differing from it only in values (another seed chunk, another
-``scenario.information``) is derived from it (:class:`Compositions`). Hydra's local launcher
+``scenario.information``) is derived from it, and a job whose scenario and method were each
+composed with the same other overrides takes their nodes from those compositions
+(:class:`Compositions`; the jobs with new choices are composed first). Hydra's local launcher
 and the joblib workers are given the configs already composed. While the launcher runs, a
 progress line counts the rows that appear (any launcher: local cores, Slurm, Ray), kept rows
 included.
