@@ -64,7 +64,7 @@ class WorldState(Protocol):
     alien_phase: np.ndarray
     alien_mode: np.ndarray
 
-    def distances(self) -> np.ndarray: ...
+    def pair_distances(self) -> np.ndarray | None: ...
 
 
 @dataclass
@@ -303,7 +303,9 @@ def alien_goals(world: WorldState) -> tuple[np.ndarray, np.ndarray]:
     goals = patrol.copy()
     fast = np.zeros(m, dtype=bool)
     if len(e.hp) and e.active.any():
-        nearest, d_near = nearby.nearest(pos, e.pos, e.active)  # the nearest active explorer
+        distances = world.pair_distances()  # the nearest active explorer:
+        nearest, d_near = (nearby.nearest(pos, e.pos, e.active) if distances is None
+                           else nearby.nearest_in(distances.T, e.active))
         sees = d_near <= sc.aliens.perception
         mode = world.alien_mode
         use_attack = (mode == ATTACK)

@@ -78,7 +78,11 @@ class Observation:
 def perceived_pairs(view: WorldView) -> tuple[np.ndarray, np.ndarray]:
     """Who senses whom: explorer ids and alien ids of every (explorer, alien) pair, both
     alive, within the perception radius; sorted by explorer, then alien. A range query
-    (:func:`gutlab.explore.nearby.pairs_within`), not an n x m array."""
+    (:func:`gutlab.explore.nearby.pairs_within`), not an n x m array, or the world's own
+    pair distances where it has them."""
+    if view.pair_squares is not None:
+        return nearby.pairs_in(view.pair_squares, view.perception, view.explorer_alive,
+                               view.alien_alive, squared=True)
     explorers = np.flatnonzero(view.explorer_alive)
     aliens = np.flatnonzero(view.alien_alive)
     i, j = nearby.pairs_within(view.explorer_pos[explorers], view.alien_pos[aliens],

@@ -128,6 +128,9 @@ class Sides:
 def _aliens_sense(view: WorldView, perception: float) -> tuple[np.ndarray, np.ndarray]:
     """What the aliens sense: (alien ids, explorer ids) of every pair in action with centres
     within ``perception``, sorted by alien, then explorer (one order for one set of pairs)."""
+    if view.pair_squares is not None:
+        return nearby.pairs_in(view.pair_squares.T, perception, view.alien_alive,
+                               view.explorer_alive, distances=view.pair_distances.T)
     explorers = np.flatnonzero(view.explorer_alive)
     aliens = np.flatnonzero(view.alien_alive)
     j, i = nearby.pairs_within(view.alien_pos[aliens], view.explorer_pos[explorers],

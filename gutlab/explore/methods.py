@@ -146,7 +146,9 @@ class SensingGroups:
     under half the radius, no pair noted as far apart can have come within the radius, so
     the links are the noted pairs' links now: when every one is clear of the radius by
     :data:`LINK_SLACK` (so no rounding can decide it), the groups are those links'
-    components, unchanged when the links are. Anything else searches afresh.
+    components, unchanged when the links are. Anything else searches afresh; a search's own
+    groups are its noted links' components too when every noted pair is clear of the
+    radius (the graph's links then), and the sensing graph's components otherwise.
     """
 
     def __init__(self) -> None:
@@ -165,9 +167,12 @@ class SensingGroups:
         radius = float(min(view.perception, view.communication))
         linked = self._links_now(alive, positions, radius)
         if linked is None:
-            self._groups = communication_groups("partial", view)
             self._note(alive, positions, radius)
             self.searches += 1
+            if self._trusted:  # the graph's links are the noted pairs' links: no rounding
+                self._groups = _components(np.flatnonzero(alive), self._pairs[self._linked])
+            else:
+                self._groups = communication_groups("partial", view)
         elif self._groups is None or not np.array_equal(linked, self._linked):
             self._groups = _components(np.flatnonzero(alive), self._pairs[linked])
             self._linked = linked
@@ -369,6 +374,10 @@ class AlienSenses:
 
 def alien_senses(view: WorldView, perception: float) -> AlienSenses:
     """What every alien senses (see :class:`AlienSenses`)."""
+    if view.pair_squares is not None:
+        j, i = nearby.pairs_in(view.pair_squares.T, perception, view.alien_alive,
+                               view.explorer_alive, squared=True)
+        return AlienSenses(j, i, len(view.alien_pos), len(view.explorer_pos))
     aliens = np.flatnonzero(view.alien_alive)
     explorers = np.flatnonzero(view.explorer_alive)
     j, i = nearby.pairs_within(view.alien_pos[aliens], view.explorer_pos[explorers],

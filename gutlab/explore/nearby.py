@@ -132,6 +132,61 @@ def nearest(p: np.ndarray, q: np.ndarray, allowed: np.ndarray, *, skip_self: boo
     return np.where(has, index, 0), d_min
 
 
+def dense_squares(p: np.ndarray, q: np.ndarray) -> np.ndarray | None:
+    """(len(p), len(q)) ``dx*dx + dy*dy`` of every pair, read-only, for a small world (up to
+    :data:`DENSE_PAIRS` pairs); None for a larger one. Computed once, it can answer every
+    query of the step on these points (:func:`pairs_in`, :func:`nearest_in`): the numbers
+    are those each query's own dense path computes for its pairs."""
+    if len(p) * len(q) > DENSE_PAIRS:
+        return None
+    squares = _dense_squares(p, q).reshape(len(p), len(q))
+    squares.flags.writeable = False
+    return squares
+
+
+def pairs_in(squares: np.ndarray, radius: float, rows: np.ndarray, columns: np.ndarray, *,
+             squared: bool = False, distances: np.ndarray | None = None,
+             ) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`pairs_within` on the allowed rows and columns of a :func:`dense_squares`
+    matrix, as row and column ids sorted by row, then column (``distances``: its square
+    roots, if already taken)."""
+    if not radius >= 0:
+        empty = np.zeros(0, dtype=int)
+        return empty, empty
+    if squared:
+        within = squares <= radius ** 2
+    else:
+        within = (np.sqrt(squares) if distances is None else distances) <= radius
+    within &= rows[:, None]
+    within &= columns[None, :]
+    return np.nonzero(within)
+
+
+def nearest_in(distances: np.ndarray, allowed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`nearest` (without ``skip_self``) from a dense (len(p), len(q)) distance matrix:
+    per row the nearest allowed column (the lowest id among equals) and its distance."""
+    ids = np.flatnonzero(allowed)
+    n = len(distances)
+    if n == 0 or len(ids) == 0:
+        return np.zeros(n, dtype=int), np.full(n, np.inf)
+    d = distances[:, ids]
+    first = d.argmin(axis=1)  # the first minimum: the lowest id, ids being ascending
+    return ids[first], d[np.arange(n), first]
+
+
+def close_pairs_in(distances: np.ndarray, radius: float,
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`close_pairs` from a dense (len(p), len(q)) distance matrix."""
+    if not radius >= 0 or distances.size == 0:
+        empty = np.zeros(0, dtype=int)
+        return empty, empty, np.zeros(0)
+    flat = np.flatnonzero(distances <= radius)
+    i, j = np.divmod(flat, distances.shape[1])
+    d = distances.ravel()[flat]
+    order = np.lexsort((j, d, i))
+    return i[order], j[order], d[order]
+
+
 def first_per(i: np.ndarray, j: np.ndarray, count: int) -> np.ndarray:
     """For pairs sorted by i (then distance, then j), the first j of each i (-1 for none)."""
     out = np.full(count, -1, dtype=int)

@@ -39,6 +39,11 @@ class WorldView:
     perception: float  # explorer perception (sensing) radius
     communication: float  # explorer communication radius
     treasure: np.ndarray  # (2,)
+    # (n, m) dx*dx + dy*dy of every explorer-alien pair and its square roots, read-only, in a
+    # world small enough for dense matrices (None otherwise): the world's own, so that
+    # perception needs no distance pass of its own (nearby.pairs_in)
+    pair_squares: np.ndarray | None = field(default=None, compare=False, repr=False)
+    pair_distances: np.ndarray | None = field(default=None, compare=False, repr=False)
 
 
 @dataclass(frozen=True)

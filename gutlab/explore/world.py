@@ -126,6 +126,9 @@ class ExploreWorld:
         self._waypoints = behaviour.WaypointCache(e.count)
         self._alien_waypoints = behaviour.WaypointCache(a.count)
         self._index_bodies()
+        self._pairs_at: tuple[bytes, bytes] | None = None  # positions the pair cache is of
+        self._pair_squares: np.ndarray | None = None
+        self._pair_distances: np.ndarray | None = None
         self.set_orders([], communicate=False)
 
     # --- construction ----------------------------------------------------------------------
@@ -181,6 +184,29 @@ class ExploreWorld:
     def _clip(self, points: np.ndarray, radius: float) -> np.ndarray:
         return np.clip(points, radius, self.scenario.arena - radius)
 
+    def pair_squares(self) -> np.ndarray | None:
+        """(n, m) ``dx*dx + dy*dy`` of every explorer-alien pair now (dead ones included), or
+        None in a world too large for a dense matrix (:func:`nearby.dense_squares`).
+
+        Combat, the next step's perception and the aliens' goals all look at the same
+        positions (nothing moves between the end of a step and the next decisions), so the
+        matrix is computed once per set of positions and shared, read-only.
+        """
+        at = (self.explorers.pos.tobytes(), self.aliens.pos.tobytes())
+        if at != self._pairs_at:
+            self._pair_squares = nearby.dense_squares(self.explorers.pos, self.aliens.pos)
+            self._pair_distances = None
+            self._pairs_at = at
+        return self._pair_squares
+
+    def pair_distances(self) -> np.ndarray | None:
+        """The square roots of :meth:`pair_squares` (read-only, computed once as well)."""
+        squares = self.pair_squares()
+        if squares is not None and self._pair_distances is None:
+            self._pair_distances = np.sqrt(squares)
+            self._pair_distances.flags.writeable = False
+        return self._pair_distances
+
     # --- the contract with the decision layer ----------------------------------------------
 
     def view(self) -> WorldView:
@@ -208,6 +234,8 @@ class ExploreWorld:
             perception=sc.explorers.perception,
             communication=sc.explorers.communication,
             treasure=sc.treasure.copy(),
+            pair_squares=self.pair_squares(),
+            pair_distances=self.pair_distances(),
         )
 
     def set_orders(self, orders: Sequence[GroupOrder], *, communicate: bool = True) -> None:
@@ -378,7 +406,9 @@ class ExploreWorld:
         if n == 0 or m == 0:
             return False
         reach = max(e.side.attack_range, a.side.attack_range)
-        ei, aj, d = nearby.close_pairs(e.pos, a.pos, reach)
+        distances = self.pair_distances()
+        ei, aj, d = (nearby.close_pairs(e.pos, a.pos, reach) if distances is None
+                     else nearby.close_pairs_in(distances, reach))
         if len(ei) == 0:
             return False  # nobody within reach of an enemy: no attack, nothing changes
         engaging = e.can_attack & (e.target >= 0)  # an order with no target holds fire
