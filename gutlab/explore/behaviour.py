@@ -286,8 +286,18 @@ def explorer_goals(world: WorldState) -> tuple[np.ndarray, np.ndarray]:
     return goals, fast
 
 
+def row_norms(x: np.ndarray) -> np.ndarray:
+    """``np.linalg.norm(x, axis=1)`` of a real (k, 2) array: its own expression (the sum of
+    squares reduced by ``np.add``, then the root), without its dispatch, which costs more
+    than the numbers of a 25-agent team."""
+    return np.sqrt(np.add.reduce(x * x, axis=1))
+
+
 def alien_goals(world: WorldState) -> tuple[np.ndarray, np.ndarray]:
-    """Goal point per alien (vectorised over all aliens) and whether it moves at flee speed."""
+    """Goal point per alien (vectorised over all aliens) and whether it moves at flee speed.
+
+    Each mode's goals are computed only when an alien is in that mode, for all aliens
+    (elementwise: the same numbers), and kept only for those in it."""
     sc = world.scenario
     beh = sc.alien_behaviour
     a, e = world.aliens, world.explorers
@@ -296,59 +306,71 @@ def alien_goals(world: WorldState) -> tuple[np.ndarray, np.ndarray]:
     if m == 0:
         return pos.copy(), np.zeros(0, dtype=bool)
     t = world.step_count * sc.dt
-    patrol = world.alien_home + world.alien_axis * (
+    goals = world.alien_home + world.alien_axis * (
         beh.patrol_amplitude
         * np.sin(2.0 * math.pi * t / beh.patrol_period + world.alien_phase)[:, None]
     )
-    goals = patrol.copy()
     fast = np.zeros(m, dtype=bool)
-    if len(e.hp) and e.active.any():
+    mode = world.alien_mode
+    explorers_active = e.active
+    if len(e.hp) and explorers_active.any():
         distances = world.pair_distances()  # the nearest active explorer:
-        nearest, d_near = (nearby.nearest(pos, e.pos, e.active) if distances is None
-                           else nearby.nearest_in(distances.T, e.active))
+        nearest, d_near = (nearby.nearest(pos, e.pos, explorers_active) if distances is None
+                           else nearby.nearest_in(distances.T, explorers_active))
         sees = d_near <= sc.aliens.perception
-        mode = world.alien_mode
-        use_attack = (mode == ATTACK)
-        use_defend = (mode == DEFEND)
-        if use_attack.any() or use_defend.any():
-            explicit = (a.target >= 0) & (a.target < len(e.hp))
-            safe = np.where(explicit, a.target, 0)
-            explicit &= e.active[safe]
+        use_attack = mode == ATTACK
+        use_defend = mode == DEFEND
+        attacking, defending = bool(use_attack.any()), bool(use_defend.any())
+        if attacking or defending:
+            target = a.target
+            explicit = (target >= 0) & (target < len(e.hp))
+            safe = np.where(explicit, target, 0)
+            explicit &= explorers_active[safe]
             tgt = np.where(explicit, safe, nearest)
             has_target = explicit | sees
-            use_attack &= has_target
-            use_defend &= has_target
-            vec = e.pos[tgt] - pos
-            dist = np.maximum(np.linalg.norm(vec, axis=1), 1e-9)
+            goal_of = e.pos[tgt]
+            vec = goal_of - pos
+            dist = np.maximum(row_norms(vec), 1e-9)
             u = vec / dist[:, None]
+            if attacking:
+                use_attack &= has_target
+                attacking = bool(use_attack.any())
+            if defending:
+                use_defend &= has_target
+                defending = bool(use_defend.any())
         # each goal only for the aliens that take it (elementwise: the same numbers)
-        if use_attack.any():
+        if attacking:
             close = max(sc.explorers.radius + sc.aliens.radius + 0.5,
                         0.85 * beh.attack_distance)
-            attack = np.where((dist > close)[:, None], e.pos[tgt] - u * close, pos)
+            attack = np.where((dist > close)[:, None], goal_of - u * close, pos)
             goals[use_attack] = attack[use_attack]
-        if use_defend.any():
+        if defending:
             defend = np.where(
                 (dist < beh.defend_min)[:, None],
                 pos - u * (beh.defend_min - dist)[:, None],
-                np.where((dist > beh.defend_max)[:, None], e.pos[tgt] - u * beh.defend_max,
+                np.where((dist > beh.defend_max)[:, None], goal_of - u * beh.defend_max,
                          pos),
             )
             goals[use_defend] = defend[use_defend]
+        retreated = a.retreated
         fleeing = mode == FLEE
-        use_flee = fleeing & sees
-        retreat = a.retreated & a.alive & np.isfinite(d_near)
-        if use_flee.any() or retreat.any():
-            away = pos - (e.pos[nearest] - pos) / np.maximum(d_near, 1e-9)[:, None] * (
-                sc.aliens.speed * sc.aliens.flee_factor * sc.dt * 5.0
-            )
-            goals[use_flee] = away[use_flee]
-        goals[fleeing & ~sees] = pos[fleeing & ~sees]
-        fast |= use_flee
-        if retreat.any():
-            goals[retreat] = away[retreat]
-        fast |= a.retreated
-    follow = (world.alien_mode == FOLLOW) & a.active
+        if fleeing.any() or retreated.any():
+            use_flee = fleeing & sees
+            retreat = retreated & a.alive & np.isfinite(d_near)
+            if use_flee.any() or retreat.any():
+                away = pos - (e.pos[nearest] - pos) / np.maximum(d_near, 1e-9)[:, None] * (
+                    sc.aliens.speed * sc.aliens.flee_factor * sc.dt * 5.0
+                )
+                goals[use_flee] = away[use_flee]
+            still = fleeing & ~sees
+            goals[still] = pos[still]
+            fast |= use_flee
+            if retreat.any():
+                goals[retreat] = away[retreat]
+            fast |= retreated
+    follow = mode == FOLLOW
+    if follow.any():
+        follow &= a.active
     if follow.any():
         leader, d_lead = nearby.nearest(pos, pos, a.active, skip_self=True)
         ok = follow & np.isfinite(d_lead)
@@ -358,7 +380,8 @@ def alien_goals(world: WorldState) -> tuple[np.ndarray, np.ndarray]:
             (d_lead > beh.follow_distance)[:, None], pos[leader] - u * beh.follow_distance, pos
         )
         goals[ok] = trail[ok]
-    goals = np.clip(goals, sc.aliens.radius, sc.arena - sc.aliens.radius)
+    lo = sc.aliens.radius
+    goals = np.clip(goals, lo, sc.arena - lo)
     if world.navigator.active:
         goals = world.navigator.push_out(goals)
     return goals, fast

@@ -216,7 +216,8 @@ class ExploreDomain(Domain):
             out.append(Decider("aliens", None, EVERY_STEP))
         elif world.sides.alien_policy is not None:
             alien, explorer = _aliens_sense(view, world.sides.alien_perception)
-            lost = (int(np.sum(~view.explorer_alive)), int(np.sum(~view.alien_alive)))
+            lost = (len(view.explorer_alive) - int(np.count_nonzero(view.explorer_alive)),
+                    len(view.alien_alive) - int(np.count_nonzero(view.alien_alive)))
             out.append(Decider("aliens", (lost, alien.tobytes(), explorer.tobytes()),
                                world.sides.alien_schedule))
         if world.sides.team is not None:

@@ -153,10 +153,11 @@ class SensingGroups:
 
     def __init__(self) -> None:
         self._groups: list[tuple[int, ...]] | None = None
-        self._alive = np.zeros(0, dtype=bool)
+        self._alive = b""  # the alive mask's bytes at the search
         self._anchor = np.zeros((0, 2))
         self._radius = -1.0
         self._pairs = np.zeros((0, 2), dtype=int)
+        self._first = self._second = np.zeros(0, dtype=int)  # the pairs' columns
         self._linked = np.zeros(0, dtype=bool)
         self._trusted = False  # every noted pair was clear of the radius at the search
         self.searches = 0  # graph searches made (the benchmark reports them)
@@ -173,14 +174,14 @@ class SensingGroups:
                 self._groups = _components(np.flatnonzero(alive), self._pairs[self._linked])
             else:
                 self._groups = communication_groups("partial", view)
-        elif self._groups is None or not np.array_equal(linked, self._linked):
+        elif self._groups is None or linked.tobytes() != self._linked.tobytes():
             self._groups = _components(np.flatnonzero(alive), self._pairs[linked])
             self._linked = linked
         return self._groups
 
     def _links(self, positions: np.ndarray) -> np.ndarray | None:
         """The noted pairs' links at ``positions``; None if one is too close to call."""
-        gaps = positions[self._pairs[:, 0]] - positions[self._pairs[:, 1]]
+        gaps = positions[self._first] - positions[self._second]
         distances = np.sqrt(np.einsum("ij,ij->i", gaps, gaps))
         if np.any(np.abs(distances - self._radius) <= LINK_SLACK * max(1.0, self._radius)):
             return None
@@ -189,9 +190,10 @@ class SensingGroups:
     def _note(self, alive: np.ndarray, positions: np.ndarray, radius: float) -> None:
         from scipy.spatial import cKDTree
 
-        self._alive, self._anchor, self._radius = alive.copy(), positions.copy(), radius
+        self._alive, self._anchor, self._radius = alive.tobytes(), positions.copy(), radius
         self._pairs = (cKDTree(positions).query_pairs(2.0 * radius, output_type="ndarray")
                        if len(positions) > 1 else np.zeros((0, 2), dtype=int))
+        self._first, self._second = self._pairs[:, 0].copy(), self._pairs[:, 1].copy()
         linked = self._links(positions)
         self._linked = linked if linked is not None else np.zeros(0, dtype=bool)
         self._trusted = linked is not None
@@ -200,11 +202,11 @@ class SensingGroups:
                    radius: float) -> np.ndarray | None:
         """The links of the noted pairs now, or None when a graph search is needed."""
         if self._groups is None or not self._trusted or radius != self._radius \
-                or not np.array_equal(alive, self._alive):
+                or alive.tobytes() != self._alive:
             return None
         if len(positions) > 1:
             moved = positions - self._anchor
-            spread = moved - moved.mean(axis=0)
+            spread = moved - np.add.reduce(moved, axis=0) / len(moved)  # from the mean
             if float(np.einsum("ij,ij->i", spread, spread).max()) >= (0.5 * radius) ** 2:
                 return None  # a pair noted as far apart may have come within the radius
         return self._links(positions)

@@ -430,6 +430,8 @@ class ExploreWorld:
 
     def _update_states(self) -> None:
         for team in (self.explorers, self.aliens):
+            if not (team.hp <= max(0.0, team.side.retreat_hp)).any():
+                continue  # nobody at or below 0 HP or the retreat HP: no state changes
             newly_dead = team.alive & (team.hp <= 0)
             for i in np.flatnonzero(newly_dead):
                 self.space.remove(team.bodies[i], team.shapes[i])
@@ -442,7 +444,7 @@ class ExploreWorld:
         if self.outcome is not None:
             return
         sc = self.scenario
-        if not np.any(~self.explorers_lost):
+        if self.explorers_lost.all():
             self.outcome = "loss"  # checked first: the last explorer's fall is a loss
         elif self.secured:
             self.outcome = "win"
@@ -456,10 +458,10 @@ class ExploreWorld:
         """An active explorer at the treasure and no active alien within its guard radius."""
         sc = self.scenario
         e, a = self.explorers, self.aliens
-        near = np.linalg.norm(e.pos - sc.treasure, axis=1) <= sc.treasure_radius
+        near = behaviour.row_norms(e.pos - sc.treasure) <= sc.treasure_radius
         if not np.any(near & e.active):
             return False
-        guarded = np.linalg.norm(a.pos - sc.treasure, axis=1) <= sc.goal.guard_radius
+        guarded = behaviour.row_norms(a.pos - sc.treasure) <= sc.goal.guard_radius
         return not bool(np.any(guarded & a.active))
 
     @property
@@ -483,7 +485,7 @@ def _velocities(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Velocity toward each goal, capped at speed*factor; zero for dead or drained agents."""
     delta = goals - team.pos
-    dist = np.linalg.norm(delta, axis=1)
+    dist = behaviour.row_norms(delta)
     vmax = team.side.speed * factor
     speed = np.minimum(dist / dt, vmax)
     moving = team.can_move & (dist > 1e-3 * team.side.speed * dt)
