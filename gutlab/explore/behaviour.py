@@ -277,13 +277,19 @@ def explorer_goals(world: WorldState) -> tuple[np.ndarray, np.ndarray]:
             slots = place(layout(name, len(ids), spacing), anchor_g, heading_g)
             if world.navigator.active:
                 slots = world.navigator.push_out(slots)
-            slots = np.clip(slots, sc.explorers.radius, sc.arena - sc.explorers.radius)
-            key = tuple(int(i) for i in ids)
+            slots = clip(slots, sc.explorers.radius, sc.arena - sc.explorers.radius)
+            key = tuple(ids.tolist())
             if sub.assigned_mode != name or sub.assigned_members != key:
                 sub.assignment = assign_greedy(e.pos[ids], slots)
                 sub.assigned_mode, sub.assigned_members = name, key
             goals[ids] = slots[sub.assignment]
     return goals, fast
+
+
+def clip(x: np.ndarray, low: float, high: np.ndarray) -> np.ndarray:
+    """``np.clip(x, low, high)``: the same ``min(max(x, low), high)`` per element, without
+    its dispatch."""
+    return np.minimum(np.maximum(x, low), high)
 
 
 def row_norms(x: np.ndarray) -> np.ndarray:
@@ -381,7 +387,7 @@ def alien_goals(world: WorldState) -> tuple[np.ndarray, np.ndarray]:
         )
         goals[ok] = trail[ok]
     lo = sc.aliens.radius
-    goals = np.clip(goals, lo, sc.arena - lo)
+    goals = clip(goals, lo, sc.arena - lo)
     if world.navigator.active:
         goals = world.navigator.push_out(goals)
     return goals, fast

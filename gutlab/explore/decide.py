@@ -150,7 +150,7 @@ def communication_groups(communication: str, view: WorldView) -> list[tuple[int,
     that is the smaller); ``full``: all alive explorers as one team (complete graph).
     """
     alive = np.asarray(view.explorer_alive, dtype=bool)
-    ids = [int(i) for i in np.flatnonzero(alive)]
+    ids = np.flatnonzero(alive).tolist()
     if communication == "none":
         return [(i,) for i in ids]
     if communication == "partial":

@@ -215,23 +215,31 @@ class SensingGroups:
 def _components(ids: np.ndarray, links: np.ndarray) -> list[tuple[int, ...]]:
     """The connected components of ``ids`` (indexed 0..len-1) under ``links`` (index pairs),
     as :func:`~gutlab.explore.decide.subgroups` gives them: sorted tuples of ids, ordered by
-    their smallest id."""
-    parent = list(range(len(ids)))
-
-    def root(i: int) -> int:
-        while parent[i] != i:
-            parent[i] = parent[parent[i]]
-            i = parent[i]
-        return i
-
+    their smallest id (a search from each index not yet reached, in ascending order, starts
+    at its component's smallest)."""
+    count = len(ids)
+    adjacent: list[list[int]] = [[] for _ in range(count)]
     for a, b in links.tolist():
-        ra, rb = root(a), root(b)
-        if ra != rb:
-            parent[max(ra, rb)] = min(ra, rb)
-    members: dict[int, list[int]] = {}
-    for index, agent in enumerate(ids.tolist()):
-        members.setdefault(root(index), []).append(agent)
-    return sorted((tuple(group) for group in members.values()), key=lambda g: g[0])
+        adjacent[a].append(b)
+        adjacent[b].append(a)
+    agents = ids.tolist()
+    reached = [False] * count
+    groups = []
+    for start in range(count):
+        if reached[start]:
+            continue
+        reached[start] = True
+        todo, members = [start], []
+        while todo:
+            index = todo.pop()
+            members.append(agents[index])
+            for other in adjacent[index]:
+                if not reached[other]:
+                    reached[other] = True
+                    todo.append(other)
+        members.sort()
+        groups.append(tuple(members))
+    return groups
 
 
 GUT_NC = Method("none", "gut", "GUT (NC): each explorer runs GUT alone on its own perception.")

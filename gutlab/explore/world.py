@@ -293,7 +293,7 @@ class ExploreWorld:
         self._adopted = {}
         fresh = False
         for order in orders:
-            key = tuple(int(i) for i in order.members)
+            key = tuple(map(int, order.members))
             self._adopted[key] = order
             if previous.get(key) is order:
                 continue
@@ -514,9 +514,24 @@ def normalise_alien_actions(actions: Any, m: int) -> tuple[np.ndarray, np.ndarra
     items, each a mode string, a ``(mode, target)`` pair, a mapping with ``mode``/``posture``
     and ``target`` (and optional ``dependent``), or an object with those attributes.
     Modes are :data:`ALIEN_MODES` (``dependent`` means follow, ``retreat`` means flee).
+    An :class:`~gutlab.explore.methods.AlienOrders` (a sequence of ``(mode, target)`` pairs)
+    is read from its arrays.
     """
+    from gutlab.explore.methods import AlienOrders
+
     modes = np.full(m, PATROL, dtype=int)
     targets = np.full(m, -1, dtype=int)
+    if isinstance(actions, AlienOrders):  # its (mode, target) pairs, read as arrays
+        names, aimed = actions.mode[:m].tolist(), actions.target[:m].tolist()
+        codes = {}
+        for name in set(names):
+            mode = _MODE_ALIASES.get(name, name)
+            if mode not in ALIEN_MODES:
+                raise ValueError(f"unknown alien mode {mode!r}; expected one of {ALIEN_MODES}")
+            codes[name] = ALIEN_MODES.index(mode)
+        modes[:len(names)] = [codes[name] for name in names]
+        targets[:len(aimed)] = aimed
+        return modes, targets
     if isinstance(actions, Mapping) and ("mode" in actions or "posture" in actions):
         raw_modes = actions.get("mode", actions.get("posture"))
         raw_targets = actions.get("target", [-1] * m)
