@@ -115,6 +115,13 @@ class ExploreWorld:
         self.explorers = Team.create(e, self._explorer_start(), self.space, EXPLORER_CAT)
         self.aliens = Team.create(a, self._alien_spawn(), self.space, ALIEN_CAT)
         self.alien_home = self.aliens.pos.copy()
+        # per agent (explorers, then aliens): top speed, flee factor, and the shortest step
+        # that counts as moving (1e-3 of a full step, as each team's expression gives it)
+        counts = (e.count, a.count)
+        self._top_speed = np.repeat([float(e.speed), float(a.speed)], counts)
+        self._flee_factor = np.repeat([float(e.flee_factor), float(a.flee_factor)], counts)
+        self._least_move = np.repeat([1e-3 * e.speed * scenario.dt,
+                                      1e-3 * a.speed * scenario.dt], counts)
         angle = rng.uniform(0.0, 2.0 * math.pi, a.count)
         self.alien_axis = np.column_stack([np.cos(angle), np.sin(angle)])
         self.alien_phase = rng.uniform(0.0, 2.0 * math.pi, a.count)
@@ -324,11 +331,14 @@ class ExploreWorld:
         a_goal, a_fast = behaviour.alien_goals(self)
         e_goal = self._route(e, e_goal, self._waypoints)
         a_goal = self._route(a, a_goal, self._alien_waypoints)
-        e_vel, e_moving = _velocities(
-            e, e_goal, np.where(e_fast, sc.explorers.flee_factor, 1.0), dt
-        )
-        a_vel, a_moving = _velocities(a, a_goal, np.where(a_fast, sc.aliens.flee_factor, 1.0), dt)
-        self._physics(np.concatenate([e_vel, a_vel]), dt)
+        # both teams at once (elementwise: the numbers each team's own pass gave)
+        fast = np.concatenate([e_fast, a_fast])
+        vel, moving = _velocities(
+            np.concatenate([e.pos, a.pos]), np.concatenate([e_goal, a_goal]),
+            self._top_speed * np.where(fast, self._flee_factor, 1.0),
+            np.concatenate([e.can_move, a.can_move]), self._least_move, dt)
+        self._physics(vel, dt)
+        e_moving, a_moving = moving[:len(e.hp)], moving[len(e.hp):]
         k = sc.events_per_step
         for team, moving in ((e, e_moving), (a, a_moving)):
             team.moves += k * moving
@@ -355,6 +365,8 @@ class ExploreWorld:
         native = np.frombuffer(buf.int_buf(), dtype=np.uintp)
         self._perm = np.array([ids.get(int(i), -1) for i in native], dtype=int)
         self._records = np.zeros((len(native), 2))
+        self._update = pbatch.Buffer()  # reads the records in place, step after step
+        self._update.set_float_buf(self._records)
         self._buf = pbatch.Buffer()
         # per native slot of an agent's body: the agent's row in the concatenated velocities,
         # and whether it is an explorer (its id) or an alien (its id), fixed until bodies change
@@ -365,16 +377,20 @@ class ExploreWorld:
         self._explorer_ids = agents[self._is_explorer]
         self._alien_ids = agents[~self._is_explorer] - n
         self._agents = agents
+        self._all_known = bool(self._known.all())  # no body of another owner in the space
+        self._explorer_slots = np.flatnonzero(self._is_explorer)
+        self._alien_slots = np.flatnonzero(~self._is_explorer)
 
     def _physics(self, vel: np.ndarray, dt: float) -> None:
         """Set every body's velocity, step the space, read positions back."""
         known = self._known
         records = self._records
-        records[:] = 0.0
-        records[known] = vel[self._agents]
-        update = pbatch.Buffer()
-        update.set_float_buf(records)
-        pbatch.set_space_bodies(self.space, pbatch.BodyFields.VELOCITY, update)
+        if self._all_known:
+            np.take(vel, self._agents, axis=0, out=records)
+        else:
+            records[:] = 0.0
+            records[known] = vel[self._agents]
+        pbatch.set_space_bodies(self.space, pbatch.BodyFields.VELOCITY, self._update)
         sub = self.scenario.substeps
         for _ in range(sub):  # contacts are found at the start of a (sub)step: keep it short
             self.space.step(dt / sub)
@@ -382,9 +398,9 @@ class ExploreWorld:
         buf.clear()
         pbatch.get_space_bodies(self.space, pbatch.BodyFields.POSITION, buf)
         pos = np.frombuffer(buf.float_buf(), dtype=float).reshape(-1, 2)
-        got = pos[known]
-        self.explorers.pos[self._explorer_ids] = got[self._is_explorer]
-        self.aliens.pos[self._alien_ids] = got[~self._is_explorer]
+        got = pos if self._all_known else pos[known]
+        self.explorers.pos[self._explorer_ids] = got[self._explorer_slots]
+        self.aliens.pos[self._alien_ids] = got[self._alien_slots]
 
     def _route(self, team: Team, goals: np.ndarray, cache: behaviour.WaypointCache) -> np.ndarray:
         if not self.navigator.active:
@@ -481,14 +497,15 @@ class ExploreWorld:
 
 
 def _velocities(
-    team: Team, goals: np.ndarray, factor: np.ndarray, dt: float
+    pos: np.ndarray, goals: np.ndarray, top: np.ndarray, can_move: np.ndarray,
+    least: np.ndarray, dt: float,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Velocity toward each goal, capped at speed*factor; zero for dead or drained agents."""
-    delta = goals - team.pos
+    """Velocity toward each goal, capped at ``top``; zero for agents that cannot move and for
+    a step shorter than ``least`` (then not moving)."""
+    delta = goals - pos
     dist = behaviour.row_norms(delta)
-    vmax = team.side.speed * factor
-    speed = np.minimum(dist / dt, vmax)
-    moving = team.can_move & (dist > 1e-3 * team.side.speed * dt)
+    speed = np.minimum(dist / dt, top)
+    moving = can_move & (dist > least)
     scale = np.where(moving, speed / np.maximum(dist, 1e-12), 0.0)
     return delta * scale[:, None], moving
 
