@@ -163,7 +163,7 @@ class WaypointCache:
         """The point each agent should head for this step."""
         out = goals.copy()
         risky = nav.maybe_blocked(pos, goals) & alive
-        if not risky.any():
+        if not np.count_nonzero(risky):
             return out
         ids = np.flatnonzero(risky)
         moved = np.linalg.norm(goals[ids] - self.goal[ids], axis=1) > 3.0
@@ -303,7 +303,8 @@ def alien_goals(world: WorldState) -> tuple[np.ndarray, np.ndarray]:
     """Goal point per alien (vectorised over all aliens) and whether it moves at flee speed.
 
     Each mode's goals are computed only when an alien is in that mode, for all aliens
-    (elementwise: the same numbers), and kept only for those in it."""
+    (elementwise: the same numbers), and kept only for those in it. (``np.count_nonzero``
+    answers ``mask.any()`` at a third of its cost on arrays this small.)"""
     sc = world.scenario
     beh = sc.alien_behaviour
     a, e = world.aliens, world.explorers
@@ -319,14 +320,15 @@ def alien_goals(world: WorldState) -> tuple[np.ndarray, np.ndarray]:
     fast = np.zeros(m, dtype=bool)
     mode = world.alien_mode
     explorers_active = e.active
-    if len(e.hp) and explorers_active.any():
+    if len(e.hp) and np.count_nonzero(explorers_active):
         distances = world.pair_distances()  # the nearest active explorer:
         nearest, d_near = (nearby.nearest(pos, e.pos, explorers_active) if distances is None
                            else nearby.nearest_in(distances.T, explorers_active))
         sees = d_near <= sc.aliens.perception
         use_attack = mode == ATTACK
         use_defend = mode == DEFEND
-        attacking, defending = bool(use_attack.any()), bool(use_defend.any())
+        attacking = bool(np.count_nonzero(use_attack))
+        defending = bool(np.count_nonzero(use_defend))
         if attacking or defending:
             target = a.target
             explicit = (target >= 0) & (target < len(e.hp))
@@ -340,10 +342,10 @@ def alien_goals(world: WorldState) -> tuple[np.ndarray, np.ndarray]:
             u = vec / dist[:, None]
             if attacking:
                 use_attack &= has_target
-                attacking = bool(use_attack.any())
+                attacking = bool(np.count_nonzero(use_attack))
             if defending:
                 use_defend &= has_target
-                defending = bool(use_defend.any())
+                defending = bool(np.count_nonzero(use_defend))
         # each goal only for the aliens that take it (elementwise: the same numbers)
         if attacking:
             close = max(sc.explorers.radius + sc.aliens.radius + 0.5,
@@ -360,10 +362,10 @@ def alien_goals(world: WorldState) -> tuple[np.ndarray, np.ndarray]:
             goals[use_defend] = defend[use_defend]
         retreated = a.retreated
         fleeing = mode == FLEE
-        if fleeing.any() or retreated.any():
+        if np.count_nonzero(fleeing) or np.count_nonzero(retreated):
             use_flee = fleeing & sees
             retreat = retreated & a.alive & np.isfinite(d_near)
-            if use_flee.any() or retreat.any():
+            if np.count_nonzero(use_flee) or np.count_nonzero(retreat):
                 away = pos - (e.pos[nearest] - pos) / np.maximum(d_near, 1e-9)[:, None] * (
                     sc.aliens.speed * sc.aliens.flee_factor * sc.dt * 5.0
                 )
@@ -371,13 +373,13 @@ def alien_goals(world: WorldState) -> tuple[np.ndarray, np.ndarray]:
             still = fleeing & ~sees
             goals[still] = pos[still]
             fast |= use_flee
-            if retreat.any():
+            if np.count_nonzero(retreat):
                 goals[retreat] = away[retreat]
             fast |= retreated
     follow = mode == FOLLOW
-    if follow.any():
+    if np.count_nonzero(follow):
         follow &= a.active
-    if follow.any():
+    if np.count_nonzero(follow):
         leader, d_lead = nearby.nearest(pos, pos, a.active, skip_self=True)
         ok = follow & np.isfinite(d_lead)
         vec = pos[leader] - pos

@@ -340,14 +340,13 @@ class ExploreWorld:
         self._physics(vel, dt)
         e_moving, a_moving = moving[:len(e.hp)], moving[len(e.hp):]
         k = sc.events_per_step
-        for team, moving in ((e, e_moving), (a, a_moving)):
-            team.moves += k * moving
-            team.energy[moving] = np.maximum(team.energy[moving] - k * team.side.costs.move,
-                                             0.0)
+        for team, moved in ((e, e_moving), (a, a_moving)):
+            team.moves += k * moved
+            team.energy[moved] = np.maximum(team.energy[moved] - k * team.side.costs.move, 0.0)
         attacked = self._combat()
         self._update_states()
         self.step_count += 1
-        still = not (e_moving.any() or a_moving.any() or attacked)
+        still = not (np.count_nonzero(moving) or attacked)
         self.still_steps = self.still_steps + 1 if still else 0
         self._check_outcome()
 
@@ -442,17 +441,17 @@ class ExploreWorld:
             received = k * np.bincount(victims[hitting], minlength=len(enemy.hp))
             enemy.hits += received
             enemy.hp = np.maximum(enemy.hp - received * enemy.side.costs.attacked, 0.0)
-        return bool((e_victim >= 0).any() or (a_victim >= 0).any())
+        return bool(np.count_nonzero(e_victim >= 0) or np.count_nonzero(a_victim >= 0))
 
     def _update_states(self) -> None:
         for team in (self.explorers, self.aliens):
-            if not (team.hp <= max(0.0, team.side.retreat_hp)).any():
+            if not np.count_nonzero(team.hp <= max(0.0, team.side.retreat_hp)):
                 continue  # nobody at or below 0 HP or the retreat HP: no state changes
             newly_dead = team.alive & (team.hp <= 0)
             for i in np.flatnonzero(newly_dead):
                 self.space.remove(team.bodies[i], team.shapes[i])
             team.dead |= newly_dead
-            if newly_dead.any():
+            if np.count_nonzero(newly_dead):
                 self._index_bodies()
             team.retreated |= team.alive & (team.hp <= team.side.retreat_hp)
 
@@ -475,10 +474,10 @@ class ExploreWorld:
         sc = self.scenario
         e, a = self.explorers, self.aliens
         near = behaviour.row_norms(e.pos - sc.treasure) <= sc.treasure_radius
-        if not np.any(near & e.active):
+        if not np.count_nonzero(near & e.active):
             return False
         guarded = behaviour.row_norms(a.pos - sc.treasure) <= sc.goal.guard_radius
-        return not bool(np.any(guarded & a.active))
+        return not np.count_nonzero(guarded & a.active)
 
     @property
     def explorers_lost(self) -> np.ndarray:

@@ -9,7 +9,8 @@ from scipy.spatial import cKDTree
 from gutlab.explore.behaviour import clip, row_norms
 from gutlab.explore.decide import subgroups
 from gutlab.explore.methods import AlienOrders, _components
-from gutlab.explore.world import normalise_alien_actions
+from gutlab.explore.scenario import load_scenario
+from gutlab.explore.world import ExploreWorld, normalise_alien_actions
 
 
 def test_alien_orders_read_from_their_arrays_equal_their_pairs_read_one_by_one():
@@ -44,3 +45,22 @@ def test_clip_and_row_norms_are_numpys_own_numbers():
     high = np.array([700.0, 300.0])
     assert np.array_equal(clip(x, 2.0, high), np.clip(x, 2.0, high))
     assert np.array_equal(row_norms(x), np.linalg.norm(x, axis=1))
+
+
+@pytest.mark.parametrize("moving_side", ["explorers", "aliens"])
+def test_a_world_is_still_only_when_neither_side_moves(moving_side):
+    """Either side moving alone keeps the world from being still (one side's mask must not
+    stand for both); the other side stands, out of energy, far from any fight."""
+    sc = load_scenario("explore_25v25", {
+        "explorers": {"count": 3}, "aliens": {"count": 2, "perception": 1,
+                                              "spawn": {"center": [900, 900],
+                                                        "half_size": [0, 0]}}})
+    world = ExploreWorld(sc, np.random.default_rng(0))
+    standing = world.aliens if moving_side == "explorers" else world.explorers
+    standing.energy[:] = 0.0
+    for _ in range(5):
+        world.step()
+    mover = world.explorers if moving_side == "explorers" else world.aliens
+    assert mover.moves.sum() == 5 * sc.events_per_step * len(mover.hp)  # all moved each step
+    assert standing.moves.sum() == 0
+    assert world.still_steps == 0
