@@ -150,7 +150,7 @@ def communication_groups(communication: str, view: WorldView) -> list[tuple[int,
     that is the smaller); ``full``: all alive explorers as one team (complete graph).
     """
     alive = np.asarray(view.explorer_alive, dtype=bool)
-    ids = np.flatnonzero(alive).tolist()
+    ids = alive.nonzero()[0].tolist()
     if communication == "none":
         return [(i,) for i in ids]
     if communication == "partial":

@@ -171,11 +171,11 @@ class SensingGroups:
             self._note(alive, positions, radius)
             self.searches += 1
             if self._trusted:  # the graph's links are the noted pairs' links: no rounding
-                self._groups = _components(np.flatnonzero(alive), self._pairs[self._linked])
+                self._groups = _components(alive.nonzero()[0], self._pairs[self._linked])
             else:
                 self._groups = communication_groups("partial", view)
         elif self._groups is None or linked.tobytes() != self._linked.tobytes():
-            self._groups = _components(np.flatnonzero(alive), self._pairs[linked])
+            self._groups = _components(alive.nonzero()[0], self._pairs[linked])
             self._linked = linked
         return self._groups
 

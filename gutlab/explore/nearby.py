@@ -165,7 +165,7 @@ def pairs_in(squares: np.ndarray, radius: float, rows: np.ndarray, columns: np.n
 def nearest_in(distances: np.ndarray, allowed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """:func:`nearest` (without ``skip_self``) from a dense (len(p), len(q)) distance matrix:
     per row the nearest allowed column (the lowest id among equals) and its distance."""
-    ids = np.flatnonzero(allowed)
+    ids = allowed.nonzero()[0]  # np.flatnonzero of a 1-d mask, without its wrapper
     n = len(distances)
     if n == 0 or len(ids) == 0:
         return np.zeros(n, dtype=int), np.full(n, np.inf)
@@ -180,7 +180,7 @@ def close_pairs_in(distances: np.ndarray, radius: float,
     if not radius >= 0 or distances.size == 0:
         empty = np.zeros(0, dtype=int)
         return empty, empty, np.zeros(0)
-    flat = np.flatnonzero(distances <= radius)
+    flat = (distances <= radius).ravel().nonzero()[0]
     i, j = np.divmod(flat, distances.shape[1])
     d = distances.ravel()[flat]
     order = np.lexsort((j, d, i))
@@ -189,8 +189,9 @@ def close_pairs_in(distances: np.ndarray, radius: float,
 
 def first_per(i: np.ndarray, j: np.ndarray, count: int) -> np.ndarray:
     """For pairs sorted by i (then distance, then j), the first j of each i (-1 for none)."""
-    out = np.full(count, -1, dtype=int)
+    out = np.empty(count, dtype=int)
+    out.fill(-1)
     if len(i):
-        starts = np.flatnonzero(np.concatenate(([True], i[1:] != i[:-1])))
+        starts = np.concatenate(([True], i[1:] != i[:-1])).nonzero()[0]
         out[i[starts]] = j[starts]
     return out

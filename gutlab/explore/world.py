@@ -115,6 +115,10 @@ class ExploreWorld:
         self.explorers = Team.create(e, self._explorer_start(), self.space, EXPLORER_CAT)
         self.aliens = Team.create(a, self._alien_spawn(), self.space, ALIEN_CAT)
         self.alien_home = self.aliens.pos.copy()
+        # the aliens' unit costs for every view: constants, shared read-only
+        self._alien_attack_costs = np.full(a.count, a.costs.attack)
+        self._alien_hp_costs = np.full(a.count, a.costs.attacked)
+        self._alien_attack_costs.flags.writeable = self._alien_hp_costs.flags.writeable = False
         # per agent (explorers, then aliens): top speed, flee factor, and the shortest step
         # that counts as moving (1e-3 of a full step, as each team's expression gives it)
         counts = (e.count, a.count)
@@ -217,10 +221,10 @@ class ExploreWorld:
     # --- the contract with the decision layer ----------------------------------------------
 
     def view(self) -> WorldView:
-        """A snapshot for the decision layer (copies: a method cannot change the world)."""
+        """A snapshot for the decision layer (copies, or arrays shared read-only: a method
+        cannot change the world)."""
         e, a = self.explorers, self.aliens
         sc = self.scenario
-        m = len(a.hp)
         return WorldView(
             step=self.step_count,
             explorer_pos=e.pos.copy(),
@@ -231,8 +235,8 @@ class ExploreWorld:
             alien_energy=a.energy.copy(),
             alien_hp=a.hp.copy(),
             alien_alive=a.active.copy(),
-            alien_unit_attack_cost=np.full(m, sc.aliens.costs.attack),
-            alien_unit_hp_cost=np.full(m, sc.aliens.costs.attacked),
+            alien_unit_attack_cost=self._alien_attack_costs,
+            alien_unit_hp_cost=self._alien_hp_costs,
             alien_avg_hp_cost=sc.aliens.hp - a.hp,
             explorer_radius=sc.explorers.radius,
             alien_radius=sc.aliens.radius,
@@ -274,7 +278,7 @@ class ExploreWorld:
             if members:
                 clean.append(replace(order, members=members, target=int(order.target),
                                      groups=max(1, int(order.groups)), decision=None))
-        rest = tuple(int(i) for i in np.flatnonzero(active) if int(i) not in seen)
+        rest = tuple(i for i in active.nonzero()[0].tolist() if i not in seen)
         if rest:
             clean.append(GroupOrder(rest, "defend", -1, 1))
         if communicate:
