@@ -115,9 +115,9 @@ def _build_layout(name: str, n: int, spacing: float) -> np.ndarray:
 
 def place(slots: np.ndarray, anchor: np.ndarray, heading: np.ndarray) -> np.ndarray:
     """Rotate local slots so +x points along ``heading`` and move them to ``anchor``."""
-    h = np.asarray(heading, dtype=float)
-    norm = float(np.hypot(h[0], h[1]))
-    c, s = (1.0, 0.0) if norm < 1e-12 else (h[0] / norm, h[1] / norm)
+    hx, hy = (float(v) for v in np.asarray(heading, dtype=float))  # plain floats: the same
+    norm = float(np.hypot(hx, hy))  # numbers as numpy's scalars, without their overhead
+    c, s = (1.0, 0.0) if norm < 1e-12 else (hx / norm, hy / norm)
     rot = np.array([[c, -s], [s, c]])
     return slots @ rot.T + np.asarray(anchor, dtype=float)
 
