@@ -8,7 +8,9 @@ n x m. Every distance is then recomputed with the dense code's own expression,
 mask compared squares), and ties go to the lowest index as ``numpy.argmin``'s do, so the
 answers (and an episode's rows) are bit-identical to the dense computation they replace.
 A small world (up to :data:`DENSE_PAIRS` pairs) computes every pair instead: the same
-expression, without the trees' fixed cost.
+expression, without the trees' fixed cost. The Explore world computes that matrix once per
+set of positions (:func:`dense_squares`) and every query of a step reads it
+(:func:`pairs_in`, :func:`nearest_in`, :func:`close_pairs_in`).
 """
 
 from __future__ import annotations
