@@ -128,6 +128,9 @@ class Sides:
 def _aliens_sense(view: WorldView, perception: float) -> tuple[np.ndarray, np.ndarray]:
     """What the aliens sense: (alien ids, explorer ids) of every pair in action with centres
     within ``perception``, sorted by alien, then explorer (one order for one set of pairs)."""
+    if view.pair_squares is not None:
+        return nearby.pairs_in(view.pair_squares.T, perception, view.alien_alive,
+                               view.explorer_alive, distances=view.pair_distances.T)
     explorers = np.flatnonzero(view.explorer_alive)
     aliens = np.flatnonzero(view.alien_alive)
     j, i = nearby.pairs_within(view.alien_pos[aliens], view.explorer_pos[explorers],
@@ -213,7 +216,8 @@ class ExploreDomain(Domain):
             out.append(Decider("aliens", None, EVERY_STEP))
         elif world.sides.alien_policy is not None:
             alien, explorer = _aliens_sense(view, world.sides.alien_perception)
-            lost = (int(np.sum(~view.explorer_alive)), int(np.sum(~view.alien_alive)))
+            lost = (len(view.explorer_alive) - int(np.count_nonzero(view.explorer_alive)),
+                    len(view.alien_alive) - int(np.count_nonzero(view.alien_alive)))
             out.append(Decider("aliens", (lost, alien.tobytes(), explorer.tobytes()),
                                world.sides.alien_schedule))
         if world.sides.team is not None:

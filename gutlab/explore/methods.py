@@ -146,15 +146,18 @@ class SensingGroups:
     under half the radius, no pair noted as far apart can have come within the radius, so
     the links are the noted pairs' links now: when every one is clear of the radius by
     :data:`LINK_SLACK` (so no rounding can decide it), the groups are those links'
-    components, unchanged when the links are. Anything else searches afresh.
+    components, unchanged when the links are. Anything else searches afresh; a search's own
+    groups are its noted links' components too when every noted pair is clear of the
+    radius (the graph's links then), and the sensing graph's components otherwise.
     """
 
     def __init__(self) -> None:
         self._groups: list[tuple[int, ...]] | None = None
-        self._alive = np.zeros(0, dtype=bool)
+        self._alive = b""  # the alive mask's bytes at the search
         self._anchor = np.zeros((0, 2))
         self._radius = -1.0
         self._pairs = np.zeros((0, 2), dtype=int)
+        self._first = self._second = np.zeros(0, dtype=int)  # the pairs' columns
         self._linked = np.zeros(0, dtype=bool)
         self._trusted = False  # every noted pair was clear of the radius at the search
         self.searches = 0  # graph searches made (the benchmark reports them)
@@ -165,17 +168,20 @@ class SensingGroups:
         radius = float(min(view.perception, view.communication))
         linked = self._links_now(alive, positions, radius)
         if linked is None:
-            self._groups = communication_groups("partial", view)
             self._note(alive, positions, radius)
             self.searches += 1
-        elif self._groups is None or not np.array_equal(linked, self._linked):
-            self._groups = _components(np.flatnonzero(alive), self._pairs[linked])
+            if self._trusted:  # the graph's links are the noted pairs' links: no rounding
+                self._groups = _components(alive.nonzero()[0], self._pairs[self._linked])
+            else:
+                self._groups = communication_groups("partial", view)
+        elif self._groups is None or linked.tobytes() != self._linked.tobytes():
+            self._groups = _components(alive.nonzero()[0], self._pairs[linked])
             self._linked = linked
         return self._groups
 
     def _links(self, positions: np.ndarray) -> np.ndarray | None:
         """The noted pairs' links at ``positions``; None if one is too close to call."""
-        gaps = positions[self._pairs[:, 0]] - positions[self._pairs[:, 1]]
+        gaps = positions[self._first] - positions[self._second]
         distances = np.sqrt(np.einsum("ij,ij->i", gaps, gaps))
         if np.any(np.abs(distances - self._radius) <= LINK_SLACK * max(1.0, self._radius)):
             return None
@@ -184,9 +190,10 @@ class SensingGroups:
     def _note(self, alive: np.ndarray, positions: np.ndarray, radius: float) -> None:
         from scipy.spatial import cKDTree
 
-        self._alive, self._anchor, self._radius = alive.copy(), positions.copy(), radius
+        self._alive, self._anchor, self._radius = alive.tobytes(), positions.copy(), radius
         self._pairs = (cKDTree(positions).query_pairs(2.0 * radius, output_type="ndarray")
                        if len(positions) > 1 else np.zeros((0, 2), dtype=int))
+        self._first, self._second = self._pairs[:, 0].copy(), self._pairs[:, 1].copy()
         linked = self._links(positions)
         self._linked = linked if linked is not None else np.zeros(0, dtype=bool)
         self._trusted = linked is not None
@@ -195,11 +202,11 @@ class SensingGroups:
                    radius: float) -> np.ndarray | None:
         """The links of the noted pairs now, or None when a graph search is needed."""
         if self._groups is None or not self._trusted or radius != self._radius \
-                or not np.array_equal(alive, self._alive):
+                or alive.tobytes() != self._alive:
             return None
         if len(positions) > 1:
             moved = positions - self._anchor
-            spread = moved - moved.mean(axis=0)
+            spread = moved - np.add.reduce(moved, axis=0) / len(moved)  # from the mean
             if float(np.einsum("ij,ij->i", spread, spread).max()) >= (0.5 * radius) ** 2:
                 return None  # a pair noted as far apart may have come within the radius
         return self._links(positions)
@@ -208,23 +215,31 @@ class SensingGroups:
 def _components(ids: np.ndarray, links: np.ndarray) -> list[tuple[int, ...]]:
     """The connected components of ``ids`` (indexed 0..len-1) under ``links`` (index pairs),
     as :func:`~gutlab.explore.decide.subgroups` gives them: sorted tuples of ids, ordered by
-    their smallest id."""
-    parent = list(range(len(ids)))
-
-    def root(i: int) -> int:
-        while parent[i] != i:
-            parent[i] = parent[parent[i]]
-            i = parent[i]
-        return i
-
+    their smallest id (a search from each index not yet reached, in ascending order, starts
+    at its component's smallest)."""
+    count = len(ids)
+    adjacent: list[list[int]] = [[] for _ in range(count)]
     for a, b in links.tolist():
-        ra, rb = root(a), root(b)
-        if ra != rb:
-            parent[max(ra, rb)] = min(ra, rb)
-    members: dict[int, list[int]] = {}
-    for index, agent in enumerate(ids.tolist()):
-        members.setdefault(root(index), []).append(agent)
-    return sorted((tuple(group) for group in members.values()), key=lambda g: g[0])
+        adjacent[a].append(b)
+        adjacent[b].append(a)
+    agents = ids.tolist()
+    reached = [False] * count
+    groups = []
+    for start in range(count):
+        if reached[start]:
+            continue
+        reached[start] = True
+        todo, members = [start], []
+        while todo:
+            index = todo.pop()
+            members.append(agents[index])
+            for other in adjacent[index]:
+                if not reached[other]:
+                    reached[other] = True
+                    todo.append(other)
+        members.sort()
+        groups.append(tuple(members))
+    return groups
 
 
 GUT_NC = Method("none", "gut", "GUT (NC): each explorer runs GUT alone on its own perception.")
@@ -369,6 +384,10 @@ class AlienSenses:
 
 def alien_senses(view: WorldView, perception: float) -> AlienSenses:
     """What every alien senses (see :class:`AlienSenses`)."""
+    if view.pair_squares is not None:
+        j, i = nearby.pairs_in(view.pair_squares.T, perception, view.alien_alive,
+                               view.explorer_alive, squared=True)
+        return AlienSenses(j, i, len(view.alien_pos), len(view.explorer_pos))
     aliens = np.flatnonzero(view.alien_alive)
     explorers = np.flatnonzero(view.explorer_alive)
     j, i = nearby.pairs_within(view.alien_pos[aliens], view.explorer_pos[explorers],

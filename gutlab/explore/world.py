@@ -115,6 +115,17 @@ class ExploreWorld:
         self.explorers = Team.create(e, self._explorer_start(), self.space, EXPLORER_CAT)
         self.aliens = Team.create(a, self._alien_spawn(), self.space, ALIEN_CAT)
         self.alien_home = self.aliens.pos.copy()
+        # the aliens' unit costs for every view: constants, shared read-only
+        self._alien_attack_costs = np.full(a.count, a.costs.attack)
+        self._alien_hp_costs = np.full(a.count, a.costs.attacked)
+        self._alien_attack_costs.flags.writeable = self._alien_hp_costs.flags.writeable = False
+        # per agent (explorers, then aliens): top speed, flee factor, and the shortest step
+        # that counts as moving (1e-3 of a full step, as each team's expression gives it)
+        counts = (e.count, a.count)
+        self._top_speed = np.repeat([float(e.speed), float(a.speed)], counts)
+        self._flee_factor = np.repeat([float(e.flee_factor), float(a.flee_factor)], counts)
+        self._least_move = np.repeat([1e-3 * e.speed * scenario.dt,
+                                      1e-3 * a.speed * scenario.dt], counts)
         angle = rng.uniform(0.0, 2.0 * math.pi, a.count)
         self.alien_axis = np.column_stack([np.cos(angle), np.sin(angle)])
         self.alien_phase = rng.uniform(0.0, 2.0 * math.pi, a.count)
@@ -126,6 +137,9 @@ class ExploreWorld:
         self._waypoints = behaviour.WaypointCache(e.count)
         self._alien_waypoints = behaviour.WaypointCache(a.count)
         self._index_bodies()
+        self._pairs_at: tuple[bytes, bytes] | None = None  # positions the pair cache is of
+        self._pair_squares: np.ndarray | None = None
+        self._pair_distances: np.ndarray | None = None
         self.set_orders([], communicate=False)
 
     # --- construction ----------------------------------------------------------------------
@@ -181,13 +195,36 @@ class ExploreWorld:
     def _clip(self, points: np.ndarray, radius: float) -> np.ndarray:
         return np.clip(points, radius, self.scenario.arena - radius)
 
+    def pair_squares(self) -> np.ndarray | None:
+        """(n, m) ``dx*dx + dy*dy`` of every explorer-alien pair now (dead ones included), or
+        None in a world too large for a dense matrix (:func:`nearby.dense_squares`).
+
+        Combat, the next step's perception and the aliens' goals all look at the same
+        positions (nothing moves between the end of a step and the next decisions), so the
+        matrix is computed once per set of positions and shared, read-only.
+        """
+        at = (self.explorers.pos.tobytes(), self.aliens.pos.tobytes())
+        if at != self._pairs_at:
+            self._pair_squares = nearby.dense_squares(self.explorers.pos, self.aliens.pos)
+            self._pair_distances = None
+            self._pairs_at = at
+        return self._pair_squares
+
+    def pair_distances(self) -> np.ndarray | None:
+        """The square roots of :meth:`pair_squares` (read-only, computed once as well)."""
+        squares = self.pair_squares()
+        if squares is not None and self._pair_distances is None:
+            self._pair_distances = np.sqrt(squares)
+            self._pair_distances.flags.writeable = False
+        return self._pair_distances
+
     # --- the contract with the decision layer ----------------------------------------------
 
     def view(self) -> WorldView:
-        """A snapshot for the decision layer (copies: a method cannot change the world)."""
+        """A snapshot for the decision layer (copies, or arrays shared read-only: a method
+        cannot change the world)."""
         e, a = self.explorers, self.aliens
         sc = self.scenario
-        m = len(a.hp)
         return WorldView(
             step=self.step_count,
             explorer_pos=e.pos.copy(),
@@ -198,8 +235,8 @@ class ExploreWorld:
             alien_energy=a.energy.copy(),
             alien_hp=a.hp.copy(),
             alien_alive=a.active.copy(),
-            alien_unit_attack_cost=np.full(m, sc.aliens.costs.attack),
-            alien_unit_hp_cost=np.full(m, sc.aliens.costs.attacked),
+            alien_unit_attack_cost=self._alien_attack_costs,
+            alien_unit_hp_cost=self._alien_hp_costs,
             alien_avg_hp_cost=sc.aliens.hp - a.hp,
             explorer_radius=sc.explorers.radius,
             alien_radius=sc.aliens.radius,
@@ -208,6 +245,8 @@ class ExploreWorld:
             perception=sc.explorers.perception,
             communication=sc.explorers.communication,
             treasure=sc.treasure.copy(),
+            pair_squares=self.pair_squares(),
+            pair_distances=self.pair_distances(),
         )
 
     def set_orders(self, orders: Sequence[GroupOrder], *, communicate: bool = True) -> None:
@@ -239,7 +278,7 @@ class ExploreWorld:
             if members:
                 clean.append(replace(order, members=members, target=int(order.target),
                                      groups=max(1, int(order.groups)), decision=None))
-        rest = tuple(int(i) for i in np.flatnonzero(active) if int(i) not in seen)
+        rest = tuple(i for i in active.nonzero()[0].tolist() if i not in seen)
         if rest:
             clean.append(GroupOrder(rest, "defend", -1, 1))
         if communicate:
@@ -265,7 +304,7 @@ class ExploreWorld:
         self._adopted = {}
         fresh = False
         for order in orders:
-            key = tuple(int(i) for i in order.members)
+            key = tuple(map(int, order.members))
             self._adopted[key] = order
             if previous.get(key) is order:
                 continue
@@ -296,20 +335,22 @@ class ExploreWorld:
         a_goal, a_fast = behaviour.alien_goals(self)
         e_goal = self._route(e, e_goal, self._waypoints)
         a_goal = self._route(a, a_goal, self._alien_waypoints)
-        e_vel, e_moving = _velocities(
-            e, e_goal, np.where(e_fast, sc.explorers.flee_factor, 1.0), dt
-        )
-        a_vel, a_moving = _velocities(a, a_goal, np.where(a_fast, sc.aliens.flee_factor, 1.0), dt)
-        self._physics(np.concatenate([e_vel, a_vel]), dt)
+        # both teams at once (elementwise: the numbers each team's own pass gave)
+        fast = np.concatenate([e_fast, a_fast])
+        vel, moving = _velocities(
+            np.concatenate([e.pos, a.pos]), np.concatenate([e_goal, a_goal]),
+            self._top_speed * np.where(fast, self._flee_factor, 1.0),
+            np.concatenate([e.can_move, a.can_move]), self._least_move, dt)
+        self._physics(vel, dt)
+        e_moving, a_moving = moving[:len(e.hp)], moving[len(e.hp):]
         k = sc.events_per_step
-        for team, moving in ((e, e_moving), (a, a_moving)):
-            team.moves += k * moving
-            team.energy[moving] = np.maximum(team.energy[moving] - k * team.side.costs.move,
-                                             0.0)
+        for team, moved in ((e, e_moving), (a, a_moving)):
+            team.moves += k * moved
+            team.energy[moved] = np.maximum(team.energy[moved] - k * team.side.costs.move, 0.0)
         attacked = self._combat()
         self._update_states()
         self.step_count += 1
-        still = not (e_moving.any() or a_moving.any() or attacked)
+        still = not (np.count_nonzero(moving) or attacked)
         self.still_steps = self.still_steps + 1 if still else 0
         self._check_outcome()
 
@@ -327,6 +368,8 @@ class ExploreWorld:
         native = np.frombuffer(buf.int_buf(), dtype=np.uintp)
         self._perm = np.array([ids.get(int(i), -1) for i in native], dtype=int)
         self._records = np.zeros((len(native), 2))
+        self._update = pbatch.Buffer()  # reads the records in place, step after step
+        self._update.set_float_buf(self._records)
         self._buf = pbatch.Buffer()
         # per native slot of an agent's body: the agent's row in the concatenated velocities,
         # and whether it is an explorer (its id) or an alien (its id), fixed until bodies change
@@ -337,16 +380,20 @@ class ExploreWorld:
         self._explorer_ids = agents[self._is_explorer]
         self._alien_ids = agents[~self._is_explorer] - n
         self._agents = agents
+        self._all_known = bool(self._known.all())  # no body of another owner in the space
+        self._explorer_slots = np.flatnonzero(self._is_explorer)
+        self._alien_slots = np.flatnonzero(~self._is_explorer)
 
     def _physics(self, vel: np.ndarray, dt: float) -> None:
         """Set every body's velocity, step the space, read positions back."""
         known = self._known
         records = self._records
-        records[:] = 0.0
-        records[known] = vel[self._agents]
-        update = pbatch.Buffer()
-        update.set_float_buf(records)
-        pbatch.set_space_bodies(self.space, pbatch.BodyFields.VELOCITY, update)
+        if self._all_known:
+            np.take(vel, self._agents, axis=0, out=records)
+        else:
+            records[:] = 0.0
+            records[known] = vel[self._agents]
+        pbatch.set_space_bodies(self.space, pbatch.BodyFields.VELOCITY, self._update)
         sub = self.scenario.substeps
         for _ in range(sub):  # contacts are found at the start of a (sub)step: keep it short
             self.space.step(dt / sub)
@@ -354,9 +401,9 @@ class ExploreWorld:
         buf.clear()
         pbatch.get_space_bodies(self.space, pbatch.BodyFields.POSITION, buf)
         pos = np.frombuffer(buf.float_buf(), dtype=float).reshape(-1, 2)
-        got = pos[known]
-        self.explorers.pos[self._explorer_ids] = got[self._is_explorer]
-        self.aliens.pos[self._alien_ids] = got[~self._is_explorer]
+        got = pos if self._all_known else pos[known]
+        self.explorers.pos[self._explorer_ids] = got[self._explorer_slots]
+        self.aliens.pos[self._alien_ids] = got[self._alien_slots]
 
     def _route(self, team: Team, goals: np.ndarray, cache: behaviour.WaypointCache) -> np.ndarray:
         if not self.navigator.active:
@@ -378,7 +425,9 @@ class ExploreWorld:
         if n == 0 or m == 0:
             return False
         reach = max(e.side.attack_range, a.side.attack_range)
-        ei, aj, d = nearby.close_pairs(e.pos, a.pos, reach)
+        distances = self.pair_distances()
+        ei, aj, d = (nearby.close_pairs(e.pos, a.pos, reach) if distances is None
+                     else nearby.close_pairs_in(distances, reach))
         if len(ei) == 0:
             return False  # nobody within reach of an enemy: no attack, nothing changes
         engaging = e.can_attack & (e.target >= 0)  # an order with no target holds fire
@@ -396,15 +445,17 @@ class ExploreWorld:
             received = k * np.bincount(victims[hitting], minlength=len(enemy.hp))
             enemy.hits += received
             enemy.hp = np.maximum(enemy.hp - received * enemy.side.costs.attacked, 0.0)
-        return bool((e_victim >= 0).any() or (a_victim >= 0).any())
+        return bool(np.count_nonzero(e_victim >= 0) or np.count_nonzero(a_victim >= 0))
 
     def _update_states(self) -> None:
         for team in (self.explorers, self.aliens):
+            if not np.count_nonzero(team.hp <= max(0.0, team.side.retreat_hp)):
+                continue  # nobody at or below 0 HP or the retreat HP: no state changes
             newly_dead = team.alive & (team.hp <= 0)
             for i in np.flatnonzero(newly_dead):
                 self.space.remove(team.bodies[i], team.shapes[i])
             team.dead |= newly_dead
-            if newly_dead.any():
+            if np.count_nonzero(newly_dead):
                 self._index_bodies()
             team.retreated |= team.alive & (team.hp <= team.side.retreat_hp)
 
@@ -412,7 +463,7 @@ class ExploreWorld:
         if self.outcome is not None:
             return
         sc = self.scenario
-        if not np.any(~self.explorers_lost):
+        if self.explorers_lost.all():
             self.outcome = "loss"  # checked first: the last explorer's fall is a loss
         elif self.secured:
             self.outcome = "win"
@@ -426,11 +477,11 @@ class ExploreWorld:
         """An active explorer at the treasure and no active alien within its guard radius."""
         sc = self.scenario
         e, a = self.explorers, self.aliens
-        near = np.linalg.norm(e.pos - sc.treasure, axis=1) <= sc.treasure_radius
-        if not np.any(near & e.active):
+        near = behaviour.row_norms(e.pos - sc.treasure) <= sc.treasure_radius
+        if not np.count_nonzero(near & e.active):
             return False
-        guarded = np.linalg.norm(a.pos - sc.treasure, axis=1) <= sc.goal.guard_radius
-        return not bool(np.any(guarded & a.active))
+        guarded = behaviour.row_norms(a.pos - sc.treasure) <= sc.goal.guard_radius
+        return not np.count_nonzero(guarded & a.active)
 
     @property
     def explorers_lost(self) -> np.ndarray:
@@ -449,14 +500,15 @@ class ExploreWorld:
 
 
 def _velocities(
-    team: Team, goals: np.ndarray, factor: np.ndarray, dt: float
+    pos: np.ndarray, goals: np.ndarray, top: np.ndarray, can_move: np.ndarray,
+    least: np.ndarray, dt: float,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Velocity toward each goal, capped at speed*factor; zero for dead or drained agents."""
-    delta = goals - team.pos
-    dist = np.linalg.norm(delta, axis=1)
-    vmax = team.side.speed * factor
-    speed = np.minimum(dist / dt, vmax)
-    moving = team.can_move & (dist > 1e-3 * team.side.speed * dt)
+    """Velocity toward each goal, capped at ``top``; zero for agents that cannot move and for
+    a step shorter than ``least`` (then not moving)."""
+    delta = goals - pos
+    dist = behaviour.row_norms(delta)
+    speed = np.minimum(dist / dt, top)
+    moving = can_move & (dist > least)
     scale = np.where(moving, speed / np.maximum(dist, 1e-12), 0.0)
     return delta * scale[:, None], moving
 
@@ -482,9 +534,24 @@ def normalise_alien_actions(actions: Any, m: int) -> tuple[np.ndarray, np.ndarra
     items, each a mode string, a ``(mode, target)`` pair, a mapping with ``mode``/``posture``
     and ``target`` (and optional ``dependent``), or an object with those attributes.
     Modes are :data:`ALIEN_MODES` (``dependent`` means follow, ``retreat`` means flee).
+    An :class:`~gutlab.explore.methods.AlienOrders` (a sequence of ``(mode, target)`` pairs)
+    is read from its arrays.
     """
+    from gutlab.explore.methods import AlienOrders
+
     modes = np.full(m, PATROL, dtype=int)
     targets = np.full(m, -1, dtype=int)
+    if isinstance(actions, AlienOrders):  # its (mode, target) pairs, read as arrays
+        names, aimed = actions.mode[:m].tolist(), actions.target[:m].tolist()
+        codes = {}
+        for name in set(names):
+            mode = _MODE_ALIASES.get(name, name)
+            if mode not in ALIEN_MODES:
+                raise ValueError(f"unknown alien mode {mode!r}; expected one of {ALIEN_MODES}")
+            codes[name] = ALIEN_MODES.index(mode)
+        modes[:len(names)] = [codes[name] for name in names]
+        targets[:len(aimed)] = aimed
+        return modes, targets
     if isinstance(actions, Mapping) and ("mode" in actions or "posture" in actions):
         raw_modes = actions.get("mode", actions.get("posture"))
         raw_targets = actions.get("target", [-1] * m)
