@@ -78,6 +78,11 @@ def explore_rows(quick: bool) -> list[Row]:
         ("qmix_pc 25v25 episode (median)", f"{figures['qmix_pc_episode_s']:.2f} s",
          f"{figures['gut_fc_episode_s']:.2f} s (gut_fc)",
          f"{figures['qmix_pc_episode_s'] / figures['gut_fc_episode_s']:.1f}", "<= 0.3 s"),
+        # the 0.3 s was an 838-step episode; the fidelity rules made them 1300-2300
+        ("qmix_pc 25v25, ms per step", f"{figures['qmix_pc_ms_per_step']:.2f} ms",
+         f"{figures['gut_fc_ms_per_step']:.2f} ms (gut_fc)",
+         f"{figures['qmix_pc_ms_per_step'] / figures['gut_fc_ms_per_step']:.2f}",
+         f"<= {explore_episode.GOAL_MS_PER_STEP} ms (0.3 s over the issue's 838 steps)"),
     ]
 
 

@@ -42,6 +42,10 @@ class Schedule:
         ``age`` is :data:`NEVER` for a decider that has not decided yet; ``changed``: what it
         perceives differs from what its decision was made on.
         """
+        if type(age) is int and type(changed) is bool and type(urgent) is bool:
+            # the Episode loop's scalar case, without numpy's cost on Python scalars
+            return (age >= NEVER or (changed and (urgent or age >= self.throttle))
+                    or bool(self.every and age >= self.every))
         age = np.asarray(age)
         due = (age >= NEVER) | (np.asarray(changed) & (np.asarray(urgent) | (age >= self.throttle)))
         if self.every:
