@@ -91,7 +91,8 @@ def decision_rows(quick: bool) -> list[Row]:
     figures = _timed(f"GUT decisions ({game})", lambda: gut_decision.measure(
         10 if quick else 40, 2 if quick else 5, show=False, game=game))
     lookup = figures["decision_lookup"]
-    return [(f"decision, sub-games met again by their inputs ({game})",
+    # the best case: in a gut_fc 25v25 episode about a fifth of the sub-games come so
+    return [(f"decision, every sub-game met again by its inputs, best case ({game})",
              f"{figures['input_hit']:.0f} µs", f"{lookup:.1f} µs (cache lookup)",
              f"{figures['input_hit'] / lookup:.0f}", "<= 60 µs"),
             (f"decision on a repeated-matrix state, matrices rebuilt ({game})",

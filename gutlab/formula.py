@@ -186,17 +186,24 @@ def _literal_power(base, exponent_array):
 
 
 def _divide(numerator, denominator):
-    """``numerator / denominator`` as numpy divides: a zero denominator gives inf or nan,
-    never an exception. Python's ``/`` is that very division for arrays and numpy scalars
-    (their ``/`` is ``np.true_divide``) and the same IEEE division for two floats, without a
-    ufunc call's fixed cost; only what it refuses (floats divided by zero) or would divide
-    otherwise (two ints, exactly) goes to numpy."""
-    if numerator.__class__ is not int or denominator.__class__ is not int:
+    """``numerator / denominator`` as ``np.true_divide`` gives it, type included: a zero
+    denominator gives inf or nan, never an exception. Two Python floats are divided by
+    Python's ``/`` (the same IEEE division without a ufunc call's fixed cost) and returned as
+    ``np.float64``, as numpy returns them, since a Python float beside float32 values would
+    be rounded to float32 where numpy's float64 is not; an array's ``/`` is
+    ``np.true_divide`` itself; everything else goes to numpy."""
+    numerator_kind, denominator_kind = numerator.__class__, denominator.__class__
+    if numerator_kind is float and denominator_kind is float:
         try:
-            return numerator / denominator
-        except (ArithmeticError, TypeError):
+            return _FLOAT64(numerator / denominator)
+        except ArithmeticError:  # a zero denominator (or an overflow): numpy's inf or nan
             pass
+    elif numerator_kind is np.ndarray or denominator_kind is np.ndarray:
+        return numerator / denominator
     return np.true_divide(numerator, denominator)
+
+
+_FLOAT64 = np.float64
 
 
 def _compare_chain(*comparisons: Callable) -> Callable:
@@ -285,6 +292,12 @@ class Formula:
             raise FormulaError(f"cannot evaluate {excerpt(self.text)}: {_one_line(error)}",
                                file=self.file, key=self.key) from None
 
+    def at(self, file: str | None, key: str | None) -> Formula:
+        """This compiled formula where its text occurs again (a YAML alias): its errors name
+        that ``key``."""
+        return Formula(self.text, self._evaluate, self.names_used, file=file, key=key,
+                       constant=self.constant)
+
     def __repr__(self) -> str:
         return f"Formula({excerpt(self.text)})"
 
@@ -337,10 +350,6 @@ def compile_formula(
         raise FormulaError(f"cannot parse {excerpt(source)}: it nests too deeply for the "
                            f"parser", file=file, key=key,
                            suggestion=f"the limit is {MAX_DEPTH} levels") from None
-    compiler.program.share = not any(  # a helper might keep state: call it every time
-        isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
-        and node.func.id in compiler.functions for node in ast.walk(tree)
-    ) if any(name in source for name in compiler.functions) else True
     result, value = compiler.compile(tree.body, 0)
     if value is _NOT_CONSTANT:
         evaluate = compiler.program.function(result)
@@ -358,7 +367,8 @@ def _syntax_column(source: str, error: SyntaxError) -> int:
 
 
 class _Compiler:
-    """One pass over the checked tree; each node yields (evaluator, value if constant)."""
+    """One pass over the checked tree; each node yields (the variable of the compiled code
+    holding its value, its value if constant, else ``_NOT_CONSTANT``)."""
 
     def __init__(self, source: str, names: set[str], functions: Mapping[str, Callable], *,
                  file: str | None, key: str | None) -> None:
@@ -368,7 +378,7 @@ class _Compiler:
         self.file = file
         self.key = key
         self.used: set[str] = set()
-        self.program = _Program(share=True)
+        self.program = _Program()
         self.line_starts = [0]
         for line in source.split("\n")[:-1]:
             self.line_starts.append(self.line_starts[-1] + len(line) + 1)
@@ -604,14 +614,14 @@ class _Program:
     identifiers are ``env`` and the program's own variables (``_v0``, ``_v1``, ...), which
     hold the declared names read (``env['x']``: a declared name is only ever a string key),
     the operations' results, and the literals and functions (globals of the program, whose
-    builtins are empty). Each name is read once. With ``share``, an operation already
+    builtins are empty). Each name is read once, and an operation already
     computed on the same variables is not computed again (``sqrt((ax - bx) ** 2 ...)``
     written twice is evaluated once: the same operations on the same values, so the same
-    bits); a formula calling a registered helper shares nothing, in case a helper keeps state.
+    bits). Registered helpers are pure functions of their arguments (see
+    :mod:`gutlab.plugins.helpers`), so a repeated helper call is shared too.
     """
 
-    def __init__(self, share: bool) -> None:
-        self.share = share
+    def __init__(self) -> None:
         self.namespace: dict[str, Any] = {"__builtins__": {}}
         self.body: list[ast.stmt] = []
         self.known: dict[tuple, str] = {}  # what a variable holds -> the variable
@@ -648,13 +658,13 @@ class _Program:
         return self.known[key]
 
     def assign(self, expression: ast.expr, key: tuple | None) -> str:
-        """A new line ``variable = expression``; with ``share``, an earlier variable computed
+        """A new line ``variable = expression``, or an earlier variable computed
         by the same ``key`` (operation and operand variables) instead."""
-        if self.share and key is not None and key in self.known:
+        if key is not None and key in self.known:
             return self.known[key]
         variable = self._variable()
         self.body.append(_node(ast.Assign, [_node(ast.Name, variable, ast.Store())], expression))
-        if self.share and key is not None:
+        if key is not None:
             self.known[key] = variable
         return variable
 

@@ -93,12 +93,21 @@ forty 50x50 mixed sub-games, about 3 s of solving."""
 MAX_TREE_FORMULAS = 200_000
 """Formula evaluations to expand a tree once if every ally strategy is played: bindings per
 strategy, payoff cells, in every sub-game (the paper: about 100); a fraction of a second."""
+MAX_GAME_FORMULA_TEXT = 100_000
+"""Characters of formula text in one game file, every occurrence counted (a YAML alias
+repeats its text): the paper's games hold about 1000. Compiling costs up to about 30 µs a
+character, so this bounds a hostile file's load at a few seconds (2500 table cells aliasing
+one 4000-character formula would otherwise compile 10 million characters)."""
 MAX_LABEL_LENGTH = 40
 """Longest level or strategy name (the paper's longest: 11 characters)."""
 MAX_BUILT = 4096
 """Sub-games a tree keeps by their inputs (see :meth:`GameTree.solve_level`) before it forgets
-them all: an episode's decisions meet a few hundred distinct encounters; each entry is one
-small matrix and its solution."""
+them all: an episode's decisions meet a few hundred distinct encounters."""
+MAX_BUILT_CELLS = 250_000
+"""Payoff cells the kept sub-games may hold together before the tree forgets them all (2 MB of
+matrices, with their solutions a few MB): the paper's tree is 58 cells, so 4096 of its
+sub-games fit; at the largest accepted levels (25 x 100) about a hundred do, where 4096 would
+hold 90 MB per loaded tree."""
 MAX_FILE_STEM = 200
 """Longest file stem :meth:`SubGame.file_stem` gives (file systems allow 255 bytes)."""
 LABEL = re.compile(r"[A-Za-z][A-Za-z0-9_-]*\Z")
@@ -285,6 +294,7 @@ class GameTree:
     _inputs: dict[str, tuple[Callable, Callable]] = field(init=False, default_factory=dict)
     _built: dict[tuple, tuple[np.ndarray, Solution]] = field(init=False, default_factory=dict,
                                                              repr=False)
+    _built_cells: int = field(init=False, default=0)  # payoff cells the store holds
     built_hits: int = field(init=False, default=0)
 
     def __post_init__(self) -> None:
@@ -428,8 +438,11 @@ class GameTree:
             solution = Solution(negated.ally, negated.adversary, -negated.value,
                                 negated.pure, negated.solver)
         if key is not None:
-            if len(self._built) >= MAX_BUILT:
+            if (len(self._built) >= MAX_BUILT
+                    or self._built_cells + matrix.size > MAX_BUILT_CELLS):
                 self._built.clear()
+                self._built_cells = 0
+            self._built_cells += matrix.size
             kept = matrix.copy()
             kept.flags.writeable = False
             self._built[key] = (kept, solution)
@@ -440,8 +453,9 @@ class GameTree:
                drawn: Mapping[str, float] | None = None):
         """Every sub-game reached with non-zero probability, and the joint over leaves."""
         try:
-            key = ((tuple(sorted(state.items())) if state else ())
-                   + (tuple(drawn.items()) if drawn else ()))
+            # exact values: 0.0 == -0.0, but 1 / x tells them apart
+            key = ((tuple(sorted((k, _exactly(v)) for k, v in state.items())) if state else ())
+                   + (tuple((k, _exactly(v)) for k, v in drawn.items()) if drawn else ()))
             found = self._memo.get(key)
         except TypeError:  # an unhashable value: environment() names it
             key, found = None, None
@@ -759,7 +773,8 @@ class _Names:
         self.origin[name] = key
 
 
-def _side(value: Any, *, file: str, key: str, visible: set[str], functions) -> Side:
+def _side(value: Any, *, file: str, key: str, visible: set[str],
+          formulas: _GameFormulas) -> Side:
     """Parse a strategy set: a list of names, or a mapping name -> {binding: value}."""
     if isinstance(value, Sequence) and not isinstance(value, str):
         listed = list(value)
@@ -795,8 +810,7 @@ def _side(value: Any, *, file: str, key: str, visible: set[str], functions) -> S
                               key=f"{key}.{s}", suggestion=f"bind {missing} in every strategy")
     bindings = {
         name: tuple(
-            compile_formula(per_strategy[s][name], visible, functions=functions, file=file,
-                            key=f"{key}.{s}.{name}")
+            formulas(per_strategy[s][name], visible, key=f"{key}.{s}.{name}")
             for s in strategies
         )
         for name in names
@@ -911,12 +925,42 @@ def _draws(value: Any, *, file: str, names: _Names) -> tuple[Draw, ...]:
     return tuple(draws)
 
 
+class _GameFormulas:
+    """Compiles one game file's formulas: with the registered helpers, within
+    :data:`MAX_GAME_FORMULA_TEXT`, and a text met again (a YAML alias) compiled once."""
+
+    def __init__(self, file: str) -> None:
+        self.file = file
+        self.functions = {name: registry("helper").get(name)
+                          for name in registry("helper").names()}
+        self.characters = 0
+        self.compiled: dict[tuple[Any, frozenset[str]], Formula] = {}
+
+    def __call__(self, text: Any, visible: set[str], *, key: str) -> Formula:
+        if isinstance(text, str):
+            self.characters += len(text)
+            if self.characters > MAX_GAME_FORMULA_TEXT:
+                raise ConfigError(f"the game's formulas hold more than {MAX_GAME_FORMULA_TEXT} "
+                                  f"characters (every occurrence counted, aliases too)",
+                                  file=self.file, key=key,
+                                  suggestion="name a repeated expression once under 'derived'")
+        seen = (type(text), text, frozenset(visible)) if isinstance(text, str) else None
+        earlier = self.compiled.get(seen) if seen is not None else None
+        if earlier is not None:
+            return earlier.at(self.file, key)
+        formula = compile_formula(text, visible, functions=self.functions, file=self.file,
+                                  key=key)
+        if seen is not None:
+            self.compiled[seen] = formula
+        return formula
+
+
 def load_game(config: Mapping[str, Any], *, source: str, solver: str = "gambit") -> GameTree:
     """Validate a game mapping (as composed by Hydra) and compile every formula in it."""
     file = source
     config = _mapping(config, file=file, key="", what="a game mapping")
     _check_keys(config, GAME_KEYS, file=file, key="")
-    functions = {name: registry("helper").get(name) for name in registry("helper").names()}
+    formulas = _GameFormulas(file)
     names = _Names(file)
 
     params = {}
@@ -934,8 +978,7 @@ def load_game(config: Mapping[str, Any], *, source: str, solver: str = "gambit")
     for name, text in _mapping(config.get("derived"), file=file, key="derived",
                                what="a mapping of names to expressions").items():
         _check_name(name, file=file, key=_path("derived", name))
-        derived[name] = compile_formula(text, set(names.origin), functions=functions,
-                                        file=file, key=f"derived.{name}")
+        derived[name] = formulas(text, set(names.origin), key=f"derived.{name}")
         names.declare(name, f"derived.{name}")
 
     level_configs = _mapping(config.get("levels"), file=file, key="levels",
@@ -989,9 +1032,9 @@ def load_game(config: Mapping[str, Any], *, source: str, solver: str = "gambit")
                                   suggestion="split the decision into levels")
         scope = set(names.origin) | inherited
         ally = _side(raw["ally"], file=file, key=f"{key}.ally", visible=scope,
-                     functions=functions)
+                     formulas=formulas)
         adversary = _side(raw["adversary"], file=file, key=f"{key}.adversary", visible=scope,
-                          functions=functions)
+                          formulas=formulas)
         rows, cols = len(ally.strategies), len(adversary.strategies)
         payoff_formulas = rows * cols if isinstance(raw["payoff"], Mapping) else 1
         size.add(key, rows, cols, 2 * rows * len(ally.bindings) + cols * len(adversary.bindings)
@@ -1005,10 +1048,9 @@ def load_game(config: Mapping[str, Any], *, source: str, solver: str = "gambit")
         if isinstance(payoff, Mapping):
             _check_keys(payoff, ("table",), file=file, key=f"{key}.payoff")
             payoff = _table(payoff.get("table"), ally, adversary, file=file,
-                            key=f"{key}.payoff.table", visible=payoff_scope, functions=functions)
+                            key=f"{key}.payoff.table", visible=payoff_scope, formulas=formulas)
         else:
-            payoff = compile_formula(payoff, payoff_scope, functions=functions, file=file,
-                                     key=f"{key}.payoff")
+            payoff = formulas(payoff, payoff_scope, key=f"{key}.payoff")
         inherited |= set(ally.bindings)
         level = Level(level_name, question, needs, objective, ally, adversary, payoff)
         observe = _observe(raw.get("observe"), level, file=file, key=f"{key}.observe")
@@ -1031,7 +1073,7 @@ def load_game(config: Mapping[str, Any], *, source: str, solver: str = "gambit")
 
 
 def _table(rows: Any, ally: Side, adversary: Side, *, file: str, key: str,
-           visible: set[str], functions: Mapping[str, Callable]):
+           visible: set[str], formulas: _GameFormulas):
     shape = (len(ally.strategies), len(adversary.strategies))
     if (not isinstance(rows, Sequence) or isinstance(rows, str) or len(rows) != shape[0]
             or any(isinstance(r, str) or not isinstance(r, Sequence) or len(r) != shape[1]
@@ -1040,8 +1082,7 @@ def _table(rows: Any, ally: Side, adversary: Side, *, file: str, key: str,
                           f"cells (adversary strategies)", file=file, key=key,
                           suggestion="one row per ally strategy, in declared order")
     return tuple(
-        tuple(compile_formula(cell, visible, functions=functions, file=file,
-                              key=f"{key}[{g}][{k}]") for k, cell in enumerate(row))
+        tuple(formulas(cell, visible, key=f"{key}[{g}][{k}]") for k, cell in enumerate(row))
         for g, row in enumerate(rows)
     )
 

@@ -240,13 +240,16 @@ def test_a_repeated_sub_expression_is_computed_once(monkeypatch):
     assert same_bits(value, evaluate_reference(text, env, {"sqrt": np.sqrt}))
 
 
-def test_a_formula_calling_a_helper_computes_everything_each_time(monkeypatch):
+def test_a_repeated_helper_call_is_computed_once(monkeypatch):
     calls: list = []
     monkeypatch.setitem(formula_module._BUILTINS, "sqrt",
                         (counting(np.sqrt, calls), 1, 1))
-    helpers = {"twice": lambda v: 2 * v}
-    compile_formula("twice(sqrt(x)) + sqrt(x)", {"x"}, functions=helpers)({"x": 4.0})
-    assert len(calls) == 2  # a helper might keep state: nothing is shared
+    twice_calls: list = []
+    helpers = {"twice": counting(lambda v: 2 * v, twice_calls)}
+    value = compile_formula("twice(sqrt(x)) + twice(sqrt(x)) * sqrt(x)", {"x"},
+                            functions=helpers)({"x": 4.0})
+    assert (len(calls), len(twice_calls)) == (1, 1)  # helpers are pure (plugins/helpers.py)
+    assert value == 4.0 + 4.0 * 2.0
 
 
 # -- decisions: a level met again with the same inputs is neither built nor solved ----------
@@ -318,8 +321,7 @@ def test_a_state_value_of_minus_zero_is_not_zero():
     }
     tree = load_game(game, source="signed.yaml")
     assert tree.solve({"x": 0.0}).subgames[0].matrix[0, 0] == 1.0
-    tree._memo.clear()
-    assert tree.solve({"x": -0.0}).subgames[0].matrix[0, 0] == 2.0
+    assert tree.solve({"x": -0.0}).subgames[0].matrix[0, 0] == 2.0  # neither memo mixes them
 
 
 def test_absent_measured_values_are_kept_apart_from_given_ones():
@@ -347,3 +349,51 @@ def test_an_environment_holding_an_array_is_built_and_not_kept():
     rows = [tree.solve_level(level, {**tree.environment({"e_e": float(e)})}, ()).matrix[g]
             for g, e in enumerate(column.ravel())]
     assert same_bits(sub.matrix, np.array(rows))
+
+
+def test_a_division_keeps_numpys_float64_beside_float32():
+    """Two Python floats divide to numpy's float64, as np.true_divide gives them: a Python
+    float beside a float32 helper value would be rounded to float32."""
+    env = {"x": 3.0, "y": 7.0, "z": np.float32(0.1)}
+    value = compile_formula("(x / y) * z", {"x", "y", "z"})(env)
+    expected = np.true_divide(3.0, 7.0) * np.float32(0.1)
+    assert type(value) is type(expected) and np.asarray(value).dtype == np.float64
+    assert same_bits(value, expected)
+
+
+def test_aliased_formulas_are_compiled_once_and_name_their_own_key():
+    text = " + ".join(["x"] * 20)
+    game = {"state": {"x": 1.0},
+            "levels": {"top": {"objective": "max", "ally": ["a", "b"], "adversary": ["r", "s"],
+                               "payoff": {"table": [[text, text], [text, "0"]]}}}}
+    table = load_game(game, source="alias.yaml").levels[0].payoff
+    assert table[0][0]._evaluate is table[1][0]._evaluate  # one compilation
+    assert (table[0][1].key, table[1][0].key) == ("levels.top.payoff.table[0][1]",
+                                                  "levels.top.payoff.table[1][0]")
+
+
+def test_a_game_whose_aliases_repeat_too_much_formula_text_is_refused_at_once():
+    from gutlab.errors import ConfigError
+    from gutlab.tree import MAX_GAME_FORMULA_TEXT
+
+    text = " + ".join(["x"] * 900)  # 3598 characters, under the per-formula limit
+    cells = MAX_GAME_FORMULA_TEXT // len(text) + 1
+    game = {"state": {"x": 1.0},
+            "levels": {"top": {"objective": "max", "ally": [f"a{i}" for i in range(cells)],
+                               "adversary": ["r"],
+                               "payoff": {"table": [[text] for _ in range(cells)]}}}}
+    with pytest.raises(ConfigError, match="more than 100000 characters") as refused:
+        load_game(game, source="bomb.yaml")
+    assert refused.value.file == "bomb.yaml" and "table" in refused.value.key
+
+
+def test_the_store_by_inputs_holds_at_most_its_cells(monkeypatch):
+    import gutlab.tree as tree_module
+
+    monkeypatch.setattr(tree_module, "MAX_BUILT_CELLS", 40)
+    tree = explore()
+    rng = np.random.default_rng(3)
+    for _ in range(30):
+        tree.solve({"n": float(rng.integers(2, 30)), "m": float(rng.integers(2, 30))})
+        held = sum(matrix.size for matrix, _ in tree._built.values())
+        assert 0 < held <= 40

@@ -1,8 +1,10 @@
 """Built-in payoff helpers: functions a YAML payoff formula may call by name.
 
 Each takes and returns floats or numpy arrays (formulas are evaluated over whole matrices),
-never writes into its arguments, and refuses a bad call with a one-line ``ValueError`` (the
-formula reports it with the file and key).
+is a pure function of its arguments (no state, no randomness: a formula computes a repeated
+call once, and a tree keeps a sub-game solved for the same inputs, so a helper whose answer
+changed between calls would be read stale), never writes into its arguments, and refuses
+a bad call with a one-line ``ValueError`` (the formula reports it with the file and key).
 """
 
 from __future__ import annotations
