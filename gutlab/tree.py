@@ -453,11 +453,12 @@ class GameTree:
                drawn: Mapping[str, float] | None = None):
         """Every sub-game reached with non-zero probability, and the joint over leaves."""
         try:
-            # exact values: 0.0 == -0.0, but 1 / x tells them apart
-            key = ((tuple(sorted((k, _exactly(v)) for k, v in state.items())) if state else ())
-                   + (tuple((k, _exactly(v)) for k, v in drawn.items()) if drawn else ()))
+            key = ((tuple(sorted(state.items())) if state else ())
+                   + (tuple(drawn.items()) if drawn else ()))
+            if (state and 0.0 in state.values()) or (drawn and 0.0 in drawn.values()):
+                key = tuple((k, _exactly(v)) for k, v in key)  # 0.0 == -0.0; 1 / x differs
             found = self._memo.get(key)
-        except TypeError:  # an unhashable value: environment() names it
+        except (TypeError, ValueError):  # an unhashable value (environment() names it)
             key, found = None, None
         if found is not None:
             return found
