@@ -6,7 +6,8 @@ the machine may be shared: the sweep's fixed cost against the episodes' own time
 against the parallel ceiling of two CPU-bound processes measured right after, crowds against
 linear growth, a decision against a cache lookup, ``gutlab solve`` against importing
 pygambit, the Robotarium profile against the official simulator. ``--quick`` runs smaller
-cases (one trial, fewer episodes and steps) for a fast pass; its figures are rougher.
+cases (one trial, fewer episodes and steps) for a fast pass; its figures are rougher. The full
+pass also times `gutlab paper` at its own 10 trials (about 5 minutes).
 """
 
 from __future__ import annotations
@@ -26,6 +27,9 @@ import gut_decision  # noqa: E402
 import parallel_ceiling  # noqa: E402
 import robotarium_step  # noqa: E402
 import sweep_overhead  # noqa: E402
+
+PAPER_TRIALS = 10
+"""`gutlab paper`'s own trials per configuration (conf/experiment/*.yaml)."""
 
 Row = tuple[str, str, str, str, str]
 """figure, now, anchor, ratio, goal."""
@@ -49,7 +53,16 @@ def sweep_rows(quick: bool) -> list[Row]:
     ceiling = _timed("parallel ceiling, 2 workers", lambda: parallel_ceiling.measure(2))
     episode_ms = 1e3 * one["episodes_s"] / max(one["rows"], 1)
     speedup = one["sweep_s"] / two["sweep_s"]
-    return [
+    rows: list[Row] = []
+    if not quick:  # `gutlab paper` as the issue timed it: its own trials (10), one worker
+        paper = _timed(f"`gutlab paper` (trials={PAPER_TRIALS}) --jobs 1",
+                       lambda: sweep_overhead.measure(trials=PAPER_TRIALS, jobs=1))
+        paper_episode_ms = 1e3 * paper["episodes_s"] / max(paper["rows"], 1)
+        rows.append((f"fixed cost per sweep job (`gutlab paper`, --jobs 1, "
+                     f"{paper['rows']:.0f} rows)", f"{paper['per_job_ms']:.0f} ms",
+                     f"{paper_episode_ms:.0f} ms (an episode)",
+                     f"{paper['per_job_ms'] / paper_episode_ms:.2f}", "<= 30 ms a job"))
+    return rows + [
         (f"fixed cost per sweep job ({what}, --jobs 1, {one['rows']:.0f} rows)",
          f"{one['per_job_ms']:.0f} ms", f"{episode_ms:.0f} ms (an episode)",
          f"{one['per_job_ms'] / episode_ms:.2f}", "<= 30 ms a job"),
