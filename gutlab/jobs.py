@@ -116,6 +116,27 @@ def config_sources_of(cfg: Any) -> list[str]:
     return [str(s.path) for s in sources if s.path and s.schema == "file"]
 
 
+def composed_file(cfg: Any, group: str, choice: str) -> str | None:
+    """The file Hydra composed ``group/choice.yaml`` from, to read as a file: the first config
+    source holding it, in Hydra's search order, when it is a folder and no other kind of
+    source (a package, structured configs; Hydra's own package aside) comes before it. None
+    when one does (only Hydra can tell whether it holds the file) or no folder holds it.
+    Unlike :func:`source_file`, never a guess."""
+    if "hydra" in cfg:
+        sources = cfg.hydra.runtime.config_sources
+    else:
+        node = _hydra_config()
+        sources = node.runtime.config_sources if node is not None else []
+    for source in sources:
+        if source.schema == "file":
+            path = Path(str(source.path)) / group / f"{choice}.yaml"
+            if path.is_file():
+                return str(path)
+        elif not (source.schema == "pkg" and source.provider == "hydra"):
+            return None
+    return None
+
+
 def source_file(cfg: Any, group: str, choice: str) -> str:
     """Where Hydra found ``group/choice.yaml``, for error messages."""
     for folder in config_sources_of(cfg):
@@ -178,7 +199,9 @@ def prepare_job(cfg: Any) -> Job:
                           f"domain but scenario {choices.get('scenario')!r} is "
                           f"{profile_name!r}", file=method_file, key="profile",
                           suggestion="pick a method of that domain (gutlab list method)")
-    _check_game_picks(cfg, scenario_file, method_file)  # (after: another domain's method)
+    _check_game_picks(cfg, composed_file(cfg, "scenario", choices.get("scenario", "")),
+                      composed_file(cfg, "method", choices.get("method", "")))
+    # (after the domain check: another domain's method is the clearer error)
     try:
         world = domain(str(profile_name))
     except GutlabError as error:
@@ -190,11 +213,14 @@ def prepare_job(cfg: Any) -> Job:
     return Job(scenario, method, world, tree, seed, trials, choices)
 
 
-def _check_game_picks(cfg: Any, scenario_file: str, method_file: str) -> None:
+def _check_game_picks(cfg: Any, scenario_file: str | None, method_file: str | None) -> None:
     """A scenario and a method that pick different games leave the choice to the command
-    line: Hydra would let the method's pick win without a word."""
+    line: Hydra would let the method's pick win without a word. (A file only Hydra can
+    locate, see :func:`composed_file`, is not read.)"""
     from gutlab.config_guard import game_pick
 
+    if scenario_file is None or method_file is None:
+        return
     scenario_pick, method_pick = game_pick(scenario_file), game_pick(method_file)
     if scenario_pick is None or method_pick is None or scenario_pick == method_pick:
         return

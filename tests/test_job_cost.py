@@ -134,3 +134,66 @@ def test_another_value_inside_a_group_is_not_taken_from_a_composition_without_it
     assert cfg.scenario.max_steps != 7
     hydras = loader.load_sweep_config(master, _job("robotarium_1v1", "greedy"))
     assert OmegaConf.to_yaml(cfg) == OmegaConf.to_yaml(hydras)
+
+
+def _searched_compositions(searchpath: str):
+    from hydra.core.global_hydra import GlobalHydra
+
+    import hydra_plugins.gutlab_sweeper.gutlab_sweeper as sweeper
+    from gutlab.cli import _register_resolvers
+
+    install()
+    _register_resolvers()
+    GlobalHydra.instance().clear()
+    initialize_config_dir(version_base="1.3", config_dir=str(config_dir()))
+    master = compose(config_name="config", overrides=[f"hydra.searchpath={searchpath}"],
+                     return_hydra_config=True)
+    loader = GlobalHydra.instance().config_loader()
+    return sweeper.Compositions(loader, master), loader, master
+
+
+def test_a_package_before_a_folder_holding_the_same_file_leaves_the_game_to_hydra(
+        tmp_path, monkeypatch):
+    """Hydra reads ``scenario/sa.yaml`` from the first source holding it: here a package
+    that picks the brief's game, before a folder whose ``sa.yaml`` picks none. The sweeper
+    must not read the folder's file and foretell the root's game: the job is Hydra's."""
+    from hydra.core.global_hydra import GlobalHydra
+
+    package = tmp_path / "pkgs" / "gutlab_test_searched"
+    (package / "conf" / "scenario").mkdir(parents=True)
+    (package / "__init__.py").write_text("")
+    (package / "conf" / "__init__.py").write_text("")
+    (package / "conf" / "scenario" / "sa.yaml").write_text(
+        "defaults:\n  - explore_base\n  - override /game@_global_.game: explore\n  - _self_\n"
+        "name: sa\n")
+    folder = tmp_path / "folder" / "scenario"
+    folder.mkdir(parents=True)
+    (folder / "sa.yaml").write_text("defaults:\n  - explore_base\n  - _self_\nname: sa\n")
+    monkeypatch.syspath_prepend(str(tmp_path / "pkgs"))
+    searchpath = f"[pkg://gutlab_test_searched.conf,file://{tmp_path / 'folder'}]"
+    try:
+        made, loader, master = _searched_compositions(searchpath)
+        for scenario, method in [("sa", "gut_fc_brief"), ("explore_25v25", "gut_fc"),
+                                 ("sa", "gut_fc")]:
+            cfg = made.config(_job(scenario, method))
+        hydras = loader.load_sweep_config(master, _job("sa", "gut_fc"))
+        assert hydras.hydra.runtime.choices.game == "explore"  # the package's pick
+        assert OmegaConf.to_yaml(cfg) == OmegaConf.to_yaml(hydras)
+    finally:
+        GlobalHydra.instance().clear()
+
+
+def test_a_game_foretold_wrong_stops_the_swaps_and_is_reported(compositions, monkeypatch):
+    """Every composition Hydra makes checks the game the sweeper would have foretold for its
+    files; one miss (here forced) means no more swaps, and ``missed`` tells the sweeper to
+    compose again the jobs it swapped before."""
+    made, loader, master = compositions
+    monkeypatch.setattr(made, "_game", lambda overrides, cfg: "robotarium_multi_fitted")
+    for scenario, method in [("robotarium_1v1", "random"), ("robotarium_1v2", "greedy"),
+                             ("robotarium_1v1", "greedy")]:
+        cfg = made.config(_job(scenario, method))
+    assert made.missed and made.swapped == 0
+    assert OmegaConf.to_yaml(cfg) == OmegaConf.to_yaml(
+        loader.load_sweep_config(master, _job("robotarium_1v1", "greedy")))
+    assert OmegaConf.to_yaml(made.compose(_job("robotarium_1v1", "greedy"))) == \
+        OmegaConf.to_yaml(cfg)

@@ -129,14 +129,7 @@ class GutlabSweeper(BasicSweeper):
     def _composed_jobs(self, batch: Sequence[Sequence[str]]) -> list["_Job"]:
         """One job per configuration and up to MAX_SEEDS_PER_JOB of its seeds, each composed
         once and checked as ``gutlab validate`` checks; its rows' (seed, folder) plan."""
-        from gutlab.jobs import (
-            MAX_SEEDS_PER_JOB,
-            PLAN_KEY,
-            check_job,
-            check_seed,
-            kept_by_inputs,
-            plan_text,
-        )
+        from gutlab.jobs import MAX_SEEDS_PER_JOB, PLAN_KEY, kept_by_inputs, plan_text
 
         by_configuration: dict[tuple[str, ...], list[Sequence[str]]] = {}
         for overrides in batch:
@@ -167,13 +160,27 @@ class GutlabSweeper(BasicSweeper):
                     # with changed inputs may all be kept: no workers for them)
                 pending.append((len(jobs), overrides, seeds, subdirs, notes))
                 jobs.append(None)
+        swapped: list[tuple[int, list[str], list, list[str], list[str]]] = []
         for index, overrides, seeds, subdirs, notes in _new_choices_first(pending):
             cfg = compositions.config(overrides)
-            prepared = check_job(cfg)
-            rows = [(check_seed(cfg.seed if seed is None else _seed(seed)), subdir)
-                    for seed, subdir in zip(seeds, subdirs, strict=True)]
-            jobs[index] = _Job(overrides, cfg, rows, notes, prepared=prepared)
+            if compositions.last_swapped:
+                swapped.append((index, overrides, seeds, subdirs, notes))
+            jobs[index] = self._checked_job(cfg, overrides, seeds, subdirs, notes)
+        if swapped and compositions.missed:  # a later composition showed a foretold game
+            for index, overrides, seeds, subdirs, notes in swapped:  # wrong: trust none
+                jobs[index] = self._checked_job(compositions.compose(overrides), overrides,
+                                                seeds, subdirs, notes)
         return jobs
+
+    @staticmethod
+    def _checked_job(cfg: DictConfig, overrides: list[str], seeds: list, subdirs: list[str],
+                     notes: list[str]) -> "_Job":
+        from gutlab.jobs import check_job, check_seed
+
+        prepared = check_job(cfg)
+        rows = [(check_seed(cfg.seed if seed is None else _seed(seed)), subdir)
+                for seed, subdir in zip(seeds, subdirs, strict=True)]
+        return _Job(overrides, cfg, rows, notes, prepared=prepared)
 
     def _unfinished(self, jobs: list["_Job"], sweep_dir: Path) -> list["_Job"]:
         """The jobs with a row to write, longest first (by the stored rows' episode times);
@@ -343,9 +350,9 @@ any other package or defaults entry), so its node is the same in every compositi
 same choice and the same other overrides."""
 ROW_KEY = re.compile(r"(\+hydra\.job\.env_set\.[A-Z_]+|hydra\.sweep\.subdir|seed)=")
 """The overrides that set no group's node (a seed, a row folder, a job's rows)."""
-MAX_DEFAULTS_DEPTH = 16
-"""Deepest chain of a group's defaults (``- explore_base``) followed to find the game it
-picks; the paper's files chain 2 deep. A deeper chain is composed by Hydra."""
+MAX_DEFAULTS_FILES = 16
+"""Most files of a group's defaults lists (``- explore_base``) followed to find the game a
+choice picks; the paper's files chain 2 deep. More are composed by Hydra."""
 _CONFLICT = object()
 """A game choice the sweeper cannot tell without Hydra (two picks differ, a file elsewhere)."""
 COMMAND_LINE = "game= on the command line"
@@ -361,7 +368,8 @@ class Compositions:
     same other overrides (``scenario=a method=y`` after ``scenario=a method=x`` and
     ``scenario=b method=y``) takes those groups' nodes from those compositions, and its game
     from a composition whose files pick the same game (:meth:`_game`; every composition Hydra
-    makes checks that rule, and a miss stops the swapping). Any override it cannot follow (a
+    makes checks that rule; after a miss nothing is swapped, and the jobs swapped before it
+are composed again). Any override it cannot follow (a
     list, a deletion, a key that is a mapping in the config) means a full composition, as
     does a base whose records do not match its overrides. Use :meth:`config` before any
     config it returned is run (a job edits its config)."""
@@ -380,10 +388,22 @@ class Compositions:
         self._donors: dict[tuple[Any, ...], DictConfig] = {}
         self._games: dict[tuple[Any, ...], str] = {}
         self._swapping = True
+        self.last_swapped = False  # the last config() took another composition's nodes
+
+    @property
+    def missed(self) -> bool:
+        """Whether a composition showed a game other than :meth:`_game` foretold: the jobs
+        swapped before it may hold the wrong game (the sweeper composes them again)."""
+        return not self._swapping
+
+    def compose(self, overrides: Sequence[str]) -> DictConfig:
+        """Hydra's own composition of a job, nothing taken from another."""
+        return self.loader.load_sweep_config(self.master, list(overrides))
 
     def config(self, overrides: Sequence[str]) -> DictConfig:
         """The composed config of a job with these overrides (as ``load_sweep_config``)."""
         overrides = list(overrides)
+        self.last_swapped = False
         shape = tuple(found.group(0) if (found := DERIVED_KEY.match(item)) else item
                       for item in overrides)
         base = self.bases.get(shape)
@@ -398,6 +418,7 @@ class Compositions:
             if cfg is not None:
                 self.derived += 1
                 self.swapped += 1
+                self.last_swapped = True
                 return cfg
         cfg = self.loader.load_sweep_config(self.master, overrides)
         self.bases.setdefault(shape, (overrides, cfg))
@@ -489,7 +510,7 @@ class Compositions:
     def _game(self, overrides: Sequence[str], cfg: DictConfig) -> Any:
         """The game the job's files pick (None: the root's default), :data:`COMMAND_LINE`,
         or ``_CONFLICT`` when only Hydra can tell."""
-        from gutlab.jobs import source_file
+        from gutlab.jobs import composed_file
 
         if any(item.lstrip("+~").startswith("game") and not item.startswith("game.")
                for item in overrides):
@@ -503,7 +524,7 @@ class Compositions:
         for group in ("scenario", "method"):
             if group not in chosen:
                 return _CONFLICT
-            pick = _chain_pick(cfg, group, chosen[group], source_file)
+            pick = _chain_pick(cfg, group, chosen[group], composed_file)
             if pick is _CONFLICT:
                 return _CONFLICT
             picks.append(pick)
@@ -602,11 +623,12 @@ def _chain_pick(cfg: DictConfig, group: str, choice: str, locate: Any) -> Any:
         if name in seen:
             continue
         seen.add(name)
-        if len(seen) > MAX_DEFAULTS_DEPTH:
+        if len(seen) > MAX_DEFAULTS_FILES:
             return _CONFLICT
-        path = Path(locate(cfg, group, name))
-        if not path.is_file():
+        found = locate(cfg, group, name)
+        if found is None:  # a package's file, or none: Hydra composes
             return _CONFLICT
+        path = Path(found)
         entries = _defaults_entries(path)
         if entries is None:
             return _CONFLICT
