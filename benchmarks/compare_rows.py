@@ -112,6 +112,19 @@ def gutlab_source() -> str:
     return done.stdout.strip() or f"not importable: {done.stderr.strip()[-200:]}"
 
 
+def gutlab_commit(source: str) -> str:
+    """The commit checked out where ``source`` (a ``gutlab/__init__.py``) lives, with
+    ``+changes`` if its files differ from it: which code a recording is of."""
+    folder = Path(source).parent
+    head = subprocess.run(["git", "-C", str(folder), "rev-parse", "HEAD"],
+                          capture_output=True, text=True)
+    if head.returncode != 0:
+        return "not a git checkout"
+    dirty = subprocess.run(["git", "-C", str(folder), "status", "--porcelain",
+                            "--untracked-files=no"], capture_output=True, text=True).stdout
+    return head.stdout.strip() + (" +changes" if dirty.strip() else "")
+
+
 def record(out: Path, jobs: int) -> int:
     """Run every configuration (``jobs`` at a time) and write the rows to ``out``."""
     start = time.perf_counter()
@@ -131,7 +144,8 @@ def record(out: Path, jobs: int) -> int:
         with ThreadPoolExecutor(max_workers=jobs) as pool:
             results = dict(zip(names, pool.map(one, names), strict=True))
     failed = [name for name, result in results.items() if "error" in result]
-    recording = {"format": FORMAT, "gutlab": source, "configurations": {
+    recording = {"format": FORMAT, "gutlab": source, "commit": gutlab_commit(source),
+                 "configurations": {
         name: {"overrides": CONFIGURATIONS[name],
                **({"error": results[name]["error"]} if name in failed
                   else {"row": results[name]["row"]})}
@@ -198,8 +212,10 @@ def load_recording(path: Path) -> dict[str, Any]:
 def compare(before_path: Path, after_path: Path, ignore: Sequence[str] = ()) -> int:
     """Print equal / DIFFERENT per configuration and a summary; 1 if any differs, else 0."""
     first, second = load_recording(before_path), load_recording(after_path)
-    print(f"before: {before_path} (gutlab from {first.get('gutlab', '?')})")
-    print(f"after:  {after_path} (gutlab from {second.get('gutlab', '?')})")
+    print(f"before: {before_path} (gutlab from {first.get('gutlab', '?')}, "
+          f"commit {first.get('commit', '?')})")
+    print(f"after:  {after_path} (gutlab from {second.get('gutlab', '?')}, "
+          f"commit {second.get('commit', '?')})")
     before, after = first["configurations"], second["configurations"]
     names = list(before) + [name for name in after if name not in before]
     identical = 0
