@@ -10,7 +10,7 @@ answers (and an episode's rows) are bit-identical to the dense computation they 
 A small world (up to :data:`DENSE_PAIRS` pairs) computes every pair instead: the same
 expression, without the trees' fixed cost. The Explore world computes that matrix once per
 set of positions (:func:`dense_squares`) and every query of a step reads it
-(:func:`pairs_in`, :func:`nearest_in`, :func:`close_pairs_in`).
+(:func:`pairs_in`, :func:`nearest_in`, :func:`victims_in`).
 """
 
 from __future__ import annotations
@@ -38,10 +38,14 @@ def _exact(p: np.ndarray, q: np.ndarray, i: np.ndarray, j: np.ndarray) -> np.nda
 
 def _dense_squares(p: np.ndarray, q: np.ndarray) -> np.ndarray:
     """Every pair's ``dx*dx + dy*dy`` in one (len(p) * len(q),) array, row-major (i, then
-    j): the numbers :func:`_exact` squares for the same pairs (the same differences, the
-    same reduction over a contiguous (k, 2) array)."""
-    diff = (p[:, None, :] - q[None, :, :]).reshape(-1, 2)
-    return np.einsum("ij,ij->i", diff, diff)
+    j): the numbers :func:`_exact` squares for the same pairs (the same differences, then
+    ``dx*dx + dy*dy``, the sum einsum forms over a pair's two columns)."""
+    dx = np.subtract.outer(p[:, 0], q[:, 0])
+    dy = np.subtract.outer(p[:, 1], q[:, 1])
+    dx *= dx  # einsum's two products and their sum, in its order, without a (k, 2) copy
+    dy *= dy
+    dx += dy
+    return dx.ravel()
 
 
 def _candidates(p: np.ndarray, q: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
@@ -176,17 +180,24 @@ def nearest_in(distances: np.ndarray, allowed: np.ndarray) -> tuple[np.ndarray, 
     return ids[first], d[np.arange(n), first]
 
 
-def close_pairs_in(distances: np.ndarray, radius: float,
-                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """:func:`close_pairs` from a dense (len(p), len(q)) distance matrix."""
-    if not radius >= 0 or distances.size == 0:
-        empty = np.zeros(0, dtype=int)
-        return empty, empty, np.zeros(0)
-    flat = (distances <= radius).ravel().nonzero()[0]
-    i, j = np.divmod(flat, distances.shape[1])
-    d = distances.ravel()[flat]
-    order = np.lexsort((j, d, i))
-    return i[order], j[order], d[order]
+def victims_in(distances: np.ndarray, reach: float, attackers: np.ndarray,
+               enemies: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """Per row of a dense (attackers, enemies) distance matrix, the enemy it hits (-1 for
+    none): among the allowed enemies within ``reach``, its ``target`` if that one is there,
+    else the nearest (the lowest id among equals, as :func:`close_pairs` then
+    :func:`first_per` pick it). ``attackers`` and ``enemies`` are the allowed rows and
+    columns; a target outside the columns is no target."""
+    if distances.shape[1] == 0:
+        return np.full(len(distances), -1)
+    within = distances <= reach
+    within &= attackers[:, None]
+    within &= enemies[None, :]
+    rows = np.arange(len(distances))
+    nearest = np.where(within, distances, np.inf).argmin(axis=1)  # the first minimum
+    victim = np.where(within[rows, nearest], nearest, -1)
+    aimed = (target >= 0) & (target < distances.shape[1])
+    aimed &= within[rows, np.where(aimed, target, 0)]
+    return np.where(aimed, target, victim)
 
 
 def first_per(i: np.ndarray, j: np.ndarray, count: int) -> np.ndarray:

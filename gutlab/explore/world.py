@@ -426,18 +426,30 @@ class ExploreWorld:
             return False
         reach = max(e.side.attack_range, a.side.attack_range)
         distances = self.pair_distances()
-        ei, aj, d = (nearby.close_pairs(e.pos, a.pos, reach) if distances is None
-                     else nearby.close_pairs_in(distances, reach))
-        if len(ei) == 0:
-            return False  # nobody within reach of an enemy: no attack, nothing changes
-        engaging = e.can_attack & (e.target >= 0)  # an order with no target holds fire
-        e_victim = _pick_victims(ei, aj, d, e.side.attack_range, engaging, a.alive, e.target, n)
-        by_alien = np.lexsort((ei, d, aj))
-        a_victim = _pick_victims(aj[by_alien], ei[by_alien], d[by_alien], a.side.attack_range,
-                                 a.can_attack, e.alive, a.target, m)
+        if distances is not None:  # straight from the step's matrix: the same victims
+            if not distances.min() <= reach:
+                return False  # nobody within reach of an enemy: no attack, nothing changes
+            engaging = e.can_attack & (e.target >= 0)  # an order with no target holds fire
+            e_victim = nearby.victims_in(distances, e.side.attack_range, engaging, a.alive,
+                                         e.target)
+            a_victim = nearby.victims_in(distances.T, a.side.attack_range, a.can_attack,
+                                         e.alive, a.target)
+        else:
+            ei, aj, d = nearby.close_pairs(e.pos, a.pos, reach)
+            if len(ei) == 0:
+                return False  # nobody within reach of an enemy: no attack, nothing changes
+            engaging = e.can_attack & (e.target >= 0)
+            e_victim = _pick_victims(ei, aj, d, e.side.attack_range, engaging, a.alive,
+                                     e.target, n)
+            by_alien = np.lexsort((ei, d, aj))
+            a_victim = _pick_victims(aj[by_alien], ei[by_alien], d[by_alien],
+                                     a.side.attack_range, a.can_attack, e.alive, a.target, m)
+        e_hitting, a_hitting = e_victim >= 0, a_victim >= 0
+        if not (np.count_nonzero(e_hitting) or np.count_nonzero(a_hitting)):
+            return False  # no attack: the updates below would add zeros (costs are finite)
         k = self.scenario.events_per_step  # each step stands for k attack events
-        for attacker, victims, enemy in ((e, e_victim, a), (a, a_victim, e)):
-            hitting = victims >= 0
+        for attacker, victims, hitting, enemy in ((e, e_victim, e_hitting, a),
+                                                  (a, a_victim, a_hitting, e)):
             attacker.attacks += k * hitting
             attacker.energy[hitting] = np.maximum(
                 attacker.energy[hitting] - k * attacker.side.costs.attack, 0.0
@@ -445,7 +457,7 @@ class ExploreWorld:
             received = k * np.bincount(victims[hitting], minlength=len(enemy.hp))
             enemy.hits += received
             enemy.hp = np.maximum(enemy.hp - received * enemy.side.costs.attacked, 0.0)
-        return bool(np.count_nonzero(e_victim >= 0) or np.count_nonzero(a_victim >= 0))
+        return True
 
     def _update_states(self) -> None:
         for team in (self.explorers, self.aliens):

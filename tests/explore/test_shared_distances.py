@@ -54,15 +54,11 @@ def test_pairs_in_the_shared_matrix_equal_a_query_on_the_alive_agents(radius, sq
                 assert all(np.array_equal(x, y) for x, y in zip(again, want, strict=True))
 
 
-def test_nearest_and_close_pairs_in_the_shared_matrix_equal_their_own_queries():
+def test_nearest_in_the_shared_matrix_equals_its_own_query():
     for p, q, _, allowed in _layouts(3):
-        squares = nearby.dense_squares(p, q)
-        distances = np.sqrt(squares)
+        distances = np.sqrt(nearby.dense_squares(p, q))
         got, want = nearby.nearest_in(distances, allowed), nearby.nearest(p, q, allowed)
         assert np.array_equal(got[0], want[0]) and np.array_equal(got[1], want[1])
-        for radius in (0.0, 4.0, 12.0):
-            got, want = nearby.close_pairs_in(distances, radius), nearby.close_pairs(p, q, radius)
-            assert all(np.array_equal(x, y) for x, y in zip(got, want, strict=True))
 
 
 def test_a_world_too_large_for_a_dense_matrix_shares_none():
@@ -112,3 +108,23 @@ def test_perception_through_the_view_equals_perception_without_the_matrix(seed):
     got, want = alien_senses(view, 30.0), alien_senses(bare, 30.0)
     assert np.array_equal(got.alien, want.alien)
     assert np.array_equal(got.explorer, want.explorer)
+
+
+@pytest.mark.parametrize("reach", [-1.0, 0.0, 4.0, 12.0])
+def test_victims_from_the_shared_matrix_equal_the_sorted_pairs_pick(reach, monkeypatch):
+    """Combat's victims read straight from the matrix (target if within reach and allowed,
+    else the nearest allowed, lowest id among equals) are the pairs' pick, for both sides."""
+    from gutlab.explore.world import _pick_victims
+
+    layouts = list(_layouts(4))
+    shared = [np.sqrt(nearby.dense_squares(p, q)) for p, q, _, _ in layouts]
+    monkeypatch.setattr(nearby, "DENSE_PAIRS", 0)  # the reference pairs through k-d trees
+    rng = np.random.default_rng(5)
+    for (p, q, rows, columns), distances in zip(layouts, shared, strict=True):
+        for a, b, allowed, enemies, d in ((p, q, rows, columns, distances),
+                                          (q, p, columns, rows, distances.T)):
+            target = rng.integers(-2, len(b) + 2, len(a))
+            got = nearby.victims_in(d, reach, allowed, enemies, target)
+            i, j, dist = nearby.close_pairs(a, b, reach)
+            want = _pick_victims(i, j, dist, reach, allowed, enemies, target, len(a))
+            assert np.array_equal(got, want), (reach, target, got, want)
