@@ -160,6 +160,7 @@ class SensingGroups:
         self._first = self._second = np.zeros(0, dtype=int)  # the pairs' columns
         self._linked = np.zeros(0, dtype=bool)
         self._trusted = False  # every noted pair was clear of the radius at the search
+        self._label: np.ndarray | None = None  # per noted position its group's number
         self.searches = 0  # graph searches made (the benchmark reports them)
 
     def __call__(self, view: WorldView) -> list[tuple[int, ...]]:
@@ -174,10 +175,37 @@ class SensingGroups:
                 self._groups = _components(alive.nonzero()[0], self._pairs[self._linked])
             else:
                 self._groups = communication_groups("partial", view)
+            self._label = None
         elif self._groups is None or linked.tobytes() != self._linked.tobytes():
-            self._groups = _components(alive.nonzero()[0], self._pairs[linked])
+            if self._groups is None or not self._same_components(linked):
+                self._groups = _components(alive.nonzero()[0], self._pairs[linked])
+                self._label = None
             self._linked = linked
         return self._groups
+
+    def _same_components(self, linked: np.ndarray) -> bool:
+        """Whether the noted pairs' links ``linked`` have the components of the kept links
+        (the kept groups): every link added joins two members of one group, and the two ends
+        of every link broken still share a linked neighbour. Then every link is inside a
+        group and every group is still connected: the same partition. (In a formation the
+        groups almost never change while links come and go.)"""
+        if self._label is None:  # each noted position's group
+            ids = np.frombuffer(self._alive, dtype=bool).nonzero()[0]
+            self._label = np.empty(len(ids), dtype=int)
+            for number, members in enumerate(self._groups or ()):
+                self._label[np.searchsorted(ids, members)] = number
+        label, first, second = self._label, self._first, self._second
+        added = linked & ~self._linked
+        if np.count_nonzero(label[first[added]] != label[second[added]]):
+            return False  # a link between two groups: they merge
+        broken = self._linked & ~linked
+        if not np.count_nonzero(broken):
+            return True
+        adjacent = np.zeros((len(label), len(label)), dtype=bool)
+        adjacent[first[linked], second[linked]] = True
+        adjacent[second[linked], first[linked]] = True
+        shared = adjacent[first[broken]] & adjacent[second[broken]]
+        return bool(np.all(np.any(shared, axis=1)))
 
     def _links(self, positions: np.ndarray) -> np.ndarray | None:
         """The noted pairs' links at ``positions``; None if one is too close to call."""
