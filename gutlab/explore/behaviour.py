@@ -221,6 +221,7 @@ def explorer_goals(world: WorldState) -> tuple[np.ndarray, np.ndarray]:
     active = e.active
     aliens_active = world.aliens.active
     step_len = sc.explorers.speed * sc.dt
+    far = sc.arena - sc.explorers.radius  # the slots' upper clip, once a step
     for state in world.plan.orders:
         order = state.order
         members = np.asarray(order.members, dtype=int)
@@ -251,7 +252,8 @@ def explorer_goals(world: WorldState) -> tuple[np.ndarray, np.ndarray]:
             waypoint = _anchor_waypoint(world, state)
             to_wp = waypoint - state.anchor
             dist = float(np.hypot(to_wp[0], to_wp[1]))
-            heading = _unit(to_wp) if dist > 1e-9 else _unit(sc.treasure - centroid)
+            # _unit(to_wp) without a second hypot: to_wp / its norm (above _unit's 1e-12)
+            heading = to_wp / dist if dist > 1e-9 else _unit(sc.treasure - centroid)
             anchor = state.anchor + heading * min(frac * step_len, dist)
             lag = anchor - centroid
             lag_len = float(np.hypot(lag[0], lag[1]))
@@ -277,7 +279,7 @@ def explorer_goals(world: WorldState) -> tuple[np.ndarray, np.ndarray]:
             slots = place(layout(name, len(ids), spacing), anchor_g, heading_g)
             if world.navigator.active:
                 slots = world.navigator.push_out(slots)
-            slots = clip(slots, sc.explorers.radius, sc.arena - sc.explorers.radius)
+            slots = clip(slots, sc.explorers.radius, far)
             key = tuple(ids.tolist())
             if sub.assigned_mode != name or sub.assigned_members != key:
                 sub.assignment = assign_greedy(e.pos[ids], slots)
@@ -338,7 +340,9 @@ def alien_goals(world: WorldState) -> tuple[np.ndarray, np.ndarray]:
             has_target = explicit | sees
             goal_of = e.pos[tgt]
             vec = goal_of - pos
-            dist = np.maximum(row_norms(vec), 1e-9)
+            # the step's matrix holds these very norms (the same differences and sum)
+            dist = np.maximum(row_norms(vec) if distances is None
+                              else distances[tgt, np.arange(m)], 1e-9)
             u = vec / dist[:, None]
             if attacking:
                 use_attack &= has_target
@@ -351,7 +355,7 @@ def alien_goals(world: WorldState) -> tuple[np.ndarray, np.ndarray]:
             close = max(sc.explorers.radius + sc.aliens.radius + 0.5,
                         0.85 * beh.attack_distance)
             attack = np.where((dist > close)[:, None], goal_of - u * close, pos)
-            goals[use_attack] = attack[use_attack]
+            np.copyto(goals, attack, where=use_attack[:, None])
         if defending:
             defend = np.where(
                 (dist < beh.defend_min)[:, None],
@@ -359,7 +363,7 @@ def alien_goals(world: WorldState) -> tuple[np.ndarray, np.ndarray]:
                 np.where((dist > beh.defend_max)[:, None], goal_of - u * beh.defend_max,
                          pos),
             )
-            goals[use_defend] = defend[use_defend]
+            np.copyto(goals, defend, where=use_defend[:, None])
         retreated = a.retreated
         fleeing = mode == FLEE
         if np.count_nonzero(fleeing) or np.count_nonzero(retreated):

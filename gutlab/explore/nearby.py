@@ -175,9 +175,13 @@ def nearest_in(distances: np.ndarray, allowed: np.ndarray) -> tuple[np.ndarray, 
     n = len(distances)
     if n == 0 or len(ids) == 0:
         return np.zeros(n, dtype=int), np.full(n, np.inf)
+    rows = np.arange(n)
+    if len(ids) == distances.shape[1]:  # every column allowed: no copy of the matrix
+        first = distances.argmin(axis=1)
+        return first, distances[rows, first]
     d = distances[:, ids]
     first = d.argmin(axis=1)  # the first minimum: the lowest id, ids being ascending
-    return ids[first], d[np.arange(n), first]
+    return ids[first], d[rows, first]
 
 
 def victims_in(distances: np.ndarray, reach: float, attackers: np.ndarray,

@@ -55,10 +55,13 @@ def test_pairs_in_the_shared_matrix_equal_a_query_on_the_alive_agents(radius, sq
 
 
 def test_nearest_in_the_shared_matrix_equals_its_own_query():
-    for p, q, _, allowed in _layouts(3):
+    for p, q, _, some in _layouts(3):
         distances = np.sqrt(nearby.dense_squares(p, q))
-        got, want = nearby.nearest_in(distances, allowed), nearby.nearest(p, q, allowed)
-        assert np.array_equal(got[0], want[0]) and np.array_equal(got[1], want[1])
+        for allowed in (some, np.ones(len(q), dtype=bool)):  # and every column allowed
+            for d, a, b in ((distances, p, q), (distances.T, q, p)):
+                mask = allowed if d is distances else np.ones(len(p), dtype=bool)
+                got, want = nearby.nearest_in(d, mask), nearby.nearest(a, b, mask)
+                assert np.array_equal(got[0], want[0]) and np.array_equal(got[1], want[1])
 
 
 def test_a_world_too_large_for_a_dense_matrix_shares_none():
