@@ -140,7 +140,6 @@ class ExploreWorld:
         self._pairs_at: tuple[bytes, bytes] | None = None  # positions the pair cache is of
         self._pair_squares: np.ndarray | None = None
         self._pair_distances: np.ndarray | None = None
-        self._states_at: tuple[bytes, ...] = ()  # HP and state masks _update_states left
         self.set_orders([], communicate=False)
 
     # --- construction ----------------------------------------------------------------------
@@ -461,12 +460,6 @@ class ExploreWorld:
         return True
 
     def _update_states(self) -> None:
-        """Deaths and retreats from HP. Settled states stay settled: on the HP, dead and
-        retreated masks it left, a second pass changes nothing, so it is skipped."""
-        at = tuple(x.tobytes() for team in (self.explorers, self.aliens)
-                   for x in (team.hp, team.dead, team.retreated))
-        if at == self._states_at:
-            return
         for team in (self.explorers, self.aliens):
             if not np.count_nonzero(team.hp <= max(0.0, team.side.retreat_hp)):
                 continue  # nobody at or below 0 HP or the retreat HP: no state changes
@@ -477,8 +470,6 @@ class ExploreWorld:
             if np.count_nonzero(newly_dead):
                 self._index_bodies()
             team.retreated |= team.alive & (team.hp <= team.side.retreat_hp)
-        self._states_at = tuple(x.tobytes() for team in (self.explorers, self.aliens)
-                                for x in (team.hp, team.dead, team.retreated))
 
     def _check_outcome(self) -> None:
         if self.outcome is not None:

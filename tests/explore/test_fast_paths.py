@@ -64,21 +64,3 @@ def test_a_world_is_still_only_when_neither_side_moves(moving_side):
     assert mover.moves.sum() == 5 * sc.events_per_step * len(mover.hp)  # all moved each step
     assert standing.moves.sum() == 0
     assert world.still_steps == 0
-
-
-def test_hp_changed_in_place_between_steps_still_kills_and_retreats():
-    """The state pass is skipped only on the very HP and masks it settled: HP lowered in place
-    (the same array object) after a settled step still kills and retreats on the next one."""
-    sc = load_scenario("explore_25v25", {"events_per_step": 1})
-    world = ExploreWorld(sc, np.random.default_rng(0))
-    world.step()
-    world.step()  # settled, nothing changed: the pass is skipped
-    e = world.explorers
-    e.hp[3] = 0.0
-    e.hp[5] = sc.explorers.retreat_hp
-    world.step()
-    assert e.dead[3] and not e.dead[5] and e.retreated[5]
-    assert world.explorers.bodies[3] not in world.space.bodies
-    world.aliens.hp[2] = 0.0
-    world.step()
-    assert world.aliens.dead[2]
