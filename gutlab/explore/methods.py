@@ -158,6 +158,7 @@ class SensingGroups:
         self._radius = -1.0
         self._pairs = np.zeros((0, 2), dtype=int)
         self._first = self._second = np.zeros(0, dtype=int)  # the pairs' columns
+        self._flat = np.zeros(0, dtype=int)  # the pairs' flat indices in an (n, n) matrix
         self._linked = np.zeros(0, dtype=bool)
         self._trusted = False  # every noted pair was clear of the radius at the search
         self._label: np.ndarray | None = None  # per noted position its group's number
@@ -209,9 +210,14 @@ class SensingGroups:
 
     def _links(self, positions: np.ndarray) -> np.ndarray | None:
         """The noted pairs' links at ``positions``; None if one is too close to call."""
-        gaps = positions[self._first] - positions[self._second]
-        distances = np.sqrt(np.einsum("ij,ij->i", gaps, gaps))
-        if np.any(np.abs(distances - self._radius) <= LINK_SLACK * max(1.0, self._radius)):
+        squares = nearby.dense_squares(positions, positions)
+        if squares is not None:  # a small team: every pair at once, then the noted ones
+            distances = np.sqrt(squares.ravel()[self._flat])  # (the same differences and sum)
+        else:
+            gaps = positions[self._first] - positions[self._second]
+            distances = np.sqrt(np.einsum("ij,ij->i", gaps, gaps))
+        slack = LINK_SLACK * max(1.0, self._radius)
+        if np.count_nonzero(np.abs(distances - self._radius) <= slack):
             return None
         return distances <= self._radius
 
@@ -222,6 +228,7 @@ class SensingGroups:
         self._pairs = (cKDTree(positions).query_pairs(2.0 * radius, output_type="ndarray")
                        if len(positions) > 1 else np.zeros((0, 2), dtype=int))
         self._first, self._second = self._pairs[:, 0].copy(), self._pairs[:, 1].copy()
+        self._flat = self._first * len(positions) + self._second  # in an (n, n) matrix
         linked = self._links(positions)
         self._linked = linked if linked is not None else np.zeros(0, dtype=bool)
         self._trusted = linked is not None

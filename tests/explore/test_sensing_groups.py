@@ -7,7 +7,9 @@ from __future__ import annotations
 from types import SimpleNamespace
 
 import numpy as np
+import pytest
 
+from gutlab.explore import nearby
 from gutlab.explore.decide import communication_groups
 from gutlab.explore.methods import SensingGroups
 
@@ -52,3 +54,19 @@ def test_links_coming_and_going_inside_groups_keep_them():
     got, want = _follow(layouts)
     assert got == want
     assert got[-1] == [(0, 1, 2), (3,), (4,)]
+
+
+@pytest.mark.parametrize("dense", [True, False])
+def test_kept_groups_of_a_jostling_team_equal_a_search_every_step(dense, monkeypatch):
+    """Links measured in the team's dense matrix or pair by pair (a team too large for the
+    matrix) keep the groups a search every step gives."""
+    if not dense:
+        monkeypatch.setattr(nearby, "DENSE_PAIRS", 0)
+    rng = np.random.default_rng(7)
+    positions = rng.uniform(0, 50, (20, 2))
+    groups = SensingGroups()
+    for step in range(300):
+        positions = positions + np.array([1.0, 0.5]) + rng.normal(0, 0.3, positions.shape)
+        view = _view(positions.copy())
+        assert groups(view) == communication_groups("partial", view), step
+    assert groups.searches < 100
