@@ -115,11 +115,13 @@ def _build_layout(name: str, n: int, spacing: float) -> np.ndarray:
 
 def place(slots: np.ndarray, anchor: np.ndarray, heading: np.ndarray) -> np.ndarray:
     """Rotate local slots so +x points along ``heading`` and move them to ``anchor``."""
-    hx, hy = (float(v) for v in np.asarray(heading, dtype=float))  # plain floats: the same
-    norm = float(np.hypot(hx, hy))  # numbers as numpy's scalars, without their overhead
+    hx, hy = np.asarray(heading, dtype=float).tolist()  # plain floats: the same numbers
+    norm = float(np.hypot(hx, hy))  # as numpy's scalars, without their overhead
     c, s = (1.0, 0.0) if norm < 1e-12 else (hx / norm, hy / norm)
     rot = np.array([[c, -s], [s, c]])
-    return slots @ rot.T + np.asarray(anchor, dtype=float)
+    placed = slots @ rot.T
+    placed += np.asarray(anchor, dtype=float)  # the same sum, into the product's array
+    return placed
 
 
 def assign_greedy(positions: np.ndarray, slots: np.ndarray) -> np.ndarray:
