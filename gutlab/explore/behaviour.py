@@ -217,7 +217,7 @@ def explorer_goals(world: WorldState) -> tuple[np.ndarray, np.ndarray]:
     forms = sc.formations
     goals = e.pos.copy()
     fast = e.retreated.copy()
-    goals[e.retreated] = sc.start
+    np.copyto(goals, sc.start, where=e.retreated[:, None])
     active = e.active
     aliens_active = world.aliens.active
     step_len = sc.explorers.speed * sc.dt
@@ -305,7 +305,7 @@ def alien_goals(world: WorldState) -> tuple[np.ndarray, np.ndarray]:
     """Goal point per alien (vectorised over all aliens) and whether it moves at flee speed.
 
     Each mode's goals are computed only when an alien is in that mode, for all aliens
-    (elementwise: the same numbers), and kept only for those in it. (``np.count_nonzero``
+    (elementwise: the same numbers), and copied in only for those in it. (``np.count_nonzero``
     answers ``mask.any()`` at a third of its cost on arrays this small.)"""
     sc = world.scenario
     beh = sc.alien_behaviour
@@ -373,12 +373,12 @@ def alien_goals(world: WorldState) -> tuple[np.ndarray, np.ndarray]:
                 away = pos - (e.pos[nearest] - pos) / np.maximum(d_near, 1e-9)[:, None] * (
                     sc.aliens.speed * sc.aliens.flee_factor * sc.dt * 5.0
                 )
-                goals[use_flee] = away[use_flee]
+                np.copyto(goals, away, where=use_flee[:, None])
             still = fleeing & ~sees
-            goals[still] = pos[still]
+            np.copyto(goals, pos, where=still[:, None])
             fast |= use_flee
             if np.count_nonzero(retreat):
-                goals[retreat] = away[retreat]
+                np.copyto(goals, away, where=retreat[:, None])
             fast |= retreated
     follow = mode == FOLLOW
     if np.count_nonzero(follow):
@@ -391,7 +391,7 @@ def alien_goals(world: WorldState) -> tuple[np.ndarray, np.ndarray]:
         trail = np.where(
             (d_lead > beh.follow_distance)[:, None], pos[leader] - u * beh.follow_distance, pos
         )
-        goals[ok] = trail[ok]
+        np.copyto(goals, trail, where=ok[:, None])
     lo = sc.aliens.radius
     goals = clip(goals, lo, sc.arena - lo)
     if world.navigator.active:

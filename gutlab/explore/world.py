@@ -230,11 +230,11 @@ class ExploreWorld:
             explorer_pos=e.pos.copy(),
             explorer_energy=e.energy.copy(),
             explorer_hp=e.hp.copy(),
-            explorer_alive=e.active.copy(),
+            explorer_alive=e.active,  # a fresh mask each call: nothing to copy
             alien_pos=a.pos.copy(),
             alien_energy=a.energy.copy(),
             alien_hp=a.hp.copy(),
-            alien_alive=a.active.copy(),
+            alien_alive=a.active,
             alien_unit_attack_cost=self._alien_attack_costs,
             alien_unit_hp_cost=self._alien_hp_costs,
             alien_avg_hp_cost=sc.aliens.hp - a.hp,
