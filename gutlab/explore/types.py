@@ -41,7 +41,9 @@ class WorldView:
     treasure: np.ndarray  # (2,)
     # (n, m) dx*dx + dy*dy of every explorer-alien pair and its square roots, read-only, in a
     # world small enough for dense matrices (None otherwise): the world's own, so that
-    # perception needs no distance pass of its own (nearby.pairs_in)
+    # perception needs no distance pass of its own (nearby.pairs_in). They hold for these
+    # explorer_pos and alien_pos only: a view made with other positions (dataclasses.replace)
+    # must set them to None
     pair_squares: np.ndarray | None = field(default=None, compare=False, repr=False)
     pair_distances: np.ndarray | None = field(default=None, compare=False, repr=False)
 
