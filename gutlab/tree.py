@@ -310,12 +310,8 @@ class GameTree:
         for level in self.levels:
             names = self._input_names[level.name] = _level_inputs(level)
             self._inputs[level.name] = (_reader(names), struct.Struct(f"{len(names)}d").pack)
-        self.observed_keys = frozenset(
-            level.observed_key(strategy, binding)
-            for level in self.levels
-            for side in (level.ally, level.adversary)
-            for binding in side.bindings if binding in level.observe
-            for strategy in side.strategies)
+        self.observed_keys = frozenset(key for level in self.levels
+                                       for key in _measured_keys(level))
         self._state_keys = frozenset(self.state) | self.observed_keys
 
     # -- evaluation -------------------------------------------------------------------------
@@ -514,10 +510,9 @@ class GameTree:
                 return
             level = self.levels[depth]
             self._matrix(level, scope)
-            by_cell = depth + 1 < len(self.levels) and self.levels[depth + 1].branch == "cell"
             for g in range(len(level.ally.strategies)):
                 child = _bound(self._sides[depth][0][g], scope)
-                if not by_cell:
+                if not self._by_cell[depth]:
                     visit(depth + 1, child)
                     continue
                 for k in range(len(level.adversary.strategies)):
@@ -603,11 +598,15 @@ def _level_inputs(level: Level) -> tuple[str, ...]:
                            for fs in side.bindings.values() for f in fs))
     own = set(level.ally.bindings) | set(level.adversary.bindings)
     used = set().union(*(f.names_used for f in formulas)) - own
-    measured = [level.observed_key(strategy, binding)
-                for side in (level.ally, level.adversary)
-                for binding in side.bindings if binding in level.observe
-                for strategy in side.strategies]
-    return (*sorted(used), *measured)
+    return (*sorted(used), *_measured_keys(level))
+
+
+def _measured_keys(level: Level) -> list[str]:
+    """The state keys of a level's measured (observed) bindings, one per strategy."""
+    return [level.observed_key(strategy, binding)
+            for side in (level.ally, level.adversary)
+            for binding in side.bindings if binding in level.observe
+            for strategy in side.strategies]
 
 
 def _reader(names: tuple[str, ...]) -> Callable[[Mapping[str, Any]], tuple]:
@@ -935,7 +934,7 @@ class _GameFormulas:
         self.functions = {name: registry("helper").get(name)
                           for name in registry("helper").names()}
         self.characters = 0
-        self.compiled: dict[tuple[Any, frozenset[str]], Formula] = {}
+        self.compiled: dict[tuple[str, frozenset[str]], Formula] = {}
 
     def __call__(self, text: Any, visible: set[str], *, key: str) -> Formula:
         if isinstance(text, str):
@@ -945,7 +944,7 @@ class _GameFormulas:
                                   f"characters (every occurrence counted, aliases too)",
                                   file=self.file, key=key,
                                   suggestion="name a repeated expression once under 'derived'")
-        seen = (type(text), text, frozenset(visible)) if isinstance(text, str) else None
+        seen = (text, frozenset(visible)) if isinstance(text, str) else None
         earlier = self.compiled.get(seen) if seen is not None else None
         if earlier is not None:
             return earlier.at(self.file, key)

@@ -30,7 +30,7 @@ registering them, and dataclasses then cannot resolve string types.)
 import logging
 import os
 import re
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -501,17 +501,23 @@ are composed again). Any override it cannot follow (a
         with read_write(cfg.hydra), open_dict(cfg.hydra):
             for group, (_, choice) in nodes.items():
                 choices[group] = choice
+        self._rename_records(cfg, renamed)
+        return target, cfg
+
+    def _rename_records(self, cfg: DictConfig, renamed: Mapping[str, str]) -> None:
+        """Hydra's records of the overrides (``hydra.overrides``, ``override_dirname``) with
+        the ``renamed`` lines, as Hydra would have written them for the new ones."""
+        from omegaconf import open_dict, read_write
+
+        with read_write(cfg.hydra), open_dict(cfg.hydra):
             records = cfg.hydra.overrides
             records.task = [renamed.get(line, line) for line in records.task]
             records.hydra = [renamed.get(line, line) for line in records.hydra]
             cfg.hydra.job.override_dirname = self._dirname(cfg, records.task)
-        return target, cfg
 
     def _game(self, overrides: Sequence[str], cfg: DictConfig) -> Any:
         """The game the job's files pick (None: the root's default), :data:`COMMAND_LINE`,
         or ``_CONFLICT`` when only Hydra can tell."""
-        from gutlab.jobs import composed_file
-
         if any(item.lstrip("+~").startswith("game") and not item.startswith("game.")
                for item in overrides):
             return COMMAND_LINE if any(re.match(r"game=[A-Za-z0-9_][A-Za-z0-9_.\-]*\Z", item)
@@ -524,7 +530,7 @@ are composed again). Any override it cannot follow (a
         for group in ("scenario", "method"):
             if group not in chosen:
                 return _CONFLICT
-            pick = _chain_pick(cfg, group, chosen[group], composed_file)
+            pick = _chain_pick(cfg, group, chosen[group])
             if pick is _CONFLICT:
                 return _CONFLICT
             picks.append(pick)
@@ -547,8 +553,6 @@ are composed again). Any override it cannot follow (a
         """``base`` (a copy of it, unless ``fresh``: made for this job) with the values of
         ``overrides`` that differ from ``base_overrides``; None if Hydra must compose."""
         import copy
-
-        from omegaconf import open_dict, read_write
 
         changed = [(old, new) for old, new in zip(base_overrides, overrides, strict=True)
                    if old != new]
@@ -586,11 +590,7 @@ are composed again). Any override it cannot follow (a
                                  force_add=item.is_add())
         except Exception:  # noqa: BLE001 - a value refused: Hydra's composition reports it
             return None
-        task = [renamed.get(line, line) for line in records.task]
-        with read_write(cfg.hydra), open_dict(cfg.hydra):
-            cfg.hydra.overrides.task = task
-            cfg.hydra.overrides.hydra = [renamed.get(line, line) for line in records.hydra]
-            cfg.hydra.job.override_dirname = self._dirname(base, task)
+        self._rename_records(cfg, renamed)
         return cfg
 
 
@@ -611,11 +611,12 @@ def _new_choices_first(pending: list[tuple]) -> list[tuple]:
     return first + rest
 
 
-def _chain_pick(cfg: DictConfig, group: str, choice: str, locate: Any) -> Any:
+def _chain_pick(cfg: DictConfig, group: str, choice: str) -> Any:
     """The game that ``group/choice.yaml`` and the files of its group it names in its
     defaults pick (None: none picks); ``_CONFLICT`` if two differ or a file is not found in
     a folder of the config's sources (a package's file: Hydra composes)."""
     from gutlab.config_guard import game_pick
+    from gutlab.jobs import composed_file
 
     picks, todo, seen = set(), [choice], set()
     while todo:
@@ -625,7 +626,7 @@ def _chain_pick(cfg: DictConfig, group: str, choice: str, locate: Any) -> Any:
         seen.add(name)
         if len(seen) > MAX_DEFAULTS_FILES:
             return _CONFLICT
-        found = locate(cfg, group, name)
+        found = composed_file(cfg, group, name)
         if found is None:  # a package's file, or none: Hydra composes
             return _CONFLICT
         path = Path(found)
