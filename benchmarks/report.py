@@ -5,9 +5,10 @@ Run: ``python benchmarks/report.py [--quick]`` from a checkout (with gutlab impo
 the machine may be shared: the sweep's fixed cost against the episodes' own time, 2 workers
 against the parallel ceiling of two CPU-bound processes measured right after, crowds against
 linear growth, a decision against a cache lookup, ``gutlab solve`` against importing
-pygambit, the Robotarium profile against the official simulator. ``--quick`` runs smaller
-cases (one trial, fewer episodes and steps) for a fast pass; its figures are rougher. The full
-pass also times `gutlab paper` at its own 10 trials (about 5 minutes).
+pygambit, the Robotarium profile (its speed, and its replay entry for entry) against the
+official simulator. ``--quick`` runs smaller cases (one trial, fewer episodes and steps) for a
+fast pass; its figures are rougher. The full pass also times `gutlab paper` at its own 10
+trials (about 6 minutes in all).
 """
 
 from __future__ import annotations
@@ -137,7 +138,17 @@ def robotarium_rows(quick: bool) -> list[Row]:
         rows.append((label, f"{ours:.3f} ms",
                      f"{theirs:.3f} ms (official V2)" if theirs else "official not importable",
                      f"{theirs / ours:.1f}x faster" if theirs else "—", "keep"))
-    return rows
+    if "replay_entries" not in figures:
+        return rows + [("replay vs official V2 on new random cases", "official not importable",
+                        "—", "—", "bit-identical")]
+    cases = len(robotarium_step.REPLAY_CASES)
+    return rows + [(
+        f"replay vs official V2 on {cases} new random cases",
+        f"{figures['replay_differing']:.0f} of {figures['replay_entries']:.0f} pose entries "
+        f"differ (largest {figures['replay_max_error']:.2g}); error counts differ in "
+        f"{figures['replay_counts_differing']:.0f} of {cases} cases",
+        "the official simulator on the same commands",
+        f"{figures['replay_differing'] / figures['replay_entries']:.2g}", "bit-identical")]
 
 
 def table(rows: list[Row]) -> str:

@@ -9,7 +9,10 @@ Run: ``python benchmarks/robotarium_step.py [--official PATH]``. Prints the medi
 * where the official Robotarium V2 source is importable (``--official PATH``, default
   ../shared/robotarium/rps, MIT licensed; it needs cvxopt, never a dependency of gutlab), the
   same loop in the official simulator (``Robotarium.step`` with its own controller, mapping
-  and certificate, no figure, not real-time), and the ratios official / gutlab.
+  and certificate, no figure, not real-time), and the ratios official / gutlab;
+* and there, ``gutlab.robotarium.replay`` against the official simulator on new random cases
+  (fresh initial poses and commands, about half beyond the wheel limit): how many pose
+  entries differ at all (``!=``, not a tolerance) and whether the error counts agree.
 
 The loops run a crossing swap, so that the certificate's QP has binding constraints for most
 of the run. Without the official source no ratio is printed: figures are measured, not quoted.
@@ -33,7 +36,7 @@ from gutlab.robotarium.control import (
     uni_to_si_states,
     unicycle_barrier_certificate_v2,
 )
-from gutlab.robotarium.kinematics import step
+from gutlab.robotarium.kinematics import replay, step
 
 STEPS = 1500
 OFFICIAL_SOURCE = Path(__file__).resolve().parents[2] / "shared" / "robotarium" / "rps"
@@ -107,6 +110,67 @@ def official_loop(rps: Any, n: int) -> tuple[list[float], list[float]]:
     return loop_ms, step_ms
 
 
+REPLAY_CASES = ((1, 300), (2, 300), (3, 400), (7, 500), (20, 400))
+"""(robots, steps) of the new random replay cases: the sizes of the shared reference's."""
+REPLAY_SEED = 20261216
+"""Seed of the new cases (not the reference's, whose commands are fixed in its file)."""
+
+
+def random_case(rng: np.random.Generator, n: int, steps: int) -> tuple[np.ndarray, np.ndarray]:
+    """Initial poses (3, n) spread over the arena and commands (steps, 2, n): each robot
+    drives on at its own speed (0.05-0.2 m/s, with noise) and turns at random, so about half
+    of the commands exceed a wheel's limit, robots leave the arena and some meet."""
+    initial = np.vstack((rng.uniform(-1.4, 1.4, n), rng.uniform(-0.8, 0.8, n),
+                         rng.uniform(-np.pi, np.pi, n)))
+    speed = rng.uniform(0.05, 0.2, n) + rng.normal(0.0, 0.05, (steps, n))
+    return initial, np.stack((speed, rng.normal(0.0, 1.5, (steps, n))), axis=1)
+
+
+def official_replay(rps: Any, initial: np.ndarray, commands: np.ndarray
+                    ) -> tuple[np.ndarray, dict[str, int]]:
+    """The commands run through the official ``Robotarium``: poses after each step and the
+    counts its ``debug()`` reports, under gutlab's names."""
+    import contextlib
+    import io
+
+    n = initial.shape[1]
+    with contextlib.redirect_stdout(io.StringIO()):  # its constructor prints a banner
+        robotarium = rps.robotarium.Robotarium(number_of_robots=n, show_figure=False,
+                                               initial_conditions=initial.copy(),
+                                               sim_in_real_time=False,
+                                               skip_initialization=True)
+    ids = np.arange(n)
+    out = np.empty((commands.shape[0], 3, n))
+    for t, command in enumerate(commands):
+        robotarium.get_poses()
+        robotarium.set_velocities(ids, command.copy())
+        robotarium.step()
+        out[t] = robotarium._poses  # what the next get_poses() returns (a copy of it)
+    errors = robotarium._errors
+    return out, {"boundary": errors.get("robots_outside_boundaries", 0),
+                 "collision": errors.get("robots_too_close", 0),
+                 "actuator": errors.get("exceeded_actuator_limits", 0)}
+
+
+def replay_against_official(rps: Any, seed: int = REPLAY_SEED) -> dict[str, float]:
+    """``replay`` against the official simulator on the new random cases: ``replay_entries``
+    (pose entries compared), ``replay_differing`` (entries not ``==``), ``replay_max_error``
+    and ``replay_counts_differing`` (cases whose error counts disagree)."""
+    rng = np.random.default_rng(seed)
+    entries = differing = counts_differing = 0
+    max_error = 0.0
+    for n, steps in REPLAY_CASES:
+        initial, commands = random_case(rng, n, steps)
+        ours, our_counts = replay(initial, commands)
+        theirs, their_counts = official_replay(rps, initial, commands)
+        entries += ours.size
+        differing += int(np.count_nonzero(ours != theirs))
+        max_error = max(max_error, float(np.max(np.abs(ours - theirs))))
+        counts_differing += our_counts != their_counts
+    return {"replay_entries": entries, "replay_differing": differing,
+            "replay_max_error": max_error, "replay_counts_differing": counts_differing}
+
+
 def import_official(source: Path) -> Any:
     """The official ``rps`` package from ``source`` (the folder holding ``rps/``), or None
     where it or cvxopt is missing. Its ``__init__`` prints nothing we need; it is imported
@@ -137,7 +201,8 @@ def import_official(source: Path) -> Any:
 def measure(official_source: Path = OFFICIAL_SOURCE, *, show: bool = True
             ) -> dict[str, float]:
     """The figures (ms, medians): ``step_N``, ``loop_N`` (with the V2 barrier) for gutlab and
-    ``official_step_N``, ``official_loop_N`` where the official source is importable."""
+    ``official_step_N``, ``official_loop_N`` and the ``replay_*`` comparison
+    (``replay_against_official``) where the official source is importable."""
     if show:
         print(f"Robotarium profile benchmark ({STEPS} iterations of a crossing swap, median)")
         print(f"python {sys.version.split()[0]}, numpy {np.__version__}")
@@ -167,6 +232,8 @@ def measure(official_source: Path = OFFICIAL_SOURCE, *, show: bool = True
                 print(f"       official V2 simulator: step "
                       f"{figures[f'official_step_{n}']:.4f} ms   loop "
                       f"{figures[f'official_loop_{n}']:.4f} ms")
+    if rps is not None:
+        figures.update(replay_against_official(rps))
     if not show:
         return figures
     print()
@@ -178,6 +245,10 @@ def measure(official_source: Path = OFFICIAL_SOURCE, *, show: bool = True
         ours, theirs = figures[f"{what}_20"], figures[f"official_{what}_20"]
         print(f"N=20 {what:4s}: official {theirs:.4f} ms / gutlab {ours:.4f} ms = "
               f"{theirs / ours:.1f}x faster")
+    print(f"replay vs official on {len(REPLAY_CASES)} new random cases (seed {REPLAY_SEED}): "
+          f"{figures['replay_differing']:.0f} of {figures['replay_entries']:.0f} pose entries "
+          f"differ (largest difference {figures['replay_max_error']:.3g}); error counts differ "
+          f"in {figures['replay_counts_differing']:.0f} cases")
     return figures
 
 
