@@ -373,3 +373,30 @@ def test_a_job_is_derived_only_from_values_it_can_set_as_hydra_does(first, secon
         assert compositions.derived == derived
         assert OmegaConf.to_yaml(cfg) == OmegaConf.to_yaml(loader.load_sweep_config(master,
                                                                                     second))
+
+
+def _batch(configurations: int, seeds: int) -> list[list[str]]:
+    """A preset's batch as the sweeper sees it: seeds outermost, a row folder per job."""
+    return [[f"method=m{c}", f"seed={s}", f"hydra.sweep.subdir=m{c}/seed{s}"]
+            for s in range(seeds) for c in range(configurations)]
+
+
+@pytest.mark.parametrize(("configurations", "seeds"), [(3, 10), (5, 2), (1, 1), (2, 7), (1, 7)])
+def test_a_sweep_on_several_workers_ends_on_single_seed_jobs(configurations, seeds):
+    from gutlab.jobs import MAX_SEEDS_PER_JOB
+    from hydra_plugins.gutlab_sweeper.gutlab_sweeper import _chunks
+
+    batch = _batch(configurations, seeds)
+    alone = _chunks(batch, 1)
+    assert all(len(chunk) <= MAX_SEEDS_PER_JOB for chunk in alone)
+    assert all(len({tuple(job[:1]) for job in chunk}) == 1 for chunk in alone)  # one config
+    assert len(alone) == configurations * -(-seeds // MAX_SEEDS_PER_JOB)
+    for workers in (2, 3):
+        spread = _chunks(batch, workers)
+        # the same jobs, each once, in the same order, the last `workers` chunks split
+        assert [job for chunk in spread for job in chunk] == \
+            [job for chunk in alone for job in chunk]
+        kept = max(len(alone) - workers, 0)
+        assert spread[:kept] == alone[:kept]
+        assert all(len(chunk) == 1 for chunk in spread[kept:])
+        assert len(spread) == kept + sum(len(chunk) for chunk in alone[kept:])

@@ -129,37 +129,30 @@ class GutlabSweeper(BasicSweeper):
     def _composed_jobs(self, batch: Sequence[Sequence[str]]) -> list["_Job"]:
         """One job per configuration and up to MAX_SEEDS_PER_JOB of its seeds, each composed
         once and checked as ``gutlab validate`` checks; its rows' (seed, folder) plan."""
-        from gutlab.jobs import MAX_SEEDS_PER_JOB, PLAN_KEY, kept_by_inputs, plan_text
+        from gutlab.jobs import PLAN_KEY, kept_by_inputs, plan_text
 
-        by_configuration: dict[tuple[str, ...], list[Sequence[str]]] = {}
-        for overrides in batch:
-            key = tuple(item for item in overrides
-                        if not item.startswith(("seed=", "hydra.sweep.subdir=")))
-            by_configuration.setdefault(key, []).append(overrides)
         compositions = Compositions(self.hydra_context.config_loader, self.config)
         jobs: list = []
         pending: list[tuple[int, list[str], list, list[str], list[str]]] = []
-        for members in by_configuration.values():
-            for start in range(0, len(members), MAX_SEEDS_PER_JOB):
-                chunk = members[start:start + MAX_SEEDS_PER_JOB]
-                seeds = [_value(job, "seed") for job in chunk]
-                subdirs = [str(_value(job, "hydra.sweep.subdir")) for job in chunk]
-                overrides = list(chunk[0])
-                if None not in seeds:  # (else one job per configuration: its own seed)
-                    plan = plan_text(list(zip(seeds, subdirs, strict=True)))
-                    overrides.append(f"+hydra.job.env_set.{PLAN_KEY}={plan}")
-                notes = self._notes(overrides, seeds)
-                if notes and all(kept_by_inputs(self._folder(subdir), note)
-                                 for note, subdir in zip(notes, subdirs, strict=True)):
-                    jobs.append(_Job(overrides, None, list(zip(seeds, subdirs, strict=True))))
-                    continue  # its rows were checked against these very inputs: kept
-                if getattr(self, "warm", False) and any(
-                        not (self._folder(subdir) / "result.json").is_file()
-                        for subdir in subdirs):  # a row is missing: a job will run, start
-                    _warm_joblib_workers(self.launcher)  # the workers now (rows present
-                    # with changed inputs may all be kept: no workers for them)
-                pending.append((len(jobs), overrides, seeds, subdirs, notes))
-                jobs.append(None)
+        for chunk in _chunks(batch, _joblib_workers(self.launcher)):
+            seeds = [_value(job, "seed") for job in chunk]
+            subdirs = [str(_value(job, "hydra.sweep.subdir")) for job in chunk]
+            overrides = list(chunk[0])
+            if None not in seeds:  # (else one job per configuration: its own seed)
+                plan = plan_text(list(zip(seeds, subdirs, strict=True)))
+                overrides.append(f"+hydra.job.env_set.{PLAN_KEY}={plan}")
+            notes = self._notes(overrides, seeds)
+            if notes and all(kept_by_inputs(self._folder(subdir), note)
+                             for note, subdir in zip(notes, subdirs, strict=True)):
+                jobs.append(_Job(overrides, None, list(zip(seeds, subdirs, strict=True))))
+                continue  # its rows were checked against these very inputs: kept
+            if getattr(self, "warm", False) and any(
+                    not (self._folder(subdir) / "result.json").is_file()
+                    for subdir in subdirs):  # a row is missing: a job will run, start
+                _warm_joblib_workers(self.launcher)  # the workers now (rows present
+                # with changed inputs may all be kept: no workers for them)
+            pending.append((len(jobs), overrides, seeds, subdirs, notes))
+            jobs.append(None)
         swapped: list[tuple[int, list[str], list, list[str], list[str]]] = []
         for index, overrides, seeds, subdirs, notes in _new_choices_first(pending):
             cfg = compositions.config(overrides)
@@ -594,6 +587,40 @@ are composed again). Any override it cannot follow (a
         return cfg
 
 
+def _chunks(batch: Sequence[Sequence[str]], workers: int) -> list[list[Sequence[str]]]:
+    """The batch's jobs in launch order, each configuration's seeds in chunks of up to
+    MAX_SEEDS_PER_JOB; with ``workers`` > 1 the last ``workers`` chunks go one seed each, so
+    that a sweep ends on single episodes, not on one worker's chunk while the others idle."""
+    from gutlab.jobs import MAX_SEEDS_PER_JOB
+
+    by_configuration: dict[tuple[str, ...], list[Sequence[str]]] = {}
+    for overrides in batch:
+        key = tuple(item for item in overrides
+                    if not item.startswith(("seed=", "hydra.sweep.subdir=")))
+        by_configuration.setdefault(key, []).append(overrides)
+    chunks = [members[start:start + MAX_SEEDS_PER_JOB]
+              for members in by_configuration.values()
+              for start in range(0, len(members), MAX_SEEDS_PER_JOB)]
+    if workers < 2:
+        return chunks
+    last = max(len(chunks) - workers, 0)
+    return [*chunks[:last], *([job] for chunk in chunks[last:] for job in chunk)]
+
+
+def _joblib_workers(launcher: Any) -> int:
+    """How many jobs Hydra's joblib launcher runs at once; 1 for any other launcher (the
+    local one runs one at a time; a cluster's parallelism is not the sweeper's to see)."""
+    if not _is_joblib(launcher):
+        return 1
+    from hydra_plugins.hydra_joblib_launcher._core import process_joblib_cfg
+    from joblib import effective_n_jobs
+
+    settings = dict(launcher.joblib)
+    settings["backend"] = "loky"  # as the launcher sets it
+    process_joblib_cfg(settings)
+    return effective_n_jobs(settings.get("n_jobs", -1))
+
+
 def _new_choices_first(pending: list[tuple]) -> list[tuple]:
     """The jobs in the order to compose them: first each job whose scenario and method
     choices are all new, then the others in their order, so that :class:`Compositions`
@@ -717,20 +744,15 @@ def _warm_joblib_workers(launcher: Any) -> None:
 
     if _WARMING:
         return
-    try:
-        from hydra_plugins.hydra_joblib_launcher._core import process_joblib_cfg
-        from hydra_plugins.hydra_joblib_launcher.joblib_launcher import JoblibLauncher
-        from joblib import Parallel, delayed, effective_n_jobs
-    except ImportError:
+    workers = _joblib_workers(launcher)
+    if workers < 2:
         return
-    if type(launcher) is not JoblibLauncher:
-        return
+    from hydra_plugins.hydra_joblib_launcher._core import process_joblib_cfg
+    from joblib import Parallel, delayed
+
     settings = dict(launcher.joblib)
     settings["backend"] = "loky"  # as the launcher sets it
     process_joblib_cfg(settings)
-    workers = effective_n_jobs(settings.get("n_jobs", -1))
-    if workers < 2:
-        return
 
     def warm() -> None:
         try:
