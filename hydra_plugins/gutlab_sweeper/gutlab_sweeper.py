@@ -15,7 +15,8 @@ own checks on it, the ones ``gutlab validate`` runs, so a sweep fails before its
 not in its hundredth; a job whose rows all exist with its config hash is not launched at all,
 and a row whose folder notes the very inputs it was checked against (``.inputs``: the config
 files' digest, the versions, the job's overrides) is kept without even composing. Jobs with
-stored timings are handed out longest first. Hydra composes the first job of each set of
+stored timings are handed out longest first; on several joblib workers the last chunks run
+one seed a job, so that the sweep ends on single episodes. Hydra composes the first job of each set of
 group choices; a job differing from it only in values (another seed chunk, another
 ``scenario.information``) is derived from it, and a job whose scenario and method were each
 composed with the same other overrides takes their nodes from those compositions
