@@ -49,6 +49,14 @@ operands); a chain such as ``a + b - c + ...`` is flat. The paper's formulas nes
 limit keeps the recursive compiler and the evaluation far from Python's recursion limit."""
 EXCERPT_WIDTH = 40
 """Characters of a formula quoted in an error; a longer formula is cut around the fault."""
+MAX_CELLWISE_CELLS = 16
+"""Largest matrix (rows x columns) a formula is also compiled for cell by cell
+(:meth:`Formula.cellwise`); the paper's levels have at most 9 cells. Beyond a few dozen
+cells numpy's fixed cost per call is spread thin and whole arrays are as fast."""
+MAX_CELLWISE_LINES = 4000
+"""Most lines of cell-by-cell code one formula may become (operations x cells); the paper's
+largest payoff becomes about 150. It bounds what a long hostile formula costs to compile
+(a few milliseconds); beyond it the formula is evaluated on arrays only."""
 
 CONSTANTS = {"pi": math.pi, "e": math.e}
 
@@ -266,7 +274,8 @@ class Formula:
     """A compiled formula: call it with a mapping of names to numbers or arrays."""
 
     def __init__(self, text: str, evaluate: Evaluator, names_used: frozenset[str], *,
-                 file: str | None, key: str | None, constant: Any = None) -> None:
+                 file: str | None, key: str | None, constant: Any = None,
+                 program: tuple[_Program, str] | None = None) -> None:
         self.text = text
         self.names_used = names_used
         self.file = file
@@ -275,6 +284,7 @@ class Formula:
         """The value when the formula is literals only (folded at load), else None: a tree
         reads it once instead of evaluating the formula at every decision."""
         self._evaluate = evaluate
+        self._program = program  # the compiled code and its result variable, for cellwise()
 
     def __call__(self, env: Mapping[str, Any]) -> Any:
         with np.errstate(all="ignore"):
@@ -296,7 +306,22 @@ class Formula:
         """This compiled formula where its text occurs again (a YAML alias): its errors name
         that ``key``."""
         return Formula(self.text, self._evaluate, self.names_used, file=file, key=key,
-                       constant=self.constant)
+                       constant=self.constant, program=self._program)
+
+    def cellwise(self, shapes: Mapping[str, tuple[int, int]], rows: int, cols: int
+                 ) -> Callable[[Mapping[str, Any]], list] | None:
+        """This formula as a function giving the ``rows`` x ``cols`` matrix's cells as a flat
+        list (row by row), where the names in ``shapes`` are vectors of shape (rows, 1) or
+        (1, cols) handed over as sequences of floats, the other names Python floats.
+
+        It performs, on every cell, the very operations :meth:`evaluate` performs on whole
+        arrays (see :meth:`_Program.cellwise`), so its cells are bit for bit the matrix
+        :meth:`evaluate` gives when every value it reads is a Python float. None when the
+        formula holds an operation it does not do cell by cell, or is too large for it."""
+        if self._program is None:
+            return None
+        program, result = self._program
+        return program.cellwise(result, shapes, (rows, cols))
 
     def __repr__(self) -> str:
         return f"Formula({excerpt(self.text)})"
@@ -357,7 +382,8 @@ def compile_formula(
         def evaluate(env):
             return value
     return Formula(text, evaluate, frozenset(compiler.used), file=file, key=key,
-                   constant=None if value is _NOT_CONSTANT else value)
+                   constant=None if value is _NOT_CONSTANT else value,
+                   program=None if value is not _NOT_CONSTANT else (compiler.program, result))
 
 
 def _syntax_column(source: str, error: SyntaxError) -> int:
@@ -626,6 +652,8 @@ class _Program:
         self.body: list[ast.stmt] = []
         self.known: dict[tuple, str] = {}  # what a variable holds -> the variable
         self.count = 0
+        # each line as data, in order: (variable, function or _READ, operand variables or name)
+        self.operations: list[tuple[str, Any, Any]] = []
 
     def _variable(self) -> str:
         self.count += 1
@@ -654,7 +682,8 @@ class _Program:
         if key not in self.known:
             subscript = _node(ast.Subscript, _node(ast.Name, "env", ast.Load()),
                               _node(ast.Constant, name), ast.Load())
-            self.known[key] = self.assign(subscript, None)
+            self.known[key] = variable = self.assign(subscript, None)
+            self.operations.append((variable, _READ, name))
         return self.known[key]
 
     def assign(self, expression: ast.expr, key: tuple | None) -> str:
@@ -666,6 +695,7 @@ class _Program:
         self.body.append(_node(ast.Assign, [_node(ast.Name, variable, ast.Store())], expression))
         if key is not None:
             self.known[key] = variable
+            self.operations.append((variable, key[0], key[1:]))
         return variable
 
     def function(self, result: str) -> Evaluator:
@@ -679,6 +709,144 @@ class _Program:
         code = next(c for c in compile(module, "<formula>", "exec").co_consts
                     if isinstance(c, types.CodeType))
         return types.FunctionType(code, dict(self.namespace), "formula")
+
+    def cellwise(self, result: str, shapes: Mapping[str, tuple[int, int]],
+                 shape: tuple[int, int]) -> Callable[[Mapping[str, Any]], list] | None:
+        """The program unrolled over the cells of a ``shape`` matrix (see
+        :meth:`Formula.cellwise`), or None.
+
+        Each line's operands have a shape known here: () for a scalar, a name's entry in
+        ``shapes``, else numpy's broadcast of its operands'. ``+ - * /``, unary signs and
+        ``sqrt`` are correctly rounded IEEE operations on Python floats and numpy arrays
+        alike, so they are written once per element of their result, in Python; any other
+        allowed function (``**``, ``exp``, ``log``, ...) is called, as in :meth:`function`,
+        on float64 arrays of the shape and values its operands have there (a scalar as
+        itself), and its result read back element by element. A Python division by zero or
+        a square root of a negative number raises where numpy gives inf or nan: the caller
+        then evaluates the arrays instead. Anything else (comparisons, conditionals,
+        helpers) leaves the formula to arrays: None."""
+        rows, cols = shape
+        if rows * cols > MAX_CELLWISE_CELLS:
+            return None
+        namespace = dict(self.namespace)
+        namespace.update(_cell_array=_cell_array, _cell_list=_cell_list, _cell_sqrt=math.sqrt)
+        cells: dict[str, tuple[tuple[int, ...], list[str]]] = {}  # variable -> shape, cells
+
+        def load(name: str) -> ast.expr:
+            return _node(ast.Name, name, ast.Load())
+
+        def store(name: str) -> ast.expr:
+            return _node(ast.Name, name, ast.Store())
+
+        def target(variable: str, of: tuple[int, ...], *, flat: bool = False
+                   ) -> tuple[ast.expr, list[str]]:
+            """``(_v1_0, _v1_1), (_v1_2, _v1_3)`` (``flat``: without the rows' brackets):
+            the names a shape's elements unpack to."""
+            names = [f"{variable}_{index}" for index in range(math.prod(of))]
+            if flat:
+                return _node(ast.Tuple, [store(n) for n in names], ast.Store()), names
+            width = of[-1]
+            nested = [_node(ast.Tuple, [store(n) for n in names[i:i + width]], ast.Store())
+                      for i in range(0, len(names), width)]
+            return _node(ast.Tuple, nested, ast.Store()), names
+
+        def element(variable: str, i: int, j: int) -> str:
+            of, names = cells.get(variable, ((), [variable]))  # a literal: a scalar global
+            if not of:
+                return names[0]
+            return names[(i if of[0] > 1 else 0) * of[1] + (j if of[1] > 1 else 0)]
+
+        body: list[ast.stmt] = []
+        for variable, function, operands in self.operations:
+            if function is _READ:
+                of = shapes.get(operands, ())
+                subscript = _node(ast.Subscript, load("env"), _node(ast.Constant, operands),
+                                  ast.Load())
+                if of:
+                    unpacked, names = target(variable, of, flat=True)
+                    body.append(_node(ast.Assign, [unpacked], subscript))
+                else:
+                    body.append(_node(ast.Assign, [store(variable)], subscript))
+                    names = [variable]
+                cells[variable] = (of, names)
+                continue
+            kinds = [cells.get(operand, ((), None))[0] for operand in operands]
+            try:
+                of = np.broadcast_shapes(*kinds)
+            except ValueError:
+                return None
+            positions = [(i, j) for i in range(of[0]) for j in range(of[1])] if of else [(0, 0)]
+            names = [f"{variable}_{n}" for n in range(len(positions))] if of else [variable]
+            exact = _identical(function, _CELL_INFIX)
+            unary = _identical(function, _CELL_UNARY)
+            if exact is not None or unary is not None or function is np.sqrt:
+                for name, (i, j) in zip(names, positions, strict=True):
+                    args = [load(element(operand, i, j)) for operand in operands]
+                    if exact is not None:
+                        value = _node(ast.BinOp, args[0], exact(), args[1])
+                    elif function is np.sqrt:
+                        value = _node(ast.Call, load("_cell_sqrt"), args, [])
+                    else:
+                        value = _node(ast.UnaryOp, unary(), args[0])
+                    body.append(_node(ast.Assign, [store(name)], value))
+            elif any(function is allowed for allowed in _CELL_ARRAY_CALLS):
+                callee = f"_cell_f{len(body)}"
+                namespace[callee] = function
+                args = []
+                for operand, kind in zip(operands, kinds, strict=True):
+                    listed = cells.get(operand, ((), [operand]))[1]
+                    args.append(load(listed[0]) if not kind else _node(
+                        ast.Call, load("_cell_array"),
+                        [_node(ast.List, [load(n) for n in listed], ast.Load()),
+                         _node(ast.Constant, kind)], []))
+                value = _node(ast.Call, load(callee), args, [])
+                body.append(_node(ast.Assign, [store(variable)], value))
+                if of:
+                    unpacked, names = target(variable, of)
+                    body.append(_node(ast.Assign, [unpacked],
+                                      _node(ast.Call, load("_cell_list"), [load(variable)], [])))
+            else:
+                return None
+            cells[variable] = (of, names)
+            if len(body) > MAX_CELLWISE_LINES:
+                return None
+        listed = [load(element(result, i, j)) for i in range(rows) for j in range(cols)]
+        body.append(_node(ast.Return, _node(ast.List, listed, ast.Load())))
+        arguments = ast.arguments(posonlyargs=[], args=[_node(ast.arg, "env")], kwonlyargs=[],
+                                  kw_defaults=[], defaults=[])
+        definition = _node(ast.FunctionDef, "cells", arguments, body, [], None)
+        code = next(c for c in compile(ast.Module([definition], []), "<formula>", "exec")
+                    .co_consts if isinstance(c, types.CodeType))
+        return types.FunctionType(code, namespace, "cells")
+
+
+_READ = object()
+"""Marks a line of :attr:`_Program.operations` that reads a declared name."""
+_CELL_INFIX = {operator.add: ast.Add, operator.sub: ast.Sub, operator.mul: ast.Mult,
+               _divide: ast.Div}
+"""Operations :meth:`_Program.cellwise` writes per element as Python operators: on floats
+they are the IEEE operation numpy performs on each element (a division by zero raises)."""
+_CELL_UNARY = {operator.neg: ast.USub, operator.pos: ast.UAdd}
+_CELL_ARRAY_CALLS = (_power, _literal_power, np.exp, np.log, np.abs, np.floor, np.ceil,
+                     np.floor_divide, np.mod, np.clip, _BUILTINS["min"][0], _BUILTINS["max"][0])
+"""Functions :meth:`_Program.cellwise` calls on whole operands, as the array code does: each
+broadcasts its operands and gives float64 elements, and pow, exp and log need not agree
+between numpy's array loops and Python's libm, so they keep the arrays' own evaluation."""
+
+
+def _identical(function: Any, table: Mapping[Any, Any]) -> Any:
+    """``table``'s entry for this very ``function`` (by identity: a helper need not hash)."""
+    return next((entry for known, entry in table.items() if known is function), None)
+
+
+def _cell_array(values: list, shape: tuple[int, int]) -> np.ndarray:
+    """A float64 array of ``shape`` holding ``values``: an operand as the array code has it."""
+    array = np.array(values, dtype=float)
+    array.shape = shape
+    return array
+
+
+_cell_list = np.ndarray.tolist
 
 
 def check_finite(

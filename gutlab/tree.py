@@ -169,6 +169,7 @@ class _Binding:
     shape: tuple[int, int]  # (rows, 1) for the ally, (1, cols) for the adversary
     fixed: np.ndarray | None  # the vector when it never changes, else None
     observed: tuple[str, ...] | None  # per strategy, the state key of a measured binding
+    fixed_cells: tuple[float, ...] | None = None  # ``fixed`` as floats, for cellwise code
 
 
 def _bindings_of(level: Level) -> tuple[_Binding, ...]:
@@ -182,7 +183,8 @@ def _bindings_of(level: Level) -> tuple[_Binding, ...]:
             elif all(f.constant is not None for f in formulas):
                 fixed = np.array([float(f.constant) for f in formulas]).reshape(shape)
                 fixed.flags.writeable = False  # shared by every decision: nobody writes in it
-            out.append(_Binding(name, formulas, shape, fixed, observed))
+            out.append(_Binding(name, formulas, shape, fixed, observed,
+                                None if fixed is None else tuple(fixed.ravel().tolist())))
     return tuple(out)
 
 
@@ -296,6 +298,7 @@ class GameTree:
                                                              repr=False)
     _built_cells: int = field(init=False, default=0)  # payoff cells the store holds
     built_hits: int = field(init=False, default=0)
+    _cellwise: dict[str, Callable | None] = field(init=False, default_factory=dict, repr=False)
 
     def __post_init__(self) -> None:
         self.cache = SolutionCache(self.solver)
@@ -354,6 +357,50 @@ class GameTree:
             return self._matrix(level, env)
 
     def _matrix(self, level: Level, env: Mapping[str, Any]) -> np.ndarray:
+        """:meth:`matrix` inside ``np.errstate``: by the payoff's cell-by-cell code when it
+        can (:meth:`_cell_matrix`), else on arrays (:meth:`_array_matrix`)."""
+        cells = self._cellwise_payoff(level)
+        if cells is not None:
+            matrix = self._cell_matrix(level, env, cells)
+            if matrix is not None:
+                return matrix
+        return self._array_matrix(level, env)
+
+    def _cell_matrix(self, level: Level, env: Mapping[str, Any], cells: Callable
+                     ) -> np.ndarray | None:
+        """The matrix by ``cells`` (:meth:`gutlab.formula.Formula.cellwise`) when every value
+        the level reads is a Python float (as in every environment :meth:`expand` builds):
+        then it is bit for bit the matrix of :meth:`_array_matrix`. None where the array code
+        has the last word: a value that is not a float, a binding that is not one number,
+        a division by zero, a cell that is not finite (the arrays give their value or
+        their error)."""
+        try:
+            if not _all_floats(self._inputs[level.name][0](env)):
+                return None
+            local = dict(env)
+            for binding in self._bindings[level.name]:
+                if binding.fixed is not None:
+                    local[binding.name] = binding.fixed_cells
+                elif binding.observed is None:
+                    local[binding.name] = [float(f.evaluate(env)) for f in binding.formulas]
+                else:
+                    local[binding.name] = [
+                        float(f.evaluate(env)) if measured is None else measured
+                        for f, measured in zip(binding.formulas, map(env.get, binding.observed),
+                                               strict=True)]
+            listed = cells(local)
+        except (ArithmeticError, ValueError, TypeError, KeyError, IndexError):
+            return None
+        total = sum(listed)
+        if total - total != 0.0:  # a cell is inf or nan (or the sum overflows)
+            return None
+        matrix = np.array(listed, dtype=float)
+        matrix.shape = (len(level.ally.strategies), len(level.adversary.strategies))
+        return matrix
+
+    def _array_matrix(self, level: Level, env: Mapping[str, Any]) -> np.ndarray:
+        """The matrix by the payoff's array code: the reference, and the only code that
+        reports a payoff's errors."""
         local = dict(env)
         rows, cols = len(level.ally.strategies), len(level.adversary.strategies)
         for binding in self._bindings[level.name]:
@@ -397,6 +444,22 @@ class GameTree:
             check_finite(matrix, file=self.source, key=f"levels.{level.name}.payoff",
                          labels=(level.ally.strategies, level.adversary.strategies))
         return matrix
+
+    def _cellwise_payoff(self, level: Level) -> Callable | None:
+        """The level's payoff compiled cell by cell, once per tree, at its first use (a tree
+        that is only loaded compiles nothing more); None for a table of formulas or a
+        formula left to arrays."""
+        try:
+            return self._cellwise[level.name]
+        except KeyError:
+            pass
+        cells = None
+        if isinstance(level.payoff, Formula):
+            shapes = {b.name: b.shape for b in self._bindings[level.name]}
+            cells = level.payoff.cellwise(shapes, len(level.ally.strategies),
+                                          len(level.adversary.strategies))
+        self._cellwise[level.name] = cells
+        return cells
 
     def solve_level(self, level: Level, env: Mapping[str, Any], path: tuple[str, ...]) -> SubGame:
         """Build and solve one sub-game (through the store by inputs, then the matrix
@@ -617,6 +680,11 @@ def _reader(names: tuple[str, ...]) -> Callable[[Mapping[str, Any]], tuple]:
         (name,) = names
         return lambda env: (env[name],)
     return lambda env: ()
+
+
+def _all_floats(values) -> bool:
+    """Whether every one of ``values`` is exactly a Python float (no subclass, no int)."""
+    return all(value.__class__ is float for value in values)
 
 
 def _exactly(value: Any) -> Any:
