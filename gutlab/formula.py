@@ -309,10 +309,11 @@ class Formula:
                        constant=self.constant, program=self._program)
 
     def cellwise(self, shapes: Mapping[str, tuple[int, int]], rows: int, cols: int
-                 ) -> Callable[[Mapping[str, Any]], list] | None:
-        """This formula as a function giving the ``rows`` x ``cols`` matrix's cells as a flat
-        list (row by row), where the names in ``shapes`` are vectors of shape (rows, 1) or
-        (1, cols) handed over as sequences of floats, the other names Python floats.
+                 ) -> Callable[[Mapping[str, Any], Mapping[str, Any]], list] | None:
+        """This formula as a function ``cells(env, vectors)`` giving the ``rows`` x ``cols``
+        matrix's cells as a flat list (row by row), where the names in ``shapes`` are
+        vectors of shape (rows, 1) or (1, cols), read from ``vectors`` as sequences of
+        floats, and every other name is read from ``env`` and is a Python float.
 
         It performs, on every cell, the very operations :meth:`evaluate` performs on whole
         arrays (see :meth:`_Program.cellwise`), so its cells are bit for bit the matrix
@@ -711,7 +712,8 @@ class _Program:
         return types.FunctionType(code, dict(self.namespace), "formula")
 
     def cellwise(self, result: str, shapes: Mapping[str, tuple[int, int]],
-                 shape: tuple[int, int]) -> Callable[[Mapping[str, Any]], list] | None:
+                 shape: tuple[int, int]
+                 ) -> Callable[[Mapping[str, Any], Mapping[str, Any]], list] | None:
         """The program unrolled over the cells of a ``shape`` matrix (see
         :meth:`Formula.cellwise`), or None.
 
@@ -760,8 +762,8 @@ class _Program:
         for variable, function, operands in self.operations:
             if function is _READ:
                 of = shapes.get(operands, ())
-                subscript = _node(ast.Subscript, load("env"), _node(ast.Constant, operands),
-                                  ast.Load())
+                subscript = _node(ast.Subscript, load("vectors" if of else "env"),
+                                  _node(ast.Constant, operands), ast.Load())
                 if of:
                     unpacked, names = target(variable, of, flat=True)
                     body.append(_node(ast.Assign, [unpacked], subscript))
@@ -812,8 +814,9 @@ class _Program:
                 return None
         listed = [load(element(result, i, j)) for i in range(rows) for j in range(cols)]
         body.append(_node(ast.Return, _node(ast.List, listed, ast.Load())))
-        arguments = ast.arguments(posonlyargs=[], args=[_node(ast.arg, "env")], kwonlyargs=[],
-                                  kw_defaults=[], defaults=[])
+        arguments = ast.arguments(posonlyargs=[], args=[_node(ast.arg, "env"),
+                                                        _node(ast.arg, "vectors")],
+                                  kwonlyargs=[], kw_defaults=[], defaults=[])
         definition = _node(ast.FunctionDef, "cells", arguments, body, [], None)
         code = next(c for c in compile(ast.Module([definition], []), "<formula>", "exec")
                     .co_consts if isinstance(c, types.CodeType))

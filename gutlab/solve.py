@@ -109,6 +109,7 @@ class SolutionCache:
         self.solver = solver
         self.capacity = capacity
         self._store: OrderedDict[tuple[tuple[int, ...], bytes], Solution] = OrderedDict()
+        self._by_objective: dict[tuple[str, tuple[int, ...], bytes], Solution] = {}
         self.hits = 0
         self.misses = 0
 
@@ -127,6 +128,28 @@ class SolutionCache:
             self._store.popitem(last=False)
         return solution
 
+    def solve_for(self, matrix: np.ndarray, objective: str) -> Solution:
+        """The equilibrium of a level's ``matrix`` (float64) whose ally maximises or
+        minimises it (``objective``), its value in the level's units: a cost is solved
+        negated (:meth:`solve`). Kept by objective and matrix too, so a repeated cost game
+        costs one lookup, not a negation and a new :class:`Solution`."""
+        key = (objective, matrix.shape, matrix.tobytes())
+        found = self._by_objective.get(key)
+        if found is not None:
+            self.hits += 1
+            return found
+        if objective == "max":
+            solution = self.solve(matrix)
+        else:
+            negated = self.solve(-matrix)
+            solution = Solution(negated.ally, negated.adversary, -negated.value, negated.pure,
+                                negated.solver)
+        if len(self._by_objective) >= self.capacity:
+            self._by_objective.clear()
+        self._by_objective[key] = solution
+        return solution
+
     def clear(self) -> None:
         self._store.clear()
+        self._by_objective.clear()
         self.hits = self.misses = 0

@@ -169,7 +169,20 @@ class _Binding:
     shape: tuple[int, int]  # (rows, 1) for the ally, (1, cols) for the adversary
     fixed: np.ndarray | None  # the vector when it never changes, else None
     observed: tuple[str, ...] | None  # per strategy, the state key of a measured binding
-    fixed_cells: tuple[float, ...] | None = None  # ``fixed`` as floats, for cellwise code
+    cells: Callable[[Mapping[str, Any]], Sequence[float]]  # the values, for cellwise code
+
+
+def _cell_values(formulas: tuple[Formula, ...], fixed: np.ndarray | None,
+                 observed: tuple[str, ...] | None) -> Callable[[Mapping[str, Any]],
+                                                               Sequence[float]]:
+    """A binding's values per strategy, as :meth:`GameTree._cell_matrix` reads them from an
+    environment holding every value its level reads (measured ones included)."""
+    if fixed is not None:
+        values = tuple(fixed.ravel().tolist())
+        return lambda env: values
+    if observed is not None:
+        return _reader(observed)
+    return lambda env: [float(f.evaluate(env)) for f in formulas]
 
 
 def _bindings_of(level: Level) -> tuple[_Binding, ...]:
@@ -184,7 +197,7 @@ def _bindings_of(level: Level) -> tuple[_Binding, ...]:
                 fixed = np.array([float(f.constant) for f in formulas]).reshape(shape)
                 fixed.flags.writeable = False  # shared by every decision: nobody writes in it
             out.append(_Binding(name, formulas, shape, fixed, observed,
-                                None if fixed is None else tuple(fixed.ravel().tolist())))
+                                _cell_values(formulas, fixed, observed)))
     return tuple(out)
 
 
@@ -299,6 +312,7 @@ class GameTree:
     _built_cells: int = field(init=False, default=0)  # payoff cells the store holds
     built_hits: int = field(init=False, default=0)
     _cellwise: dict[str, Callable | None] = field(init=False, default_factory=dict, repr=False)
+    _level_names: tuple[str, ...] = field(init=False, default=())
 
     def __post_init__(self) -> None:
         self.cache = SolutionCache(self.solver)
@@ -316,6 +330,7 @@ class GameTree:
         self.observed_keys = frozenset(key for level in self.levels
                                        for key in _measured_keys(level))
         self._state_keys = frozenset(self.state) | self.observed_keys
+        self._level_names = tuple(level.name for level in self.levels)
 
     # -- evaluation -------------------------------------------------------------------------
     def environment(self, state: Mapping[str, float] | None = None,
@@ -336,7 +351,8 @@ class GameTree:
                                   key="state", suggestion=did_you_mean(name, self.state)
                                   or f"declared: {', '.join(self.state)}")
             try:
-                given = {k: float(v) for k, v in state.items()}
+                given = (state if {*map(type, state.values())} <= _FLOAT_ONLY
+                         else {k: float(v) for k, v in state.items()})
             except (TypeError, ValueError, OverflowError):
                 name, bad = next((k, v) for k, v in state.items() if not _is_number(v))
                 raise ConfigError(f"state variable {name!r} must be a finite number, got "
@@ -375,20 +391,11 @@ class GameTree:
         a division by zero, a cell that is not finite (the arrays give their value or
         their error)."""
         try:
-            if not _all_floats(self._inputs[level.name][0](env)):
+            if not {*map(type, self._inputs[level.name][0](env))} <= _FLOAT_ONLY:
                 return None
-            local = dict(env)
-            for binding in self._bindings[level.name]:
-                if binding.fixed is not None:
-                    local[binding.name] = binding.fixed_cells
-                elif binding.observed is None:
-                    local[binding.name] = [float(f.evaluate(env)) for f in binding.formulas]
-                else:
-                    local[binding.name] = [
-                        float(f.evaluate(env)) if measured is None else measured
-                        for f, measured in zip(binding.formulas, map(env.get, binding.observed),
-                                               strict=True)]
-            listed = cells(local)
+            # every value read is present (else KeyError above), measured ones included
+            vectors = {binding.name: binding.cells(env) for binding in self._bindings[level.name]}
+            listed = cells(env, vectors)
         except (ArithmeticError, ValueError, TypeError, KeyError, IndexError):
             return None
         total = sum(listed)
@@ -490,12 +497,7 @@ class GameTree:
             return SubGame(level.name, path, level.ally.strategies, level.adversary.strategies,
                            matrix.copy(), level.objective, solution)
         matrix = self._matrix(level, env)
-        if level.objective == "max":
-            solution = self.cache.solve(matrix)
-        else:
-            negated = self.cache.solve(-matrix)
-            solution = Solution(negated.ally, negated.adversary, -negated.value,
-                                negated.pure, negated.solver)
+        solution = self.cache.solve_for(matrix, level.objective)
         if key is not None:
             if (len(self._built) >= MAX_BUILT
                     or self._built_cells + matrix.size > MAX_BUILT_CELLS):
@@ -607,9 +609,11 @@ class GameTree:
             pick = self._rules[rule] = registry("rule").get(rule)
         index = pick([p for _, p in leaves], rng)
         leaf = leaves[index][0]
-        path = tuple(part.split(CELL_SEPARATOR)[0] for part in leaf)
-        return Decision(subgames, leaves, path, tuple(level.name for level in self.levels),
-                        rule, leaf, drawn)
+        if any(self._by_cell):  # a cell's part names its adversary too
+            path = tuple(part.split(CELL_SEPARATOR)[0] for part in leaf)
+        else:
+            path = leaf
+        return Decision(subgames, leaves, path, self._level_names, rule, leaf, drawn)
 
     def _at_draws(self, error: ConfigError, state: Mapping[str, float] | None,
                   drawn: Mapping[str, float]) -> ConfigError:
@@ -682,9 +686,9 @@ def _reader(names: tuple[str, ...]) -> Callable[[Mapping[str, Any]], tuple]:
     return lambda env: ()
 
 
-def _all_floats(values) -> bool:
-    """Whether every one of ``values`` is exactly a Python float (no subclass, no int)."""
-    return all(value.__class__ is float for value in values)
+_FLOAT_ONLY = frozenset({float})
+"""The types of a level's inputs for its cell-by-cell code: exactly Python's float (numpy's
+float64 is a subclass, float32 and ints promote differently)."""
 
 
 def _exactly(value: Any) -> Any:
