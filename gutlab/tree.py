@@ -236,6 +236,24 @@ class SubGame:
         return f"{stem[:MAX_FILE_STEM - 13]}-{digest}"
 
 
+def _subgame(level: Level, path: tuple[str, ...], matrix: np.ndarray, solution: Solution
+             ) -> SubGame:
+    """``SubGame(...)`` for ``level``, its fields set in one step: a frozen dataclass's own
+    ``__init__`` sets each field through ``object.__setattr__``, twice the cost, and a
+    decision makes several."""
+    sub = _NEW(SubGame)
+    sub.__dict__.update(level=level.name, path=path, ally=level.ally.strategies,
+                        adversary=level.adversary.strategies, matrix=matrix,
+                        objective=level.objective, solution=solution)
+    return sub
+
+
+_NEW = object.__new__
+_CellPlan = tuple[Callable, Callable, tuple[_Binding, ...]]
+"""A level's cell code, the reader of its inputs and its bindings (see
+:meth:`GameTree._cell_matrix`)."""
+
+
 @dataclass(frozen=True)
 class Decision:
     """The solved tree for one state and the team strategy chosen from it."""
@@ -311,7 +329,8 @@ class GameTree:
                                                              repr=False)
     _built_cells: int = field(init=False, default=0)  # payoff cells the store holds
     built_hits: int = field(init=False, default=0)
-    _cellwise: dict[str, Callable | None] = field(init=False, default_factory=dict, repr=False)
+    _cellwise: dict[str, _CellPlan | bool] = field(init=False, default_factory=dict,
+                                                 repr=False)
     _level_names: tuple[str, ...] = field(init=False, default=())
 
     def __post_init__(self) -> None:
@@ -375,27 +394,30 @@ class GameTree:
     def _matrix(self, level: Level, env: Mapping[str, Any]) -> np.ndarray:
         """:meth:`matrix` inside ``np.errstate``: by the payoff's cell-by-cell code when it
         can (:meth:`_cell_matrix`), else on arrays (:meth:`_array_matrix`)."""
-        cells = self._cellwise_payoff(level)
-        if cells is not None:
-            matrix = self._cell_matrix(level, env, cells)
+        plan = self._cellwise.get(level.name)
+        if plan is None:
+            plan = self._cellwise_plan(level)
+        if plan:
+            matrix = self._cell_matrix(level, env, plan)
             if matrix is not None:
                 return matrix
         return self._array_matrix(level, env)
 
-    def _cell_matrix(self, level: Level, env: Mapping[str, Any], cells: Callable
+    def _cell_matrix(self, level: Level, env: Mapping[str, Any], plan: _CellPlan
                      ) -> np.ndarray | None:
-        """The matrix by ``cells`` (:meth:`gutlab.formula.Formula.cellwise`) when every value
+        """The matrix by the payoff's cell code (:meth:`gutlab.formula.Formula.cellwise`,
+        in ``plan`` with the level's input reader and bindings) when every value
         the level reads is a Python float (as in every environment :meth:`expand` builds):
         then it is bit for bit the matrix of :meth:`_array_matrix`. None where the array code
         has the last word: a value that is not a float, a binding that is not one number,
         a division by zero, a cell that is not finite (the arrays give their value or
         their error)."""
+        cells, read, bindings = plan
         try:
-            if not {*map(type, self._inputs[level.name][0](env))} <= _FLOAT_ONLY:
+            if not {*map(type, read(env))} <= _FLOAT_ONLY:
                 return None
             # every value read is present (else KeyError above), measured ones included
-            vectors = {binding.name: binding.cells(env) for binding in self._bindings[level.name]}
-            listed = cells(env, vectors)
+            listed = cells(env, {binding.name: binding.cells(env) for binding in bindings})
         except (ArithmeticError, ValueError, TypeError, KeyError, IndexError):
             return None
         total = sum(listed)
@@ -452,21 +474,19 @@ class GameTree:
                          labels=(level.ally.strategies, level.adversary.strategies))
         return matrix
 
-    def _cellwise_payoff(self, level: Level) -> Callable | None:
-        """The level's payoff compiled cell by cell, once per tree, at its first use (a tree
-        that is only loaded compiles nothing more); None for a table of formulas or a
-        formula left to arrays."""
-        try:
-            return self._cellwise[level.name]
-        except KeyError:
-            pass
+    def _cellwise_plan(self, level: Level) -> _CellPlan | bool:
+        """The level's payoff compiled cell by cell, with what :meth:`_cell_matrix` reads,
+        once per tree at its first use (a tree that is only loaded compiles nothing more);
+        False for a table of formulas or a formula left to arrays."""
+        bindings = self._bindings[level.name]
         cells = None
         if isinstance(level.payoff, Formula):
-            shapes = {b.name: b.shape for b in self._bindings[level.name]}
-            cells = level.payoff.cellwise(shapes, len(level.ally.strategies),
+            cells = level.payoff.cellwise({b.name: b.shape for b in bindings},
+                                          len(level.ally.strategies),
                                           len(level.adversary.strategies))
-        self._cellwise[level.name] = cells
-        return cells
+        plan = False if cells is None else (cells, self._inputs[level.name][0], bindings)
+        self._cellwise[level.name] = plan
+        return plan
 
     def solve_level(self, level: Level, env: Mapping[str, Any], path: tuple[str, ...]) -> SubGame:
         """Build and solve one sub-game (through the store by inputs, then the matrix
@@ -494,8 +514,7 @@ class GameTree:
         if found is not None:
             self.built_hits += 1
             matrix, solution = found
-            return SubGame(level.name, path, level.ally.strategies, level.adversary.strategies,
-                           matrix.copy(), level.objective, solution)
+            return _subgame(level, path, matrix.copy(), solution)
         matrix = self._matrix(level, env)
         solution = self.cache.solve_for(matrix, level.objective)
         if key is not None:
@@ -505,10 +524,9 @@ class GameTree:
                 self._built_cells = 0
             self._built_cells += matrix.size
             kept = matrix.copy()
-            kept.flags.writeable = False
+            kept.setflags(write=False)
             self._built[key] = (kept, solution)
-        return SubGame(level.name, path, level.ally.strategies, level.adversary.strategies,
-                       matrix, level.objective, solution)
+        return _subgame(level, path, matrix, solution)
 
     def expand(self, state: Mapping[str, float] | None = None,
                drawn: Mapping[str, float] | None = None):
@@ -530,10 +548,8 @@ class GameTree:
         # Sub-games of one level that read the same values (siblings whose payoff reads no
         # differing ancestor binding) are the same game: the store by inputs builds it once.
         def visit(depth: int, scope: dict[str, Any], path: tuple[str, ...], p: float) -> None:
-            if depth == len(levels):
-                leaves.append((path, p))
-                return
             level = levels[depth]
+            last = depth + 1 == len(levels)
             sub = self._solve_level(level, scope, path)
             subgames.append(sub)
             adversary = sub.solution.adversary.tolist() if by_cell[depth] else ()
@@ -541,9 +557,12 @@ class GameTree:
                 if weight <= PROBABILITY_FLOOR:
                     continue
                 name = level.ally.strategies[g]
-                child = _bound(self._sides[depth][0][g], scope)
+                child = _bound(self._sides[depth][0][g], scope)  # a leaf's too: its errors
                 if not by_cell[depth]:
-                    visit(depth + 1, child, (*path, name), p * weight)
+                    if last:
+                        leaves.append(((*path, name), p * weight))
+                    else:
+                        visit(depth + 1, child, (*path, name), p * weight)
                     continue
                 for k, against in enumerate(adversary):
                     if against <= PROBABILITY_FLOOR:
@@ -613,7 +632,10 @@ class GameTree:
             path = tuple(part.split(CELL_SEPARATOR)[0] for part in leaf)
         else:
             path = leaf
-        return Decision(subgames, leaves, path, self._level_names, rule, leaf, drawn)
+        decision = _NEW(Decision)  # as _subgame: the fields in one step
+        decision.__dict__.update(subgames=subgames, leaves=leaves, path=path,
+                                 levels=self._level_names, rule=rule, leaf=leaf, drawn=drawn)
+        return decision
 
     def _at_draws(self, error: ConfigError, state: Mapping[str, float] | None,
                   drawn: Mapping[str, float]) -> ConfigError:
