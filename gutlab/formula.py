@@ -308,12 +308,15 @@ class Formula:
         return Formula(self.text, self._evaluate, self.names_used, file=file, key=key,
                        constant=self.constant, program=self._program)
 
-    def cellwise(self, shapes: Mapping[str, tuple[int, int]], rows: int, cols: int
+    def cellwise(self, shapes: Mapping[str, tuple[int, int]], rows: int, cols: int,
+                 sources: Mapping[str, Sequence[float | str]] | None = None,
                  ) -> Callable[[Mapping[str, Any], Mapping[str, Any]], list] | None:
         """This formula as a function ``cells(env, vectors)`` giving the ``rows`` x ``cols``
         matrix's cells as a flat list (row by row), where the names in ``shapes`` are
         vectors of shape (rows, 1) or (1, cols), read from ``vectors`` as sequences of
-        floats, and every other name is read from ``env`` and is a Python float.
+        floats, and every other name is read from ``env`` and is a Python float. A vector
+        in ``sources`` is not read from ``vectors``: each of its elements is a float (a
+        fixed value) or the key of ``env`` holding it (a measured value).
 
         It performs, on every cell, the very operations :meth:`evaluate` performs on whole
         arrays (see :meth:`_Program.cellwise`), so its cells are bit for bit the matrix
@@ -322,7 +325,7 @@ class Formula:
         if self._program is None:
             return None
         program, result = self._program
-        return program.cellwise(result, shapes, (rows, cols))
+        return program.cellwise(result, shapes, (rows, cols), sources or {})
 
     def __repr__(self) -> str:
         return f"Formula({excerpt(self.text)})"
@@ -712,7 +715,7 @@ class _Program:
         return types.FunctionType(code, dict(self.namespace), "formula")
 
     def cellwise(self, result: str, shapes: Mapping[str, tuple[int, int]],
-                 shape: tuple[int, int]
+                 shape: tuple[int, int], sources: Mapping[str, Sequence[float | str]]
                  ) -> Callable[[Mapping[str, Any], Mapping[str, Any]], list] | None:
         """The program unrolled over the cells of a ``shape`` matrix (see
         :meth:`Formula.cellwise`), or None.
@@ -762,9 +765,19 @@ class _Program:
         for variable, function, operands in self.operations:
             if function is _READ:
                 of = shapes.get(operands, ())
+                source = sources.get(operands) if of else None
                 subscript = _node(ast.Subscript, load("vectors" if of else "env"),
                                   _node(ast.Constant, operands), ast.Load())
-                if of:
+                if source is not None:  # element by element: fixed values, measured keys
+                    names = [f"{variable}_{index}" for index in range(len(source))]
+                    for name, item in zip(names, source, strict=True):
+                        if isinstance(item, str):
+                            key = _node(ast.Constant, item)
+                            body.append(_node(ast.Assign, [store(name)], _node(
+                                ast.Subscript, load("env"), key, ast.Load())))
+                        else:
+                            namespace[name] = float(item)  # a global: its exact bits
+                elif of:
                     unpacked, names = target(variable, of, flat=True)
                     body.append(_node(ast.Assign, [unpacked], subscript))
                 else:
@@ -794,6 +807,8 @@ class _Program:
             elif any(function is allowed for allowed in _CELL_ARRAY_CALLS):
                 callee = f"_cell_f{len(body)}"
                 namespace[callee] = function
+                if function is _literal_power and kinds[0]:  # an array base, made float64
+                    namespace[callee] = np.power  # here: _literal_power's own call
                 args = []
                 for operand, kind in zip(operands, kinds, strict=True):
                     listed = cells.get(operand, ((), [operand]))[1]

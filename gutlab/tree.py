@@ -169,20 +169,15 @@ class _Binding:
     shape: tuple[int, int]  # (rows, 1) for the ally, (1, cols) for the adversary
     fixed: np.ndarray | None  # the vector when it never changes, else None
     observed: tuple[str, ...] | None  # per strategy, the state key of a measured binding
-    cells: Callable[[Mapping[str, Any]], Sequence[float]]  # the values, for cellwise code
 
-
-def _cell_values(formulas: tuple[Formula, ...], fixed: np.ndarray | None,
-                 observed: tuple[str, ...] | None) -> Callable[[Mapping[str, Any]],
-                                                               Sequence[float]]:
-    """A binding's values per strategy, as :meth:`GameTree._cell_matrix` reads them from an
-    environment holding every value its level reads (measured ones included)."""
-    if fixed is not None:
-        values = tuple(fixed.ravel().tolist())
-        return lambda env: values
-    if observed is not None:
-        return _reader(observed)
-    return lambda env: [float(f.evaluate(env)) for f in formulas]
+    @property
+    def source(self) -> tuple[float | str, ...] | None:
+        """Where cellwise code finds each strategy's value, in an environment holding every
+        value its level reads: the fixed value, or the state key of the measured one;
+        None for a value computed by a formula."""
+        if self.fixed is not None:
+            return tuple(self.fixed.ravel().tolist())
+        return self.observed
 
 
 def _bindings_of(level: Level) -> tuple[_Binding, ...]:
@@ -196,8 +191,7 @@ def _bindings_of(level: Level) -> tuple[_Binding, ...]:
             elif all(f.constant is not None for f in formulas):
                 fixed = np.array([float(f.constant) for f in formulas]).reshape(shape)
                 fixed.flags.writeable = False  # shared by every decision: nobody writes in it
-            out.append(_Binding(name, formulas, shape, fixed, observed,
-                                _cell_values(formulas, fixed, observed)))
+            out.append(_Binding(name, formulas, shape, fixed, observed))
     return tuple(out)
 
 
@@ -249,9 +243,15 @@ def _subgame(level: Level, path: tuple[str, ...], matrix: np.ndarray, solution: 
 
 
 _NEW = object.__new__
-_CellPlan = tuple[Callable, Callable, tuple[_Binding, ...]]
-"""A level's cell code, the reader of its inputs and its bindings (see
+_CellPlan = tuple[Callable, Callable, tuple[tuple[str, tuple[Formula, ...]], ...]]
+"""A level's cell code, the reader of its inputs and its bindings computed by formulas (see
 :meth:`GameTree._cell_matrix`)."""
+_FLOAT_SCOPE = "(floats)"
+"""The key :meth:`GameTree.expand` sets in the environments it builds when every value in
+them is a Python float (params, state, draws, derived values and bindings all are, when the
+params, defaults and draws are): :meth:`GameTree._cell_matrix` then need not check the types
+of a level's inputs. No formula can read it (it is not a name), no state can set it (it is
+not declared), and those environments never leave the tree."""
 
 
 @dataclass(frozen=True)
@@ -332,6 +332,7 @@ class GameTree:
     _cellwise: dict[str, _CellPlan | bool] = field(init=False, default_factory=dict,
                                                  repr=False)
     _level_names: tuple[str, ...] = field(init=False, default=())
+    _floats: bool = field(init=False, default=False)  # params and draws' means all floats
 
     def __post_init__(self) -> None:
         self.cache = SolutionCache(self.solver)
@@ -350,6 +351,7 @@ class GameTree:
                                        for key in _measured_keys(level))
         self._state_keys = frozenset(self.state) | self.observed_keys
         self._level_names = tuple(level.name for level in self.levels)
+        self._floats = {*map(type, self._constants.values())} <= _FLOAT_ONLY
 
     # -- evaluation -------------------------------------------------------------------------
     def environment(self, state: Mapping[str, float] | None = None,
@@ -412,12 +414,13 @@ class GameTree:
         has the last word: a value that is not a float, a binding that is not one number,
         a division by zero, a cell that is not finite (the arrays give their value or
         their error)."""
-        cells, read, bindings = plan
+        cells, read, computed = plan
         try:
-            if not {*map(type, read(env))} <= _FLOAT_ONLY:
+            if not (env.get(_FLOAT_SCOPE) or {*map(type, read(env))} <= _FLOAT_ONLY):
                 return None
-            # every value read is present (else KeyError above), measured ones included
-            listed = cells(env, {binding.name: binding.cells(env) for binding in bindings})
+            vectors = {name: [float(f.evaluate(env)) for f in formulas]
+                       for name, formulas in computed}
+            listed = cells(env, vectors)
         except (ArithmeticError, ValueError, TypeError, KeyError, IndexError):
             return None
         total = sum(listed)
@@ -483,8 +486,10 @@ class GameTree:
         if isinstance(level.payoff, Formula):
             cells = level.payoff.cellwise({b.name: b.shape for b in bindings},
                                           len(level.ally.strategies),
-                                          len(level.adversary.strategies))
-        plan = False if cells is None else (cells, self._inputs[level.name][0], bindings)
+                                          len(level.adversary.strategies),
+                                          {b.name: b.source for b in bindings if b.source})
+        computed = tuple((b.name, b.formulas) for b in bindings if not b.source)
+        plan = False if cells is None else (cells, self._inputs[level.name][0], computed)
         self._cellwise[level.name] = plan
         return plan
 
@@ -573,7 +578,11 @@ class GameTree:
                           p * weight * against)
 
         with np.errstate(all="ignore"):  # once: every formula below evaluates bare
-            visit(0, self._environment(state, drawn), (), 1.0)
+            env = self._environment(state, drawn)
+            if (self._floats and {*map(type, self.state.values())} <= _FLOAT_ONLY
+                    and (not drawn or {*map(type, drawn.values())} <= _FLOAT_ONLY)):
+                env[_FLOAT_SCOPE] = True  # the state is converted, derived values are floats
+            visit(0, env, (), 1.0)
         result = (tuple(subgames), tuple(leaves))
         if len(self._memo) > 4096:
             self._memo.clear()
