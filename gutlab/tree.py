@@ -315,7 +315,7 @@ class GameTree:
     draws: tuple[Draw, ...] = ()
     fit: Any = None  # the checked ``fit:`` section (gutlab.fit.FitSpec), or None
     cache: SolutionCache = field(init=False)
-    _memo: dict[tuple, tuple] = field(init=False, default_factory=dict)
+    _memo: dict[tuple, tuple] = field(init=False, default_factory=dict)  # by state
     observed_keys: frozenset[str] = field(init=False, default=frozenset())
     _state_keys: frozenset[str] = field(init=False, default=frozenset())  # what a state may set
     _bindings: dict[str, tuple[_Binding, ...]] = field(init=False, default_factory=dict)
@@ -536,11 +536,13 @@ class GameTree:
     def expand(self, state: Mapping[str, float] | None = None,
                drawn: Mapping[str, float] | None = None):
         """Every sub-game reached with non-zero probability, and the joint over leaves."""
-        try:
-            key = ((tuple(sorted(state.items())) if state else ())
-                   + (tuple(drawn.items()) if drawn else ()))
+        try:  # the state's pairs in any order (a set: no sort), the draws' in theirs
             if (state and 0.0 in state.values()) or (drawn and 0.0 in drawn.values()):
-                key = tuple((k, _exactly(v)) for k, v in key)  # 0.0 == -0.0; 1 / x differs
+                key = (frozenset((k, _exactly(v)) for k, v in (state or {}).items()),
+                       tuple((k, _exactly(v)) for k, v in (drawn or {}).items()))
+            else:  # 0.0 == -0.0 but 1 / x differs: zeros are keyed by their sign above
+                key = (frozenset(state.items()) if state else None,
+                       tuple(drawn.items()) if drawn else None)
             found = self._memo.get(key)
         except (TypeError, ValueError):  # an unhashable value (environment() names it)
             key, found = None, None
