@@ -24,6 +24,7 @@ import math
 import operator
 import re
 import struct
+import types
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -243,9 +244,12 @@ def _subgame(level: Level, path: tuple[str, ...], matrix: np.ndarray, solution: 
 
 
 _NEW = object.__new__
-_CellPlan = tuple[Callable, Callable, tuple[tuple[str, tuple[Formula, ...]], ...]]
-"""A level's cell code, the reader of its inputs and its bindings computed by formulas (see
-:meth:`GameTree._cell_matrix`)."""
+_CellPlan = tuple[Callable, Callable, tuple[tuple[str, tuple[Formula, ...]], ...],
+                  tuple[int, int]]
+"""A level's cell code, the reader of its inputs, its bindings computed by formulas and its
+shape (see :meth:`GameTree._cell_matrix`)."""
+_NONE: Mapping[str, Any] = types.MappingProxyType({})
+"""No computed bindings: the vectors of a level whose bindings are all fixed or measured."""
 _FLOAT_SCOPE = "(floats)"
 """The key :meth:`GameTree.expand` sets in the environments it builds when every value in
 them is a Python float (params, state, draws, derived values and bindings all are, when the
@@ -414,20 +418,19 @@ class GameTree:
         has the last word: a value that is not a float, a binding that is not one number,
         a division by zero, a cell that is not finite (the arrays give their value or
         their error)."""
-        cells, read, computed = plan
+        cells, read, computed, shape = plan
         try:
             if not (env.get(_FLOAT_SCOPE) or {*map(type, read(env))} <= _FLOAT_ONLY):
                 return None
-            vectors = {name: [float(f.evaluate(env)) for f in formulas]
-                       for name, formulas in computed}
-            listed = cells(env, vectors)
+            listed = cells(env, {name: [float(f.evaluate(env)) for f in formulas]
+                                 for name, formulas in computed} if computed else _NONE)
         except (ArithmeticError, ValueError, TypeError, KeyError, IndexError):
             return None
         total = sum(listed)
         if total - total != 0.0:  # a cell is inf or nan (or the sum overflows)
             return None
         matrix = np.array(listed, dtype=float)
-        matrix.shape = (len(level.ally.strategies), len(level.adversary.strategies))
+        matrix.shape = shape
         return matrix
 
     def _array_matrix(self, level: Level, env: Mapping[str, Any]) -> np.ndarray:
@@ -489,7 +492,8 @@ class GameTree:
                                           len(level.adversary.strategies),
                                           {b.name: b.source for b in bindings if b.source})
         computed = tuple((b.name, b.formulas) for b in bindings if not b.source)
-        plan = False if cells is None else (cells, self._inputs[level.name][0], computed)
+        shape = (len(level.ally.strategies), len(level.adversary.strategies))
+        plan = False if cells is None else (cells, self._inputs[level.name][0], computed, shape)
         self._cellwise[level.name] = plan
         return plan
 
