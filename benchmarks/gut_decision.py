@@ -5,13 +5,16 @@ solving the same sub-games directly with pygambit (``Game.from_arrays`` + ``lp_s
 the paper's explore tree and for explore_fitted, the game GUT methods play by default. A
 state met before costs a decision lookup; with the decision memo cleared, its sub-games are
 found by their inputs (nothing built); with that store cleared too, the matrices are rebuilt
-and every solution comes from the matrix cache.
+and every solution comes from the matrix cache. Timing starts once the tree has decided
+every state often enough for a long run's steady state: its levels' cell code compiled
+(``gutlab.tree.CELLWISE_AFTER_BUILDS``; older code has none, and warms up the same way).
 Run: ``python benchmarks/gut_decision.py [--states 40] [--repeats 5] [--game explore]``.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import statistics
 import time
 from pathlib import Path
@@ -20,6 +23,7 @@ import numpy as np
 import pygambit
 import yaml
 
+import gutlab.tree
 from gutlab.solve import solve_zero_sum
 from gutlab.tree import load_game
 
@@ -62,6 +66,12 @@ def measure(n_states: int = 40, repeats: int = 5, *, show: bool = True,
     config = yaml.safe_load((ROOT / "conf" / "game" / f"{game}.yaml").read_text())
     tree = load_game(config, source=f"{game}.yaml")
     cases = states(n_states, np.random.default_rng(0))
+    builds = getattr(gutlab.tree, "CELLWISE_AFTER_BUILDS", 0) + 1  # a level's, to compile
+    for _ in range(math.ceil(builds / len(cases))):  # the root level is built once a state
+        for state in cases:
+            tree._memo.clear()
+            tree._built.clear()
+            tree.solve(state)
 
     miss, memo_hit, cache_hit, input_hit, raw = [], [], [], [], []
     mixed_ours, mixed_raw = [], []

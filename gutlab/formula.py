@@ -57,6 +57,10 @@ MAX_CELLWISE_LINES = 4000
 """Most lines of cell-by-cell code one formula may become (operations x cells); the paper's
 largest payoff becomes about 150. It bounds what a long hostile formula costs to compile
 (a few milliseconds); beyond it the formula is evaluated on arrays only."""
+MAX_CELLWISE_KEPT = 512
+"""Cell codes a process keeps (by formula, vector shapes and sources), so that a game loaded
+again (a sweep's worker runs job after job of the same games) reuses its levels' code instead
+of compiling it again (a millisecond or two a level); the paper's games have 3 levels each."""
 
 CONSTANTS = {"pi": math.pi, "e": math.e}
 
@@ -309,7 +313,8 @@ class Formula:
                        constant=self.constant, program=self._program)
 
     def cellwise(self, shapes: Mapping[str, tuple[int, int]], rows: int, cols: int,
-                 sources: Mapping[str, Sequence[float | str]] | None = None,
+                 sources: Mapping[str, Sequence[float | str]] | None = None, *,
+                 compile_new: bool = True,
                  ) -> Callable[[Mapping[str, Any], Mapping[str, Any]], list] | None:
         """This formula as a function ``cells(env, vectors)`` giving the ``rows`` x ``cols``
         matrix's cells as a flat list (row by row), where the names in ``shapes`` are
@@ -321,11 +326,27 @@ class Formula:
         It performs, on every cell, the very operations :meth:`evaluate` performs on whole
         arrays (see :meth:`_Program.cellwise`), so its cells are bit for bit the matrix
         :meth:`evaluate` gives when every value it reads is a Python float. None when the
-        formula holds an operation it does not do cell by cell, or is too large for it."""
+        formula holds an operation it does not do cell by cell, or is too large for it.
+        The process keeps what it compiled (:data:`MAX_CELLWISE_KEPT`); with
+        ``compile_new`` false, :data:`NOT_COMPILED` when it holds nothing for it yet."""
         if self._program is None:
             return None
+        sources = sources or {}
+        key = (self.text, self.names_used, tuple(sorted(shapes.items())), rows, cols,
+               tuple(sorted((name, tuple((1, item) if isinstance(item, str)
+                                         else (0, float(item).hex()) for item in items))
+                            for name, items in sources.items())))
+        try:
+            return _CELLWISE_KEPT[key]
+        except KeyError:
+            if not compile_new:
+                return NOT_COMPILED
         program, result = self._program
-        return program.cellwise(result, shapes, (rows, cols), sources or {})
+        cells = program.cellwise(result, shapes, (rows, cols), sources)
+        if len(_CELLWISE_KEPT) >= MAX_CELLWISE_KEPT:
+            _CELLWISE_KEPT.clear()
+        _CELLWISE_KEPT[key] = cells
+        return cells
 
     def __repr__(self) -> str:
         return f"Formula({excerpt(self.text)})"
@@ -840,6 +861,10 @@ class _Program:
 
 _READ = object()
 """Marks a line of :attr:`_Program.operations` that reads a declared name."""
+NOT_COMPILED: Any = object()
+"""What :meth:`Formula.cellwise` gives, asked not to compile, for code it has not compiled."""
+_CELLWISE_KEPT: dict[tuple, Callable | None] = {}
+"""The process's compiled cell codes (None: a formula left to arrays), by their key."""
 _CELL_INFIX = {operator.add: ast.Add, operator.sub: ast.Sub, operator.mul: ast.Mult,
                _divide: ast.Div}
 """Operations :meth:`_Program.cellwise` writes per element as Python operators: on floats

@@ -36,6 +36,7 @@ from gutlab.errors import ConfigError, did_you_mean
 from gutlab.formula import (
     ASCII_NAME,
     BUILTIN_FUNCTIONS,
+    NOT_COMPILED,
     Formula,
     check_finite,
     compile_formula,
@@ -109,6 +110,11 @@ MAX_BUILT_CELLS = 250_000
 matrices, with their solutions a few MB): the paper's tree is 58 cells, so 4096 of its
 sub-games fit; at the largest accepted levels (25 x 100) about a hundred do, where 4096 would
 hold 90 MB per loaded tree."""
+CELLWISE_AFTER_BUILDS = 100
+"""Builds of a level on arrays before its payoff's cell code is compiled, unless the process
+holds it already (:data:`gutlab.formula.MAX_CELLWISE_KEPT`): compiling costs a millisecond or
+two a level, and a level built cell by cell is about 10 µs faster, so a hundred builds repay
+it; an episode of the paper builds each level about 70 times, a job of 10 trials 700."""
 MAX_FILE_STEM = 200
 """Longest file stem :meth:`SubGame.file_stem` gives (file systems allow 255 bytes)."""
 LABEL = re.compile(r"[A-Za-z][A-Za-z0-9_-]*\Z")
@@ -335,6 +341,7 @@ class GameTree:
     built_hits: int = field(init=False, default=0)
     _cellwise: dict[str, _CellPlan | bool] = field(init=False, default_factory=dict,
                                                  repr=False)
+    _array_builds: dict[str, int] = field(init=False, default_factory=dict, repr=False)
     _level_names: tuple[str, ...] = field(init=False, default=())
     _floats: bool = field(init=False, default=False)  # params and draws' means all floats
 
@@ -481,16 +488,23 @@ class GameTree:
         return matrix
 
     def _cellwise_plan(self, level: Level) -> _CellPlan | bool:
-        """The level's payoff compiled cell by cell, with what :meth:`_cell_matrix` reads,
-        once per tree at its first use (a tree that is only loaded compiles nothing more);
-        False for a table of formulas or a formula left to arrays."""
+        """The level's payoff compiled cell by cell, with what :meth:`_cell_matrix` reads
+        (kept by the tree), or False: a table of formulas, a formula left to arrays, or a
+        level built fewer than :data:`CELLWISE_AFTER_BUILDS` times whose code the process
+        does not hold yet (asked again at its next build)."""
         bindings = self._bindings[level.name]
         cells = None
         if isinstance(level.payoff, Formula):
+            builds = self._array_builds[level.name] = self._array_builds.get(level.name, 0) + 1
+            if 1 < builds <= CELLWISE_AFTER_BUILDS:  # asked at the first build, then after
+                return False
             cells = level.payoff.cellwise({b.name: b.shape for b in bindings},
                                           len(level.ally.strategies),
                                           len(level.adversary.strategies),
-                                          {b.name: b.source for b in bindings if b.source})
+                                          {b.name: b.source for b in bindings if b.source},
+                                          compile_new=builds > CELLWISE_AFTER_BUILDS)
+            if cells is NOT_COMPILED:
+                return False
         computed = tuple((b.name, b.formulas) for b in bindings if not b.source)
         shape = (len(level.ally.strategies), len(level.adversary.strategies))
         plan = False if cells is None else (cells, self._inputs[level.name][0], computed, shape)
@@ -608,7 +622,7 @@ class GameTree:
             if depth == len(self.levels):
                 return
             level = self.levels[depth]
-            self._matrix(level, scope)
+            self._array_matrix(level, scope)  # the reference, and nothing compiled at load
             for g in range(len(level.ally.strategies)):
                 child = _bound(self._sides[depth][0][g], scope)
                 if not self._by_cell[depth]:

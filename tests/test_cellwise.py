@@ -20,6 +20,7 @@ import pytest
 import yaml
 
 from gutlab import formula as formula_module
+from gutlab import tree as tree_module
 from gutlab.errors import ConfigError
 from gutlab.formula import compile_formula
 from gutlab.solve import SolutionCache
@@ -30,6 +31,12 @@ SPECIAL = [0.0, -0.0, 1.0, -1.0, 2.5, -3.25, 1e-300, -1e-300, 1e300, -1e300, 0.1
            5e-324]
 """Values that find differences: signed zeros, the smallest subnormal, values whose squares
 and products overflow or underflow."""
+
+
+@pytest.fixture(autouse=True)
+def cells_at_once(monkeypatch):
+    """Levels use cell code from their first build (a tree waits CELLWISE_AFTER_BUILDS)."""
+    monkeypatch.setattr(tree_module, "CELLWISE_AFTER_BUILDS", 0)
 
 
 def same_bits(a, b) -> bool:
@@ -324,3 +331,23 @@ def test_a_cost_games_solution_is_the_negated_games_in_the_levels_units():
     assert cache.solve_for(cost, "max") is not solution  # the same matrix maximised
     cache.clear()
     assert cache.solve_for(cost, "min") is not solution and cache.misses == 1
+
+
+# -- when cell code is compiled ------------------------------------------------------------
+
+
+def test_a_level_is_compiled_after_its_builds_and_its_code_reused_by_the_next_tree(
+        monkeypatch):
+    monkeypatch.setattr(tree_module, "CELLWISE_AFTER_BUILDS", 3)
+    monkeypatch.setattr(formula_module, "_CELLWISE_KEPT", {})
+    tree = load_game(DIVIDING, source="dividing.yaml")
+    assert not formula_module._CELLWISE_KEPT  # loading compiles no cell code
+    for x in (1.0, 2.0, 3.0):
+        tree.solve({"x": x})
+    assert not formula_module._CELLWISE_KEPT and not tree._cellwise
+    tree.solve({"x": 4.0})  # the fourth build
+    assert len(formula_module._CELLWISE_KEPT) == 1 and tree._cellwise["only"]
+    again = load_game(DIVIDING, source="dividing.yaml")
+    again.solve({"x": 5.0})  # its first build: the code this process holds
+    assert again._cellwise["only"][0] is tree._cellwise["only"][0]
+    assert decision_record(again, {"x": 6.0}) == decision_record(tree, {"x": 6.0})
