@@ -17,7 +17,10 @@ length, evaluation never goes through ``eval`` or ``exec``, and one call yields 
 when the bindings are row and column vectors. Every operation is the one numpy (or, for
 ``+ - *`` and a division of two floats, Python's identical IEEE arithmetic) performs on the
 same operands in the same order, so results are bit for bit those of evaluating the formula
-node by node.
+node by node. A small matrix's program is also unrolled over its cells
+(:meth:`Formula.cellwise`): ``+ - * /`` and ``sqrt`` per cell in Python floats, ``**``, ``exp``,
+``log`` and the other functions still on float64 arrays, so the same bits come without
+numpy's fixed cost per call on 3x3 arrays.
 
 (simpleeval would do the whitelisting, but it evaluates scalars node by node at every call and
 its power bound is a global; a small compiler is both faster and stricter.)
@@ -53,14 +56,16 @@ MAX_CELLWISE_CELLS = 16
 """Largest matrix (rows x columns) a formula is also compiled for cell by cell
 (:meth:`Formula.cellwise`); the paper's levels have at most 9 cells. Beyond a few dozen
 cells numpy's fixed cost per call is spread thin and whole arrays are as fast."""
-MAX_CELLWISE_LINES = 4000
+MAX_CELLWISE_LINES = 1000
 """Most lines of cell-by-cell code one formula may become (operations x cells); the paper's
-largest payoff becomes about 150. It bounds what a long hostile formula costs to compile
-(a few milliseconds); beyond it the formula is evaluated on arrays only."""
-MAX_CELLWISE_KEPT = 512
-"""Cell codes a process keeps (by formula, vector shapes and sources), so that a game loaded
-again (a sweep's worker runs job after job of the same games) reuses its levels' code instead
-of compiling it again (a millisecond or two a level); the paper's games have 3 levels each."""
+largest payoff (3x3) becomes about 130. It bounds what a long hostile formula costs to
+compile, about 20 ms a level; beyond it the formula is evaluated on arrays only."""
+MAX_CELLWISE_KEPT = 64
+"""Cell codes a process keeps (by formula, vector shapes and sources) before it forgets them
+all, so that a game loaded again (a sweep's worker runs job after job of the same games)
+reuses its levels' code instead of compiling it again (a millisecond or two a level): the
+paper's seven games have 3 levels or fewer, about 20 codes; at most 64 of the largest
+(:data:`MAX_CELLWISE_LINES`) hold a few megabytes."""
 
 CONSTANTS = {"pi": math.pi, "e": math.e}
 
