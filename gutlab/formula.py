@@ -833,8 +833,10 @@ class _Program:
             elif any(function is allowed for allowed in _CELL_ARRAY_CALLS):
                 callee = f"_cell_f{len(body)}"
                 namespace[callee] = function
-                if function is _literal_power and kinds[0]:  # an array base, made float64
-                    namespace[callee] = np.power  # here: _literal_power's own call
+                if kinds[0] and function is _literal_power:  # an array base, made float64:
+                    namespace[callee] = np.power  # _literal_power's own call
+                elif kinds[0] and function is _power:
+                    namespace[callee] = _array_power
                 args = []
                 for operand, kind in zip(operands, kinds, strict=True):
                     listed = cells.get(operand, ((), [operand]))[1]
@@ -880,6 +882,15 @@ _CELL_ARRAY_CALLS = (_power, _literal_power, np.exp, np.log, np.abs, np.floor, n
 """Functions :meth:`_Program.cellwise` calls on whole operands, as the array code does: each
 broadcasts its operands and gives float64 elements, and pow, exp and log need not agree
 between numpy's array loops and Python's libm, so they keep the arrays' own evaluation."""
+
+
+def _array_power(base: np.ndarray, exponent: Any) -> Any:
+    """:func:`_power` of a float64 array ``base`` (``np.asarray`` of it is itself): a float
+    exponent within the limit makes its very ``np.power`` call without its other steps;
+    anything else goes to :func:`_power`."""
+    if exponent.__class__ is float and abs(exponent) <= MAX_EXPONENT:
+        return np.power(base, np.asarray(exponent, dtype=float))
+    return _power(base, exponent)
 
 
 def _identical(function: Any, table: Mapping[Any, Any]) -> Any:

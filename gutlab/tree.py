@@ -180,11 +180,18 @@ class _Binding:
     @property
     def source(self) -> tuple[float | str, ...] | None:
         """Where cellwise code finds each strategy's value, in an environment holding every
-        value its level reads: the fixed value, or the state key of the measured one;
-        None for a value computed by a formula."""
+        value its level reads, as Python floats: the fixed value, the state key of the
+        measured one, or the name a formula that is one bare name reads (``g: m``); None
+        when some value is computed by a formula."""
         if self.fixed is not None:
             return tuple(self.fixed.ravel().tolist())
-        return self.observed
+        if self.observed is not None:
+            return self.observed
+        if all(f.constant is not None or f.text.strip() in f.names_used
+               for f in self.formulas):
+            return tuple(f.text.strip() if f.constant is None else float(f.constant)
+                         for f in self.formulas)
+        return None
 
 
 def _bindings_of(level: Level) -> tuple[_Binding, ...]:
