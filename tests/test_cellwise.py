@@ -351,3 +351,31 @@ def test_a_level_is_compiled_after_its_builds_and_its_code_reused_by_the_next_tr
     again.solve({"x": 5.0})  # its first build: the code this process holds
     assert again._cellwise["only"][0] is tree._cellwise["only"][0]
     assert decision_record(again, {"x": 6.0}) == decision_record(tree, {"x": 6.0})
+
+
+@pytest.mark.parametrize("text", [
+    "(x * u) ** exp(s)",  # a numpy scalar exponent: _power itself
+    "(x - u) ** (s / t)",  # a float exponent, maybe beyond the limit, maybe nan
+    "(x + w) ** (-t)", "s ** (x * 0 + 2)", "(y / u) ** 2 * (x - w) ** 0.5",
+])
+def test_powers_by_cells_equal_the_array_code(text):
+    rng = np.random.default_rng(5)
+    formula = compile_formula(text, set(NAMES))
+    compared = 0
+    for _ in range(300):
+        values = random_values(rng, (3, 2))
+        if rng.random() < 0.3:
+            values["s"], values["t"] = float(rng.choice([70.0, -70.0, 1e300])), 1.0
+        try:
+            expected = array_matrix(formula, values, (3, 2))
+        except ConfigError:  # beyond the limit: the cell code refuses it too
+            with pytest.raises((ValueError, ArithmeticError)):
+                cell_matrix(formula, values, (3, 2))
+            continue
+        try:
+            got = cell_matrix(formula, values, (3, 2))
+        except ArithmeticError:
+            continue
+        assert same_bits(got, expected), (text, values, got, expected)
+        compared += 1
+    assert compared > 100
