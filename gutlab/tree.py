@@ -606,9 +606,9 @@ class GameTree:
 
         with np.errstate(all="ignore"):  # once: every formula below evaluates bare
             env = self._environment(state, drawn)
-            if (self._floats and {*map(type, self.state.values())} <= _FLOAT_ONLY
-                    and (not drawn or {*map(type, drawn.values())} <= _FLOAT_ONLY)):
-                env[_FLOAT_SCOPE] = True  # the state is converted, derived values are floats
+            # the state is converted and derived values are floats: the rest decides
+            env[_FLOAT_SCOPE] = (self._floats and {*map(type, self.state.values())} <= _FLOAT_ONLY
+                                 and (not drawn or {*map(type, drawn.values())} <= _FLOAT_ONLY))
             visit(0, env, (), 1.0)
         result = (tuple(subgames), tuple(leaves))
         if len(self._memo) > 4096:

@@ -304,6 +304,7 @@ def test_draws_and_params_that_are_not_python_floats_take_the_array_code(monkeyp
     cases = [(tree, {"x": 2.0}, {"beta": FLOAT32}),
              (tree, {"x": 2.0}, {"beta": np.float64(1.1)}),
              (float32_params, {"x": 0.5}, None)]
+    forged = decision_record(tree, {"x": 2.0}, {"beta": FLOAT32, "(floats)": True})
     got = [decision_record(t, state, drawn) for t, state, drawn in cases]
     without_cells(monkeypatch)
     reference = load_game(DIVIDING, source="dividing.yaml")
@@ -313,6 +314,7 @@ def test_draws_and_params_that_are_not_python_floats_take_the_array_code(monkeyp
                 [(reference, *cases[0][1:]), (reference, *cases[1][1:]),
                  (reference_params, *cases[2][1:])]]
     assert got == expected
+    assert forged == expected[0]  # a caller's draws cannot mark the environment
 
 
 # -- the solutions of cost games -----------------------------------------------------------
