@@ -24,6 +24,7 @@ import math
 import operator
 import re
 import struct
+import types
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -35,6 +36,7 @@ from gutlab.errors import ConfigError, did_you_mean
 from gutlab.formula import (
     ASCII_NAME,
     BUILTIN_FUNCTIONS,
+    NOT_COMPILED,
     Formula,
     check_finite,
     compile_formula,
@@ -108,6 +110,11 @@ MAX_BUILT_CELLS = 250_000
 matrices, with their solutions a few MB): the paper's tree is 58 cells, so 4096 of its
 sub-games fit; at the largest accepted levels (25 x 100) about a hundred do, where 4096 would
 hold 90 MB per loaded tree."""
+CELLWISE_AFTER_BUILDS = 100
+"""Builds of a level on arrays before its payoff's cell code is compiled, unless the process
+holds it already (:data:`gutlab.formula.MAX_CELLWISE_KEPT`): compiling costs a millisecond or
+two a level, and a level built cell by cell is about 10 µs faster, so a hundred builds repay
+it; an episode of the paper builds each level about 70 times, a job of 10 trials 700."""
 MAX_FILE_STEM = 200
 """Longest file stem :meth:`SubGame.file_stem` gives (file systems allow 255 bytes)."""
 LABEL = re.compile(r"[A-Za-z][A-Za-z0-9_-]*\Z")
@@ -170,6 +177,22 @@ class _Binding:
     fixed: np.ndarray | None  # the vector when it never changes, else None
     observed: tuple[str, ...] | None  # per strategy, the state key of a measured binding
 
+    @property
+    def source(self) -> tuple[float | str, ...] | None:
+        """Where cellwise code finds each strategy's value, in an environment holding every
+        value its level reads, as Python floats: the fixed value, the state key of the
+        measured one, or the name a formula that is one bare name reads (``g: m``); None
+        when some value is computed by a formula."""
+        if self.fixed is not None:
+            return tuple(self.fixed.ravel().tolist())
+        if self.observed is not None:
+            return self.observed
+        if all(f.constant is not None or f.text.strip() in f.names_used
+               for f in self.formulas):
+            return tuple(f.text.strip() if f.constant is None else float(f.constant)
+                         for f in self.formulas)
+        return None
+
 
 def _bindings_of(level: Level) -> tuple[_Binding, ...]:
     out = []
@@ -219,6 +242,33 @@ class SubGame:
             return stem
         digest = hashlib.sha256(stem.encode()).hexdigest()[:12]
         return f"{stem[:MAX_FILE_STEM - 13]}-{digest}"
+
+
+def _subgame(level: Level, path: tuple[str, ...], matrix: np.ndarray, solution: Solution
+             ) -> SubGame:
+    """``SubGame(...)`` for ``level``, its fields set in one step: a frozen dataclass's own
+    ``__init__`` sets each field through ``object.__setattr__``, twice the cost, and a
+    decision makes several."""
+    sub = _NEW(SubGame)
+    sub.__dict__.update(level=level.name, path=path, ally=level.ally.strategies,
+                        adversary=level.adversary.strategies, matrix=matrix,
+                        objective=level.objective, solution=solution)
+    return sub
+
+
+_NEW = object.__new__
+_CellPlan = tuple[Callable, Callable, tuple[tuple[str, tuple[Formula, ...]], ...],
+                  tuple[int, int]]
+"""A level's cell code, the reader of its inputs, its bindings computed by formulas and its
+shape (see :meth:`GameTree._cell_matrix`)."""
+_NONE: Mapping[str, Any] = types.MappingProxyType({})
+"""No computed bindings: the vectors of a level whose bindings are all fixed or measured."""
+_FLOAT_SCOPE = "(floats)"
+"""The key :meth:`GameTree.expand` sets in the environments it builds when every value in
+them is a Python float (params, state, draws, derived values and bindings all are, when the
+params, defaults and draws are): :meth:`GameTree._cell_matrix` then need not check the types
+of a level's inputs. No formula can read it (it is not a name), no state can set it (it is
+not declared), and those environments never leave the tree."""
 
 
 @dataclass(frozen=True)
@@ -282,7 +332,7 @@ class GameTree:
     draws: tuple[Draw, ...] = ()
     fit: Any = None  # the checked ``fit:`` section (gutlab.fit.FitSpec), or None
     cache: SolutionCache = field(init=False)
-    _memo: dict[tuple, tuple] = field(init=False, default_factory=dict)
+    _memo: dict[tuple, tuple] = field(init=False, default_factory=dict)  # by state
     observed_keys: frozenset[str] = field(init=False, default=frozenset())
     _state_keys: frozenset[str] = field(init=False, default=frozenset())  # what a state may set
     _bindings: dict[str, tuple[_Binding, ...]] = field(init=False, default_factory=dict)
@@ -296,6 +346,11 @@ class GameTree:
                                                              repr=False)
     _built_cells: int = field(init=False, default=0)  # payoff cells the store holds
     built_hits: int = field(init=False, default=0)
+    _cellwise: dict[str, _CellPlan | bool] = field(init=False, default_factory=dict,
+                                                 repr=False)
+    _array_builds: dict[str, int] = field(init=False, default_factory=dict, repr=False)
+    _level_names: tuple[str, ...] = field(init=False, default=())
+    _floats: bool = field(init=False, default=False)  # params and draws' means all floats
 
     def __post_init__(self) -> None:
         self.cache = SolutionCache(self.solver)
@@ -313,6 +368,8 @@ class GameTree:
         self.observed_keys = frozenset(key for level in self.levels
                                        for key in _measured_keys(level))
         self._state_keys = frozenset(self.state) | self.observed_keys
+        self._level_names = tuple(level.name for level in self.levels)
+        self._floats = {*map(type, self._constants.values())} <= _FLOAT_ONLY
 
     # -- evaluation -------------------------------------------------------------------------
     def environment(self, state: Mapping[str, float] | None = None,
@@ -333,7 +390,8 @@ class GameTree:
                                   key="state", suggestion=did_you_mean(name, self.state)
                                   or f"declared: {', '.join(self.state)}")
             try:
-                given = {k: float(v) for k, v in state.items()}
+                given = (state if {*map(type, state.values())} <= _FLOAT_ONLY
+                         else {k: float(v) for k, v in state.items()})
             except (TypeError, ValueError, OverflowError):
                 name, bad = next((k, v) for k, v in state.items() if not _is_number(v))
                 raise ConfigError(f"state variable {name!r} must be a finite number, got "
@@ -354,6 +412,44 @@ class GameTree:
             return self._matrix(level, env)
 
     def _matrix(self, level: Level, env: Mapping[str, Any]) -> np.ndarray:
+        """:meth:`matrix` inside ``np.errstate``: by the payoff's cell-by-cell code when it
+        can (:meth:`_cell_matrix`), else on arrays (:meth:`_array_matrix`)."""
+        plan = self._cellwise.get(level.name)
+        if plan is None:
+            plan = self._cellwise_plan(level)
+        if plan:
+            matrix = self._cell_matrix(level, env, plan)
+            if matrix is not None:
+                return matrix
+        return self._array_matrix(level, env)
+
+    def _cell_matrix(self, level: Level, env: Mapping[str, Any], plan: _CellPlan
+                     ) -> np.ndarray | None:
+        """The matrix by the payoff's cell code (:meth:`gutlab.formula.Formula.cellwise`,
+        in ``plan`` with the level's input reader and bindings) when every value
+        the level reads is a Python float (as in every environment :meth:`expand` builds):
+        then it is bit for bit the matrix of :meth:`_array_matrix`. None where the array code
+        has the last word: a value that is not a float, a binding that is not one number,
+        a division by zero, a cell that is not finite (the arrays give their value or
+        their error)."""
+        cells, read, computed, shape = plan
+        try:
+            if not (env.get(_FLOAT_SCOPE) or {*map(type, read(env))} <= _FLOAT_ONLY):
+                return None
+            listed = cells(env, {name: [float(f.evaluate(env)) for f in formulas]
+                                 for name, formulas in computed} if computed else _NONE)
+        except (ArithmeticError, ValueError, TypeError, KeyError, IndexError):
+            return None
+        total = sum(listed)
+        if total - total != 0.0:  # a cell is inf or nan (or the sum overflows)
+            return None
+        matrix = np.array(listed, dtype=float)
+        matrix.shape = shape
+        return matrix
+
+    def _array_matrix(self, level: Level, env: Mapping[str, Any]) -> np.ndarray:
+        """The matrix by the payoff's array code: the reference, and the only code that
+        reports a payoff's errors."""
         local = dict(env)
         rows, cols = len(level.ally.strategies), len(level.adversary.strategies)
         for binding in self._bindings[level.name]:
@@ -398,6 +494,30 @@ class GameTree:
                          labels=(level.ally.strategies, level.adversary.strategies))
         return matrix
 
+    def _cellwise_plan(self, level: Level) -> _CellPlan | bool:
+        """The level's payoff compiled cell by cell, with what :meth:`_cell_matrix` reads
+        (kept by the tree), or False: a table of formulas, a formula left to arrays, or a
+        level built fewer than :data:`CELLWISE_AFTER_BUILDS` times whose code the process
+        does not hold yet (asked again at its next build)."""
+        bindings = self._bindings[level.name]
+        cells = None
+        if isinstance(level.payoff, Formula):
+            builds = self._array_builds[level.name] = self._array_builds.get(level.name, 0) + 1
+            if 1 < builds <= CELLWISE_AFTER_BUILDS:  # asked at the first build, then after
+                return False
+            cells = level.payoff.cellwise({b.name: b.shape for b in bindings},
+                                          len(level.ally.strategies),
+                                          len(level.adversary.strategies),
+                                          {b.name: b.source for b in bindings if b.source},
+                                          compile_new=builds > CELLWISE_AFTER_BUILDS)
+            if cells is NOT_COMPILED:
+                return False
+        computed = tuple((b.name, b.formulas) for b in bindings if not b.source)
+        shape = (len(level.ally.strategies), len(level.adversary.strategies))
+        plan = False if cells is None else (cells, self._inputs[level.name][0], computed, shape)
+        self._cellwise[level.name] = plan
+        return plan
+
     def solve_level(self, level: Level, env: Mapping[str, Any], path: tuple[str, ...]) -> SubGame:
         """Build and solve one sub-game (through the store by inputs, then the matrix
         cache)."""
@@ -424,15 +544,9 @@ class GameTree:
         if found is not None:
             self.built_hits += 1
             matrix, solution = found
-            return SubGame(level.name, path, level.ally.strategies, level.adversary.strategies,
-                           matrix.copy(), level.objective, solution)
+            return _subgame(level, path, matrix.copy(), solution)
         matrix = self._matrix(level, env)
-        if level.objective == "max":
-            solution = self.cache.solve(matrix)
-        else:
-            negated = self.cache.solve(-matrix)
-            solution = Solution(negated.ally, negated.adversary, -negated.value,
-                                negated.pure, negated.solver)
+        solution = self.cache.solve_for(matrix, level.objective)
         if key is not None:
             if (len(self._built) >= MAX_BUILT
                     or self._built_cells + matrix.size > MAX_BUILT_CELLS):
@@ -440,19 +554,20 @@ class GameTree:
                 self._built_cells = 0
             self._built_cells += matrix.size
             kept = matrix.copy()
-            kept.flags.writeable = False
+            kept.setflags(write=False)
             self._built[key] = (kept, solution)
-        return SubGame(level.name, path, level.ally.strategies, level.adversary.strategies,
-                       matrix, level.objective, solution)
+        return _subgame(level, path, matrix, solution)
 
     def expand(self, state: Mapping[str, float] | None = None,
                drawn: Mapping[str, float] | None = None):
         """Every sub-game reached with non-zero probability, and the joint over leaves."""
-        try:
-            key = ((tuple(sorted(state.items())) if state else ())
-                   + (tuple(drawn.items()) if drawn else ()))
+        try:  # the state's pairs in any order (a set: no sort), the draws' in theirs
             if (state and 0.0 in state.values()) or (drawn and 0.0 in drawn.values()):
-                key = tuple((k, _exactly(v)) for k, v in key)  # 0.0 == -0.0; 1 / x differs
+                key = (frozenset((k, _exactly(v)) for k, v in (state or {}).items()),
+                       tuple((k, _exactly(v)) for k, v in (drawn or {}).items()))
+            else:  # 0.0 == -0.0 but 1 / x differs: zeros are keyed by their sign above
+                key = (frozenset(state.items()) if state else None,
+                       tuple(drawn.items()) if drawn else None)
             found = self._memo.get(key)
         except (TypeError, ValueError):  # an unhashable value (environment() names it)
             key, found = None, None
@@ -465,10 +580,8 @@ class GameTree:
         # Sub-games of one level that read the same values (siblings whose payoff reads no
         # differing ancestor binding) are the same game: the store by inputs builds it once.
         def visit(depth: int, scope: dict[str, Any], path: tuple[str, ...], p: float) -> None:
-            if depth == len(levels):
-                leaves.append((path, p))
-                return
             level = levels[depth]
+            last = depth + 1 == len(levels)
             sub = self._solve_level(level, scope, path)
             subgames.append(sub)
             adversary = sub.solution.adversary.tolist() if by_cell[depth] else ()
@@ -476,9 +589,12 @@ class GameTree:
                 if weight <= PROBABILITY_FLOOR:
                     continue
                 name = level.ally.strategies[g]
-                child = _bound(self._sides[depth][0][g], scope)
+                child = _bound(self._sides[depth][0][g], scope)  # a leaf's too: its errors
                 if not by_cell[depth]:
-                    visit(depth + 1, child, (*path, name), p * weight)
+                    if last:
+                        leaves.append(((*path, name), p * weight))
+                    else:
+                        visit(depth + 1, child, (*path, name), p * weight)
                     continue
                 for k, against in enumerate(adversary):
                     if against <= PROBABILITY_FLOOR:
@@ -489,7 +605,11 @@ class GameTree:
                           p * weight * against)
 
         with np.errstate(all="ignore"):  # once: every formula below evaluates bare
-            visit(0, self._environment(state, drawn), (), 1.0)
+            env = self._environment(state, drawn)
+            # the state is converted and derived values are floats: the rest decides
+            env[_FLOAT_SCOPE] = (self._floats and {*map(type, self.state.values())} <= _FLOAT_ONLY
+                                 and (not drawn or {*map(type, drawn.values())} <= _FLOAT_ONLY))
+            visit(0, env, (), 1.0)
         result = (tuple(subgames), tuple(leaves))
         if len(self._memo) > 4096:
             self._memo.clear()
@@ -509,7 +629,7 @@ class GameTree:
             if depth == len(self.levels):
                 return
             level = self.levels[depth]
-            self._matrix(level, scope)
+            self._array_matrix(level, scope)  # the reference, and nothing compiled at load
             for g in range(len(level.ally.strategies)):
                 child = _bound(self._sides[depth][0][g], scope)
                 if not self._by_cell[depth]:
@@ -544,9 +664,14 @@ class GameTree:
             pick = self._rules[rule] = registry("rule").get(rule)
         index = pick([p for _, p in leaves], rng)
         leaf = leaves[index][0]
-        path = tuple(part.split(CELL_SEPARATOR)[0] for part in leaf)
-        return Decision(subgames, leaves, path, tuple(level.name for level in self.levels),
-                        rule, leaf, drawn)
+        if any(self._by_cell):  # a cell's part names its adversary too
+            path = tuple(part.split(CELL_SEPARATOR)[0] for part in leaf)
+        else:
+            path = leaf
+        decision = _NEW(Decision)  # as _subgame: the fields in one step
+        decision.__dict__.update(subgames=subgames, leaves=leaves, path=path,
+                                 levels=self._level_names, rule=rule, leaf=leaf, drawn=drawn)
+        return decision
 
     def _at_draws(self, error: ConfigError, state: Mapping[str, float] | None,
                   drawn: Mapping[str, float]) -> ConfigError:
@@ -617,6 +742,11 @@ def _reader(names: tuple[str, ...]) -> Callable[[Mapping[str, Any]], tuple]:
         (name,) = names
         return lambda env: (env[name],)
     return lambda env: ()
+
+
+_FLOAT_ONLY = frozenset({float})
+"""The types of a level's inputs for its cell-by-cell code: exactly Python's float (numpy's
+float64 is a subclass, float32 and ints promote differently)."""
 
 
 def _exactly(value: Any) -> Any:
