@@ -16,9 +16,9 @@ not in its hundredth; a job whose rows all exist with its config hash is not lau
 and a row whose folder notes the very inputs it was checked against (``.inputs``: the config
 files' digest, the versions, the job's overrides) is kept without even composing. Jobs with
 stored timings are handed out longest first; on several joblib workers the last chunks run
-one seed a job, so that the sweep ends on single episodes. Hydra composes the first job of each set of
-group choices; a job differing from it only in values (another seed chunk, another
-``scenario.information``) is derived from it, and a job whose scenario and method were each
+one seed a job, so that the sweep ends on single episodes. Hydra composes the first job of
+each set of group choices; a job differing from it only in values (another seed chunk,
+another ``scenario.information``) is derived from it, and a job whose scenario and method were each
 composed with the same other overrides takes their nodes from those compositions
 (:class:`Compositions`; the jobs with new choices are composed first). Hydra's local launcher
 and the joblib workers are given the configs already composed. While the launcher runs, a
