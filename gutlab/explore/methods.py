@@ -446,6 +446,11 @@ def _check_params(name: str, **values: float) -> None:
             raise ConfigError(f"{name}: {key} must be a number >= 0, got {value!r}", key=key)
 
 
+_ATTACK_OR_DEFEND = np.array(["attack", "defend"])
+"""What a random alien draws from (``rng.choice(_ATTACK_OR_DEFEND, size=k)``'s draws are
+``_ATTACK_OR_DEFEND[rng.integers(0, 2, size=k)]``, the same numbers from the same stream)."""
+
+
 @dataclass
 class RandomAlienPolicy:
     """E1 aliens: each alone draws attack or defend at random, against its nearest explorer.
@@ -454,44 +459,94 @@ class RandomAlienPolicy:
     to it. A draw is kept while the set it senses is unchanged and younger than
     ``redecide_every`` steps (0: until the set changes), so aliens do not flicker each step;
     in an episode ``redecide_every`` is the scenario's ``decisions.alien_redecide_every``.
+    A view with the world's pair matrix is read as (alien, explorer) masks (the same pairs,
+    the same squared distances, ties to the lowest id); without it, as sensed pairs.
     """
 
     perception: float = 30.0
     flee_hp: float = 10.0
     redecide_every: int = 20
-    _last: np.ndarray | None = field(default=None, init=False, repr=False)  # pair codes
+    _last: np.ndarray | None = field(default=None, init=False, repr=False)  # pair codes,
+    #   or the (m, n) sensed mask when the last view had the pair matrix
     _shape: tuple[int, int] = field(default=(-1, -1), init=False, repr=False)
     _mode: np.ndarray | None = field(default=None, init=False, repr=False)
     _drawn: np.ndarray | None = field(default=None, init=False, repr=False)
+    _schedule: Schedule = field(default=Schedule(), init=False, repr=False)
 
     def __post_init__(self) -> None:
         _check_params("random alien policy", perception=self.perception,
                       flee_hp=self.flee_hp, redecide_every=self.redecide_every)
+        self._schedule = Schedule(every=self.redecide_every)
+
+    def _start(self, shape: tuple[int, int]) -> None:
+        """Fresh memory for ``shape`` (aliens, explorers): nothing sensed, nothing drawn."""
+        m = shape[0]
+        self._last = None
+        self._shape = shape
+        self._mode = np.full(m, "attack", dtype="<U6")
+        self._drawn = np.full(m, -NEVER, dtype=int)
 
     def __call__(self, view: WorldView, *, rng: np.random.Generator) -> AlienOrders:
         mode, target, free = _base_orders(view, self.flee_hp)
-        senses = alien_senses(view, self.perception)
-        m = len(mode)
-        codes = senses.alien * senses.n + senses.explorer  # one number per pair, ascending
-        if self._last is None or self._shape != (senses.m, senses.n):
-            self._last = np.zeros(0, dtype=int)
-            self._shape = (senses.m, senses.n)
-            self._mode = np.full(m, "attack", dtype="<U6")
-            self._drawn = np.full(m, -NEVER, dtype=int)
-        changed = np.zeros(m, dtype=bool)  # the aliens whose sensed set changed
-        changed[np.setxor1d(codes, self._last, assume_unique=True) // max(senses.n, 1)] = True
-        sensing = senses.counts > 0
-        due = Schedule(every=self.redecide_every).due(view.step - self._drawn, changed)
+        shape = (len(view.alien_pos), len(view.explorer_pos))
+        if self._last is None or self._shape != shape:
+            self._start(shape)
+        if view.pair_squares is not None:
+            sensing, changed, nearest = self._sense_matrix(view)
+        else:
+            sensing, changed, nearest = self._sense_pairs(view)
+        due = self._schedule.due(view.step - self._drawn, changed)
         redraw = due & free & sensing
-        self._mode[redraw] = rng.choice(np.array(["attack", "defend"]), size=int(redraw.sum()))
+        draws = int(np.count_nonzero(redraw))
+        self._mode[redraw] = _ATTACK_OR_DEFEND[rng.integers(0, 2, size=draws)]
         self._drawn[redraw] = view.step
-        self._last = codes
         engaged = free & sensing
-        gap = view.alien_pos[senses.alien] - view.explorer_pos[senses.explorer]
-        nearest = senses.first_by((gap ** 2).sum(axis=1))
         mode[engaged] = self._mode[engaged]
         target[engaged] = nearest[engaged]
         return AlienOrders(mode, target)
+
+    def _sense_matrix(self, view: WorldView) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(sensing, changed, nearest) per alien from the view's pair matrix: the mask
+        :func:`alien_senses` takes its pairs from, compared with the last one row by row,
+        and per row the first minimum of the sensed squares (:meth:`AlienSenses.first_by`'s
+        key and tie-break)."""
+        squares = view.pair_squares.T  # (m, n)
+        within = squares <= self.perception ** 2
+        within &= view.alien_alive[:, None]
+        within &= view.explorer_alive[None, :]
+        last = self._last
+        if last is None:
+            changed = within.any(axis=1)
+        elif last.ndim == 2:
+            changed = (within != last).any(axis=1)
+        else:  # codes of the pairs view: their mask
+            before = np.zeros(within.size, dtype=bool)
+            before[last] = True
+            changed = (within != before.reshape(within.shape)).any(axis=1)
+        self._last = within
+        sensing = within.any(axis=1)
+        if squares.shape[1] == 0:  # no explorer: nobody sensed, no nearest to pick
+            return sensing, changed, np.zeros(len(squares), dtype=int)
+        nearest = np.where(within, squares, np.inf).argmin(axis=1)  # the first minimum
+        return sensing, changed, nearest
+
+    def _sense_pairs(self, view: WorldView) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(sensing, changed, nearest) per alien from the sensed pairs
+        (:func:`alien_senses`), the set changed where the pairs' codes differ."""
+        senses = alien_senses(view, self.perception)
+        codes = senses.alien * senses.n + senses.explorer  # one number per pair, ascending
+        last = self._last
+        if last is None:
+            last = np.zeros(0, dtype=int)
+        elif last.ndim == 2:  # the mask of the matrix view: its codes
+            last = np.flatnonzero(last)
+        changed = np.zeros(senses.m, dtype=bool)  # the aliens whose sensed set changed
+        changed[np.setxor1d(codes, last, assume_unique=True) // max(senses.n, 1)] = True
+        self._last = codes
+        sensing = senses.counts > 0
+        gap = view.alien_pos[senses.alien] - view.explorer_pos[senses.explorer]
+        nearest = senses.first_by((gap ** 2).sum(axis=1))
+        return sensing, changed, nearest
 
 
 @dataclass

@@ -1,0 +1,65 @@
+"""The per-step shortcuts of issue 12 (qmix_pc 25v25) give exactly what the code they stand
+in for gives, on random inputs with ties."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from test_decide import make_view
+
+from gutlab.explore import nearby
+from gutlab.explore.methods import RandomAlienPolicy
+
+
+def _drifting_views(seed, n, m, steps=8):
+    """A crowd on a coarse grid drifting a cell a step (exact ties, pairs exactly at the
+    radius), some out of action, the alive masks changing now and then; each view with
+    the world's pair matrix as the world hands it."""
+    rng = np.random.default_rng(seed)
+    e = rng.integers(0, 12, (n, 2)) * 1.0
+    a = rng.integers(0, 12, (m, 2)) * 1.0
+    e_alive, a_alive = rng.random(n) < 0.9, rng.random(m) < 0.9
+    for step in range(steps):
+        e += rng.integers(-1, 2, (n, 2))
+        a += rng.integers(-1, 2, (m, 2))
+        if step % 3 == 2:
+            e_alive &= rng.random(n) < 0.9
+        view = make_view(e.copy(), a.copy(), perception=5.0, explorer_alive=e_alive.copy(),
+                         alien_alive=a_alive.copy(), alien_hp=rng.choice([5.0, 50.0, 100.0], m),
+                         step=step)
+        squares = nearby.dense_squares(view.explorer_pos, view.alien_pos)
+        yield replace(view, pair_squares=squares, pair_distances=np.sqrt(squares))
+
+
+@pytest.mark.parametrize(("n", "m"), [(25, 25), (7, 3), (0, 4), (4, 0), (30, 30)])
+@pytest.mark.parametrize("every", [0, 1, 3])
+def test_random_aliens_on_the_pair_matrix_equal_random_aliens_on_the_sensed_pairs(n, m,
+                                                                                  every):
+    """The same draws (the generator's state after each call too), modes and targets,
+    whether the view carries the world's matrix or not, and when the two kinds of view
+    alternate (the policy's memory read across them)."""
+    for mix in (False, True):
+        matrix, pairs = RandomAlienPolicy(5.0, 10.0, every), RandomAlienPolicy(5.0, 10.0, every)
+        rng_matrix, rng_pairs = np.random.default_rng(3), np.random.default_rng(3)
+        for k, view in enumerate(_drifting_views(n * 31 + m + every, n, m)):
+            bare = replace(view, pair_squares=None, pair_distances=None)
+            got = matrix(bare if mix and k % 2 else view, rng=rng_matrix)
+            want = pairs(bare, rng=rng_pairs)
+            assert got.mode.tolist() == want.mode.tolist()
+            assert got.target.tolist() == want.target.tolist()
+            assert rng_matrix.bit_generator.state == rng_pairs.bit_generator.state
+
+
+def test_a_random_aliens_draw_is_the_generators_choice():
+    """``_ATTACK_OR_DEFEND[rng.integers(0, 2, size=k)]`` is ``rng.choice`` of the pair: the
+    same strings and the same stream after it, for every size the policy asks."""
+    from gutlab.explore.methods import _ATTACK_OR_DEFEND
+
+    for seed in range(50):
+        a, b = np.random.default_rng(seed), np.random.default_rng(seed)
+        for k in (0, 1, 2, 5, 0, 25, 3):
+            got = _ATTACK_OR_DEFEND[a.integers(0, 2, size=k)]
+            assert got.tolist() == b.choice(np.array(["attack", "defend"]), size=k).tolist()
+        assert a.bit_generator.state == b.bit_generator.state
