@@ -100,16 +100,23 @@ def perceived(view: WorldView) -> np.ndarray:
 def sensed_by(groups: Sequence[tuple[int, ...]], pairs: tuple[np.ndarray, np.ndarray],
               ) -> list[tuple[int, ...]]:
     """The aliens each group perceives (any member senses them), ascending ids, from the
-    (explorer, alien) pairs of :func:`perceived_pairs`: one pass over the pairs, then one
-    over the members (groups may overlap)."""
+    (explorer, alien) pairs of :func:`perceived_pairs`: one pass over the pairs, then per
+    group one over its members or over the sensing explorers, whichever are fewer (groups
+    may overlap)."""
     seen: dict[int, list[int]] = {}
     for explorer, alien in zip(pairs[0].tolist(), pairs[1].tolist(), strict=True):
         seen.setdefault(explorer, []).append(alien)
     out = []
     for members in groups:
         aliens: set[int] = set()
-        for member in members:
-            aliens.update(seen.get(int(member), ()))
+        if len(members) > len(seen):  # fewer explorers sense aliens than the group has
+            group = set(members)
+            for explorer, sensed in seen.items():
+                if explorer in group:
+                    aliens.update(sensed)
+        else:
+            for member in members:
+                aliens.update(seen.get(int(member), ()))
         out.append(tuple(sorted(aliens)))
     return out
 

@@ -138,6 +138,19 @@ def _aliens_sense(view: WorldView, perception: float) -> tuple[np.ndarray, np.nd
     return aliens[j], explorers[i]
 
 
+def _aliens_sensed(view: WorldView, perception: float) -> bytes:
+    """What the aliens sense (:func:`_aliens_sense`) as bytes equal between two views of one
+    world exactly when the sensed pairs are: the (m, n) mask of the pairs when the view has
+    the world's matrix (no pair list made), else the pairs' alien and explorer ids."""
+    if view.pair_squares is None or not perception >= 0:
+        alien, explorer = _aliens_sense(view, perception)
+        return alien.tobytes() + b"|" + explorer.tobytes()
+    within = view.pair_distances.T <= perception  # pairs_in's mask, without its nonzero
+    within &= view.alien_alive[:, None]
+    within &= view.explorer_alive[None, :]
+    return within.tobytes()
+
+
 class ExploreDomain(Domain):
     """Explorers vs aliens in a pymunk arena (see the module docstring)."""
 
@@ -215,10 +228,10 @@ class ExploreDomain(Domain):
         if world.sides.aliens is not None:
             out.append(Decider("aliens", None, EVERY_STEP))
         elif world.sides.alien_policy is not None:
-            alien, explorer = _aliens_sense(view, world.sides.alien_perception)
             lost = (len(view.explorer_alive) - int(np.count_nonzero(view.explorer_alive)),
                     len(view.alien_alive) - int(np.count_nonzero(view.alien_alive)))
-            out.append(Decider("aliens", (lost, alien.tobytes(), explorer.tobytes()),
+            out.append(Decider("aliens", (lost, _aliens_sensed(view,
+                                                               world.sides.alien_perception)),
                                world.sides.alien_schedule))
         if world.sides.team is not None:
             out.append(Decider("team", None, EVERY_STEP))

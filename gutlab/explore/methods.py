@@ -206,7 +206,7 @@ class SensingGroups:
         adjacent[first[linked], second[linked]] = True
         adjacent[second[linked], first[linked]] = True
         shared = adjacent[first[broken]] & adjacent[second[broken]]
-        return bool(np.all(np.any(shared, axis=1)))
+        return bool(shared.any(axis=1).all())
 
     def _links(self, positions: np.ndarray) -> np.ndarray | None:
         """The noted pairs' links at ``positions``; None if one is too close to call."""
@@ -242,7 +242,8 @@ class SensingGroups:
         if len(positions) > 1:
             moved = positions - self._anchor
             spread = moved - np.add.reduce(moved, axis=0) / len(moved)  # from the mean
-            if float(np.einsum("ij,ij->i", spread, spread).max()) >= (0.5 * radius) ** 2:
+            # any (a count costs less than max(); where they differ, on NaN, it searches)
+            if np.count_nonzero(np.einsum("ij,ij->i", spread, spread) >= (0.5 * radius) ** 2):
                 return None  # a pair noted as far apart may have come within the radius
         return self._links(positions)
 

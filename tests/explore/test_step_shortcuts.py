@@ -63,3 +63,58 @@ def test_a_random_aliens_draw_is_the_generators_choice():
             got = _ATTACK_OR_DEFEND[a.integers(0, 2, size=k)]
             assert got.tolist() == b.choice(np.array(["attack", "defend"]), size=k).tolist()
         assert a.bit_generator.state == b.bit_generator.state
+
+
+def _pairs_of(view, perception):
+    from gutlab.explore.domain import _aliens_sense
+
+    alien, explorer = _aliens_sense(replace(view, pair_squares=None, pair_distances=None),
+                                    perception)
+    return alien.tolist(), explorer.tolist()
+
+
+@pytest.mark.parametrize(("n", "m"), [(25, 25), (6, 9), (0, 3)])
+@pytest.mark.parametrize("perception", [-1.0, 0.0, 3.0, 5.0])
+def test_the_aliens_sensed_key_is_equal_exactly_when_the_sensed_pairs_are(n, m, perception):
+    """The aliens' decider key (the sensed mask's bytes from the matrix) tells two views
+    apart exactly when the sensed pairs differ; without the matrix it is the pairs' ids."""
+    from gutlab.explore.domain import _aliens_sensed
+
+    views = list(_drifting_views(n + 5 * m, n, m, steps=10))
+    views += [replace(v, alien_alive=np.ones(m, dtype=bool)) for v in views[:3]]
+    views += views[:2]  # the very same positions again
+    for v in views:
+        for w in views:
+            same_pairs = _pairs_of(v, perception) == _pairs_of(w, perception)
+            assert (_aliens_sensed(v, perception) == _aliens_sensed(w, perception)) \
+                == same_pairs
+            bare_v = replace(v, pair_squares=None, pair_distances=None)
+            bare_w = replace(w, pair_squares=None, pair_distances=None)
+            assert (_aliens_sensed(bare_v, perception) == _aliens_sensed(bare_w, perception)) \
+                == same_pairs
+
+
+def _sensed_by_member(groups, pairs):
+    """The aliens each group perceives, member by member (the rule itself)."""
+    out = []
+    for members in groups:
+        aliens = {int(a) for e, a in zip(*pairs, strict=True) if int(e) in
+                  {int(x) for x in members}}
+        out.append(tuple(sorted(aliens)))
+    return out
+
+
+def test_the_aliens_a_group_perceives_equal_the_rule_member_by_member():
+    from gutlab.explore.decide import sensed_by
+
+    rng = np.random.default_rng(4)
+    for _ in range(400):
+        n, m = int(rng.integers(0, 30)), int(rng.integers(0, 12))
+        k = int(rng.integers(0, 3 * n + 1)) if n and m else 0
+        explorer = np.sort(rng.integers(0, max(n, 1), k))
+        pairs = (explorer, rng.integers(0, max(m, 1), k))
+        groups = [tuple(sorted(set(rng.integers(0, max(n, 1), int(rng.integers(1, n + 2))
+                                                ).tolist())))
+                  for _ in range(int(rng.integers(0, 5)))]  # overlapping, of any size
+        groups += [tuple(np.int64(i) for i in g) for g in groups[:1]]  # numpy ids too
+        assert sensed_by(groups, pairs) == _sensed_by_member(groups, pairs)
