@@ -134,6 +134,9 @@ class ExploreWorld:
         self._adopted: dict[tuple[int, ...], GroupOrder] = {}
         self.plan = behaviour.TeamPlan.empty()
         self._given: tuple[tuple[GroupOrder, ...], bytes] | None = None  # last set_orders input
+        # the last communication round was on the given orders, one per member set: the very
+        # same orders again make no round (nothing to charge, nothing to note)
+        self._round_kept = False
         self._waypoints = behaviour.WaypointCache(e.count)
         self._alien_waypoints = behaviour.WaypointCache(a.count)
         self._index_bodies()
@@ -225,6 +228,7 @@ class ExploreWorld:
         cannot change the world)."""
         e, a = self.explorers, self.aliens
         sc = self.scenario
+        distances = self.pair_distances()  # (and the squares they are the roots of)
         return WorldView(
             step=self.step_count,
             explorer_pos=e.pos.copy(),
@@ -245,8 +249,8 @@ class ExploreWorld:
             perception=sc.explorers.perception,
             communication=sc.explorers.communication,
             treasure=sc.treasure.copy(),
-            pair_squares=self.pair_squares(),
-            pair_distances=self.pair_distances(),
+            pair_squares=self._pair_squares if distances is not None else None,
+            pair_distances=distances,
         )
 
     def set_orders(self, orders: Sequence[GroupOrder], *, communicate: bool = True) -> None:
@@ -263,10 +267,11 @@ class ExploreWorld:
                 and given[1] == self._given[1]:
             # the very order objects of the last round on the same active explorers: the
             # same team action (only a communication round can be due)
-            if communicate:
+            if communicate and not self._round_kept:
                 self._communicate(orders, active)
             return
         self._given = given
+        self._round_kept = False
         clean: list[GroupOrder] = []
         seen: set[int] = set()
         for order in orders:
@@ -315,6 +320,8 @@ class ExploreWorld:
                 e.comms[idx] += 1
                 e.energy[idx] = np.maximum(e.energy[idx] - cost, 0.0)
         self.decisions += int(fresh)
+        # handed these very orders again, every one finds itself noted: no fresh round
+        self._round_kept = len(self._adopted) == len(orders)
 
     def set_alien_actions(self, actions: Any) -> None:
         """Adopt the aliens' per-alien actions (see :func:`normalise_alien_actions`)."""
@@ -344,9 +351,10 @@ class ExploreWorld:
         self._physics(vel, dt)
         e_moving, a_moving = moving[:len(e.hp)], moving[len(e.hp):]
         k = sc.events_per_step
-        for team, moved in ((e, e_moving), (a, a_moving)):
-            team.moves += k * moved
-            team.energy[moved] = np.maximum(team.energy[moved] - k * team.side.costs.move, 0.0)
+        for team, moved in ((e, e_moving), (a, a_moving)):  # written only where it moved:
+            np.add(team.moves, k, out=team.moves, where=moved)  # the same sums, in place
+            np.maximum(team.energy - k * team.side.costs.move, 0.0, out=team.energy,
+                       where=moved)
         attacked = self._combat()
         self._update_states()
         self.step_count += 1
@@ -381,8 +389,10 @@ class ExploreWorld:
         self._alien_ids = agents[~self._is_explorer] - n
         self._agents = agents
         self._all_known = bool(self._known.all())  # no body of another owner in the space
-        self._explorer_slots = np.flatnonzero(self._is_explorer)
-        self._alien_slots = np.flatnonzero(~self._is_explorer)
+        # per explorer and per alien with a body, its native slot (positions read from there)
+        known_slots = np.flatnonzero(self._known)
+        self._explorer_slots = known_slots[np.flatnonzero(self._is_explorer)]
+        self._alien_slots = known_slots[np.flatnonzero(~self._is_explorer)]
 
     def _physics(self, vel: np.ndarray, dt: float) -> None:
         """Set every body's velocity, step the space, read positions back."""
@@ -390,8 +400,7 @@ class ExploreWorld:
         records = self._records
         if self._all_known:
             np.take(vel, self._agents, axis=0, out=records)
-        else:
-            records[:] = 0.0
+        else:  # the rows of other bodies stay the zeros they were made with
             records[known] = vel[self._agents]
         pbatch.set_space_bodies(self.space, pbatch.BodyFields.VELOCITY, self._update)
         sub = self.scenario.substeps
@@ -401,9 +410,8 @@ class ExploreWorld:
         buf.clear()
         pbatch.get_space_bodies(self.space, pbatch.BodyFields.POSITION, buf)
         pos = np.frombuffer(buf.float_buf(), dtype=float).reshape(-1, 2)
-        got = pos if self._all_known else pos[known]
-        self.explorers.pos[self._explorer_ids] = got[self._explorer_slots]
-        self.aliens.pos[self._alien_ids] = got[self._alien_slots]
+        self.explorers.pos[self._explorer_ids] = pos[self._explorer_slots]
+        self.aliens.pos[self._alien_ids] = pos[self._alien_slots]
 
     def _route(self, team: Team, goals: np.ndarray, cache: behaviour.WaypointCache) -> np.ndarray:
         if not self.navigator.active:
@@ -450,10 +458,9 @@ class ExploreWorld:
         k = self.scenario.events_per_step  # each step stands for k attack events
         for attacker, victims, hitting, enemy in ((e, e_victim, e_hitting, a),
                                                   (a, a_victim, a_hitting, e)):
-            attacker.attacks += k * hitting
-            attacker.energy[hitting] = np.maximum(
-                attacker.energy[hitting] - k * attacker.side.costs.attack, 0.0
-            )
+            np.add(attacker.attacks, k, out=attacker.attacks, where=hitting)
+            np.maximum(attacker.energy - k * attacker.side.costs.attack, 0.0,
+                       out=attacker.energy, where=hitting)
             received = k * np.bincount(victims[hitting], minlength=len(enemy.hp))
             enemy.hits += received
             enemy.hp = np.maximum(enemy.hp - received * enemy.side.costs.attacked, 0.0)
@@ -461,8 +468,15 @@ class ExploreWorld:
 
     def _update_states(self) -> None:
         for team in (self.explorers, self.aliens):
-            if not np.count_nonzero(team.hp <= max(0.0, team.side.retreat_hp)):
+            hp = team.hp
+            low = hp <= max(0.0, team.side.retreat_hp)
+            if not np.count_nonzero(low):
                 continue  # nobody at or below 0 HP or the retreat HP: no state changes
+            # who can change: alive, at or below the threshold, and not a retreated agent
+            # with HP left (one that already retreated changes only by dying)
+            low &= ~(team.dead | (team.retreated & (hp > 0)))
+            if not np.count_nonzero(low):
+                continue  # every one of them is dead, or retreated and still alive
             newly_dead = team.alive & (team.hp <= 0)
             for i in np.flatnonzero(newly_dead):
                 self.space.remove(team.bodies[i], team.shapes[i])

@@ -118,3 +118,76 @@ def test_the_aliens_a_group_perceives_equal_the_rule_member_by_member():
                   for _ in range(int(rng.integers(0, 5)))]  # overlapping, of any size
         groups += [tuple(np.int64(i) for i in g) for g in groups[:1]]  # numpy ids too
         assert sensed_by(groups, pairs) == _sensed_by_member(groups, pairs)
+
+
+def _world(seed=0):
+    from gutlab.explore.scenario import load_scenario
+    from gutlab.explore.world import ExploreWorld
+
+    return ExploreWorld(load_scenario("explore_25v25"), np.random.default_rng(seed))
+
+
+@pytest.mark.parametrize("retreat_hp", [0.0, 10.0, 30.0])
+def test_the_state_pass_kills_and_retreats_as_the_rule_says(retreat_hp):
+    """Random HP (at 0, at the retreat HP, between, above), random dead and retreated
+    agents: the pass's early exits leave the states the rule gives (a dead agent stays dead,
+    an alive one at 0 HP dies, an alive one at or below the retreat HP retreats)."""
+    from dataclasses import replace as replaced
+
+    rng = np.random.default_rng(int(retreat_hp))
+    for _ in range(60):
+        world = _world()
+        for team in (world.explorers, world.aliens):
+            count = len(team.hp)
+            team.side = replaced(team.side, retreat_hp=retreat_hp)
+            team.hp = rng.choice([0.0, retreat_hp / 2, retreat_hp, retreat_hp + 1, 100.0],
+                                 count)
+            team.retreated[:] = rng.random(count) < 0.3
+            if rng.random() < 0.5:  # most steps: nobody can change (the exits)
+                team.hp = np.where(team.retreated, team.hp, 100.0)
+        dead_before = {id(t): (t.dead.copy(), t.retreated.copy(), t.hp.copy())
+                       for t in (world.explorers, world.aliens)}
+        world._update_states()
+        for team in (world.explorers, world.aliens):
+            dead, retreated, hp = dead_before[id(team)]
+            want_dead = dead | (~dead & (hp <= 0))
+            want_retreated = retreated | (~want_dead & (hp <= retreat_hp))
+            assert np.array_equal(team.dead, want_dead)
+            assert np.array_equal(team.retreated, want_retreated)
+            assert len(world.space.bodies) == int(np.count_nonzero(~world.explorers.dead)) \
+                + int(np.count_nonzero(~world.aliens.dead))
+
+
+def test_the_very_same_orders_again_make_no_round_as_a_full_count_says():
+    """Orders handed back (the same objects), new ones, repeated member sets, rounds without
+    communication in between: decisions, communication counts and energies equal those of
+    a world that counts every round in full."""
+    from gutlab.explore.types import GroupOrder
+
+    rng = np.random.default_rng(2)
+    fast, full = _world(), _world()
+    kept: list = []
+    twice: list = []
+    for step in range(400):
+        pick = rng.random()
+        if pick < 0.4 and kept:
+            orders = kept  # the very same objects
+        elif pick < 0.7 and kept:
+            orders = twice  # one member set in two orders: a round every time
+        else:
+            cut = int(rng.integers(1, 25))
+            orders = [GroupOrder(tuple(range(cut)), "attack", int(rng.integers(-1, 25))),
+                      GroupOrder(tuple(range(cut, 25)), "defend", -1)][:int(rng.integers(1, 3))]
+            kept = orders
+            twice = [*kept, GroupOrder(kept[0].members, "defend", -1)]
+        communicate = rng.random() < 0.85
+        fast.set_orders(orders, communicate=communicate)
+        full._round_kept = False  # the full count: every round looked at
+        full.set_orders(orders, communicate=communicate)
+        if step % 50 == 49:  # an explorer retreats: the same orders on other explorers
+            for world in (fast, full):
+                world.explorers.retreated[int(step // 50)] = True
+        assert fast.decisions == full.decisions
+        assert np.array_equal(fast.explorers.comms, full.explorers.comms)
+        assert np.array_equal(fast.explorers.energy, full.explorers.energy)
+    assert fast.decisions > 10
