@@ -87,6 +87,10 @@ class OrderState:
     anchor: np.ndarray
     waypoint: np.ndarray | None = None
     planned_at: int = -(10**9)
+    members: np.ndarray = field(init=False, repr=False)  # the order's members as an array
+
+    def __post_init__(self) -> None:
+        self.members = np.asarray(self.order.members, dtype=int)
 
 
 @dataclass
@@ -217,27 +221,32 @@ def explorer_goals(world: WorldState) -> tuple[np.ndarray, np.ndarray]:
     forms = sc.formations
     goals = e.pos.copy()
     fast = e.retreated.copy()
-    np.copyto(goals, sc.start, where=e.retreated[:, None])
+    if np.count_nonzero(fast):
+        np.copyto(goals, sc.start, where=fast[:, None])
     active = e.active
-    aliens_active = world.aliens.active
+    a_dead, a_retreated = world.aliens.dead, world.aliens.retreated
+    m = len(a_dead)
+
+    def alien_active(j: int) -> bool:  # Team.active of one alien, without the whole mask
+        return 0 <= j < m and not (a_dead[j] or a_retreated[j])
     step_len = sc.explorers.speed * sc.dt
     far = sc.arena - sc.explorers.radius  # the slots' upper clip, once a step
     for state in world.plan.orders:
         order = state.order
-        members = np.asarray(order.members, dtype=int)
+        members = state.members
         members = members[active[members]]
         if len(members) == 0:
             continue
         centroid = _centroid(e.pos[members])
         t = order.target
-        engaged = 0 <= t < len(aliens_active) and bool(aliens_active[t])
+        engaged = alien_active(t)
         mode = order.posture if engaged and order.posture in (_ATTACK, _DEFEND) else _PATROL
         k = len(state.subgroups)
         if mode == _ATTACK:
             frames = []
             for sub in state.subgroups:
                 own = order.target_of(sub.index)
-                if not (0 <= own < len(aliens_active) and aliens_active[own]):
+                if not alien_active(own):
                     own = t  # its alien is out of action: join the order's target
                 target = world.aliens.pos[own]
                 heading = _unit(target - centroid)
@@ -383,15 +392,14 @@ def alien_goals(world: WorldState) -> tuple[np.ndarray, np.ndarray]:
     follow = mode == FOLLOW
     if np.count_nonzero(follow):
         follow &= a.active
-    if np.count_nonzero(follow):
-        leader, d_lead = nearby.nearest(pos, pos, a.active, skip_self=True)
-        ok = follow & np.isfinite(d_lead)
-        vec = pos[leader] - pos
-        u = vec / np.maximum(d_lead, 1e-9)[:, None]
-        trail = np.where(
-            (d_lead > beh.follow_distance)[:, None], pos[leader] - u * beh.follow_distance, pos
-        )
-        np.copyto(goals, trail, where=ok[:, None])
+        if np.count_nonzero(follow):
+            leader, d_lead = nearby.nearest(pos, pos, a.active, skip_self=True)
+            ok = follow & np.isfinite(d_lead)
+            vec = pos[leader] - pos
+            u = vec / np.maximum(d_lead, 1e-9)[:, None]
+            trail = np.where((d_lead > beh.follow_distance)[:, None],
+                             pos[leader] - u * beh.follow_distance, pos)
+            np.copyto(goals, trail, where=ok[:, None])
     lo = sc.aliens.radius
     goals = clip(goals, lo, sc.arena - lo)
     if world.navigator.active:

@@ -489,7 +489,8 @@ class ExploreWorld:
         if self.outcome is not None:
             return
         sc = self.scenario
-        if self.explorers_lost.all():
+        lost = self.explorers_lost
+        if np.count_nonzero(lost) == len(lost):  # all() (a count costs less)
             self.outcome = "loss"  # checked first: the last explorer's fall is a loss
         elif self.secured:
             self.outcome = "win"
@@ -504,7 +505,7 @@ class ExploreWorld:
         sc = self.scenario
         e, a = self.explorers, self.aliens
         near = behaviour.row_norms(e.pos - sc.treasure) <= sc.treasure_radius
-        if not np.count_nonzero(near & e.active):
+        if not np.count_nonzero(near) or not np.count_nonzero(near & e.active):
             return False
         guarded = behaviour.row_norms(a.pos - sc.treasure) <= sc.goal.guard_radius
         return not np.count_nonzero(guarded & a.active)
