@@ -141,9 +141,10 @@ class SensingGroups:
     groups are the very same as a search every step would give.
 
     A search notes the alive explorers, their positions, and the pairs closer than twice the
-    radius with whether each is linked. On a later step with the same explorers alive and
-    the same radius, while each explorer's displacement from the team's mean displacement is
-    under half the radius, no pair noted as far apart can have come within the radius, so
+    radius (every pair, in a team small enough for its dense matrix) with whether each is
+    linked. On a later step with the same explorers alive and the same radius, while each
+    explorer's displacement from the team's mean displacement is under half the radius (or
+    when every pair is noted), no pair left unnoted can have come within the radius, so
     the links are the noted pairs' links now: when every one is clear of the radius by
     :data:`LINK_SLACK` (so no rounding can decide it), the groups are those links'
     components, unchanged when the links are. Anything else searches afresh; a search's own
@@ -161,6 +162,7 @@ class SensingGroups:
         self._flat = np.zeros(0, dtype=int)  # the pairs' flat indices in an (n, n) matrix
         self._linked = np.zeros(0, dtype=bool)
         self._trusted = False  # every noted pair was clear of the radius at the search
+        self._every_pair = False  # every pair is noted (a team small enough for its matrix)
         self._label: np.ndarray | None = None  # per noted position its group's number
         self.searches = 0  # graph searches made (the benchmark reports them)
 
@@ -225,8 +227,15 @@ class SensingGroups:
         from scipy.spatial import cKDTree
 
         self._alive, self._anchor, self._radius = alive.tobytes(), positions.copy(), radius
-        self._pairs = (cKDTree(positions).query_pairs(2.0 * radius, output_type="ndarray")
-                       if len(positions) > 1 else np.zeros((0, 2), dtype=int))
+        count = len(positions)
+        # a team whose matrix is taken anyway notes every pair (no pair can come near
+        # unnoted, so no spread check); a larger one the pairs within twice the radius
+        self._every_pair = count > 1 and count * count <= nearby.DENSE_PAIRS
+        if self._every_pair:
+            self._pairs = np.column_stack(np.triu_indices(count, 1))
+        else:
+            self._pairs = (cKDTree(positions).query_pairs(2.0 * radius, output_type="ndarray")
+                           if count > 1 else np.zeros((0, 2), dtype=int))
         self._first, self._second = self._pairs[:, 0].copy(), self._pairs[:, 1].copy()
         self._flat = self._first * len(positions) + self._second  # in an (n, n) matrix
         linked = self._links(positions)
@@ -239,7 +248,7 @@ class SensingGroups:
         if self._groups is None or not self._trusted or radius != self._radius \
                 or alive.tobytes() != self._alive:
             return None
-        if len(positions) > 1:
+        if len(positions) > 1 and not self._every_pair:
             moved = positions - self._anchor
             spread = moved - np.add.reduce(moved, axis=0) / len(moved)  # from the mean
             # any (a count costs less than max(); where they differ, on NaN, it searches)
