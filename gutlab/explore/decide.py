@@ -121,6 +121,27 @@ def sensed_by(groups: Sequence[tuple[int, ...]], pairs: tuple[np.ndarray, np.nda
     return out
 
 
+FEW_GROUPS = 4
+"""Groups up to which :func:`perceived_by` reads each group's aliens from the perception
+mask (one row selection and column search per group) instead of listing the pairs (a
+Python pass over them): partial communication's groups in a 25v25 fight are one or two."""
+
+
+def perceived_by(view: WorldView, groups: Sequence[tuple[int, ...]]) -> list[tuple[int, ...]]:
+    """The aliens each group perceives, ascending ids: :func:`sensed_by` of
+    :func:`perceived_pairs`, read from the perception mask of the view's pair matrix when
+    there are few groups (the same mask the pairs are listed from)."""
+    n = len(view.explorer_pos)
+    if view.pair_squares is None or len(groups) > FEW_GROUPS or not view.perception >= 0 \
+            or not all(0 <= min(g) and max(g) < n for g in groups if len(g)):
+        return sensed_by(groups, perceived_pairs(view))  # (ids outside the team sense nothing)
+    within = view.pair_squares <= view.perception ** 2  # nearby.pairs_in's mask
+    within &= view.explorer_alive[:, None]
+    within &= view.alien_alive[None, :]
+    return [tuple(within[list(members)].any(axis=0).nonzero()[0].tolist()) if len(members)
+            else () for members in groups]
+
+
 def subgroups(positions: np.ndarray, alive: np.ndarray, radius: float) -> list[tuple[int, ...]]:
     """Connected components of the sensing graph over the alive agents (brief §6, partial).
 
@@ -475,7 +496,7 @@ def decide(
     context = DecisionContext(config, tree, resolve_predictor(predictor))
     groups = plugin.groups(view)
     orders = []
-    for members, aliens in zip(groups, sensed_by(groups, perceived_pairs(view)), strict=True):
+    for members, aliens in zip(groups, perceived_by(view, groups), strict=True):
         orders.append(plugin.order(members, aliens, view, rng=rng, context=context)
                       if aliens else patrol(members))
     return orders

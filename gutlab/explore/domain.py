@@ -220,7 +220,7 @@ class ExploreDomain(Domain):
 
     # -- the decision loop ------------------------------------------------------------------
     def groups(self, world: ExploreWorld) -> list[Decider]:
-        from gutlab.explore.decide import perceived_pairs, sensed_by
+        from gutlab.explore.decide import perceived_by
 
         view = world.view()
         world.sides.view = view
@@ -236,10 +236,9 @@ class ExploreDomain(Domain):
         if world.sides.team is not None:
             out.append(Decider("team", None, EVERY_STEP))
             return out
-        pairs = perceived_pairs(view)
         groups = (world.sides.grouper or world.sides.method.groups)(view)
         world.deciding_groups += len(groups)
-        for members, aliens in zip(groups, sensed_by(groups, pairs), strict=True):
+        for members, aliens in zip(groups, perceived_by(view, groups), strict=True):
             out.append(Decider(members, aliens, world.sides.explorer_schedule, idle=not aliens))
         return out
 

@@ -191,3 +191,25 @@ def test_the_very_same_orders_again_make_no_round_as_a_full_count_says():
         assert np.array_equal(fast.explorers.comms, full.explorers.comms)
         assert np.array_equal(fast.explorers.energy, full.explorers.energy)
     assert fast.decisions > 10
+
+
+@pytest.mark.parametrize(("n", "m"), [(25, 25), (6, 9), (0, 3), (3, 0)])
+@pytest.mark.parametrize("perception", [-1.0, 0.0, 3.0, 5.0])
+def test_the_aliens_few_groups_perceive_equal_those_of_the_perceived_pairs(n, m, perception):
+    """Groups' aliens from the perception mask (a few groups, the view's matrix) equal
+    sensed_by of the perceived pairs: overlapping groups, dead members, ids outside the
+    team, empty groups, one group to many."""
+    from gutlab.explore.decide import FEW_GROUPS, perceived_by, perceived_pairs, sensed_by
+
+    rng = np.random.default_rng(n * 7 + m)
+    for view in _drifting_views(n + m + 11, n, m, steps=10):
+        view = replace(view, perception=perception)
+        for count in (1, 2, FEW_GROUPS, FEW_GROUPS + 1):
+            groups = [tuple(sorted(set(rng.integers(0, max(n, 1), int(rng.integers(1, 9)))
+                                       .tolist()))) if n else () for _ in range(count)]
+            if rng.random() < 0.2:
+                groups[0] = (*groups[0], n + 3)  # an id outside the team
+            want = sensed_by(groups, perceived_pairs(view))
+            assert perceived_by(view, groups) == want
+            bare = replace(view, pair_squares=None, pair_distances=None)
+            assert perceived_by(bare, groups) == want
