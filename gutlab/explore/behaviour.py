@@ -214,8 +214,10 @@ def _anchor_waypoint(world: WorldState, state: OrderState) -> np.ndarray:
     return state.waypoint
 
 
-def explorer_goals(world: WorldState) -> tuple[np.ndarray, np.ndarray]:
-    """Goal point per explorer and whether it moves at its fleeing speed."""
+def explorer_goals(world: WorldState, active: np.ndarray | None = None
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """Goal point per explorer and whether it moves at its fleeing speed (``active``: the
+    explorers' :attr:`Team.active` mask, if the caller has it)."""
     sc = world.scenario
     e = world.explorers
     forms = sc.formations
@@ -223,7 +225,7 @@ def explorer_goals(world: WorldState) -> tuple[np.ndarray, np.ndarray]:
     fast = e.retreated.copy()
     if np.count_nonzero(fast):
         np.copyto(goals, sc.start, where=fast[:, None])
-    active = e.active
+    active = e.active if active is None else active
     a_dead, a_retreated = world.aliens.dead, world.aliens.retreated
     m = len(a_dead)
 
@@ -310,8 +312,10 @@ def row_norms(x: np.ndarray) -> np.ndarray:
     return np.sqrt(np.add.reduce(x * x, axis=1))
 
 
-def alien_goals(world: WorldState) -> tuple[np.ndarray, np.ndarray]:
-    """Goal point per alien (vectorised over all aliens) and whether it moves at flee speed.
+def alien_goals(world: WorldState, explorers_active: np.ndarray | None = None
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """Goal point per alien (vectorised over all aliens) and whether it moves at flee speed
+    (``explorers_active``: the explorers' :attr:`Team.active` mask, if the caller has it).
 
     Each mode's goals are computed only when an alien is in that mode, for all aliens
     (elementwise: the same numbers), and copied in only for those in it. (``np.count_nonzero``
@@ -330,7 +334,8 @@ def alien_goals(world: WorldState) -> tuple[np.ndarray, np.ndarray]:
     )
     fast = np.zeros(m, dtype=bool)
     mode = world.alien_mode
-    explorers_active = e.active
+    if explorers_active is None:
+        explorers_active = e.active
     if len(e.hp) and np.count_nonzero(explorers_active):
         distances = world.pair_distances()  # the nearest active explorer:
         nearest, d_near = (nearby.nearest(pos, e.pos, explorers_active) if distances is None
@@ -378,15 +383,18 @@ def alien_goals(world: WorldState) -> tuple[np.ndarray, np.ndarray]:
         if np.count_nonzero(fleeing) or np.count_nonzero(retreated):
             use_flee = fleeing & sees
             retreat = retreated & a.alive & np.isfinite(d_near)
-            if np.count_nonzero(use_flee) or np.count_nonzero(retreat):
+            flee_some, retreat_some = np.count_nonzero(use_flee), np.count_nonzero(retreat)
+            if flee_some or retreat_some:
                 away = pos - (e.pos[nearest] - pos) / np.maximum(d_near, 1e-9)[:, None] * (
                     sc.aliens.speed * sc.aliens.flee_factor * sc.dt * 5.0
                 )
+            if flee_some:  # (each copy only where it applies; the order of the copies kept)
                 np.copyto(goals, away, where=use_flee[:, None])
+                fast |= use_flee
             still = fleeing & ~sees
-            np.copyto(goals, pos, where=still[:, None])
-            fast |= use_flee
-            if np.count_nonzero(retreat):
+            if np.count_nonzero(still):
+                np.copyto(goals, pos, where=still[:, None])
+            if retreat_some:
                 np.copyto(goals, away, where=retreat[:, None])
             fast |= retreated
     follow = mode == FOLLOW

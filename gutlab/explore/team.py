@@ -79,4 +79,9 @@ class Team:
 
     @property
     def can_attack(self) -> np.ndarray:
-        return self.active & (self.energy >= self.side.costs.attack) & (self.energy > 0)
+        return self.attack_ready(self.active)
+
+    def attack_ready(self, active: np.ndarray) -> np.ndarray:
+        """:attr:`can_attack` from the team's :attr:`active` mask (a caller that has it
+        already saves a second one)."""
+        return active & (self.energy >= self.side.costs.attack) & (self.energy > 0)

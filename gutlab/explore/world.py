@@ -338,8 +338,10 @@ class ExploreWorld:
         sc = self.scenario
         e, a = self.explorers, self.aliens
         dt = sc.dt
-        e_goal, e_fast = behaviour.explorer_goals(self)
-        a_goal, a_fast = behaviour.alien_goals(self)
+        # who is active stays so until the state pass after combat: one mask each, shared
+        e_active, a_active = e.active, a.active
+        e_goal, e_fast = behaviour.explorer_goals(self, e_active)
+        a_goal, a_fast = behaviour.alien_goals(self, e_active)
         e_goal = self._route(e, e_goal, self._waypoints)
         a_goal = self._route(a, a_goal, self._alien_waypoints)
         # both teams at once (elementwise: the numbers each team's own pass gave)
@@ -355,7 +357,7 @@ class ExploreWorld:
             np.add(team.moves, k, out=team.moves, where=moved)  # the same sums, in place
             np.maximum(team.energy - k * team.side.costs.move, 0.0, out=team.energy,
                        where=moved)
-        attacked = self._combat()
+        attacked = self._combat(e_active, a_active)
         self._update_states()
         self.step_count += 1
         still = not (np.count_nonzero(moving) or attacked)
@@ -426,8 +428,10 @@ class ExploreWorld:
             self.scenario.replan_every,
         )
 
-    def _combat(self) -> bool:
-        """One step of attacks; whether any was made."""
+    def _combat(self, e_active: np.ndarray | None = None,
+                a_active: np.ndarray | None = None) -> bool:
+        """One step of attacks; whether any was made (``e_active``, ``a_active``: the teams'
+        :attr:`Team.active` masks, if the caller has them)."""
         e, a = self.explorers, self.aliens
         n, m = len(e.hp), len(a.hp)
         if n == 0 or m == 0:
@@ -437,10 +441,12 @@ class ExploreWorld:
         if distances is not None:  # straight from the step's matrix: the same victims
             if not distances.min() <= reach:
                 return False  # nobody within reach of an enemy: no attack, nothing changes
-            engaging = e.can_attack & (e.target >= 0)  # an order with no target holds fire
+            e_can = e.can_attack if e_active is None else e.attack_ready(e_active)
+            a_can = a.can_attack if a_active is None else a.attack_ready(a_active)
+            engaging = e_can & (e.target >= 0)  # an order with no target holds fire
             e_victim = nearby.victims_in(distances, e.side.attack_range, engaging, a.alive,
                                          e.target)
-            a_victim = nearby.victims_in(distances.T, a.side.attack_range, a.can_attack,
+            a_victim = nearby.victims_in(distances.T, a.side.attack_range, a_can,
                                          e.alive, a.target)
         else:
             ei, aj, d = nearby.close_pairs(e.pos, a.pos, reach)
