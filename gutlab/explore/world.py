@@ -114,6 +114,11 @@ class ExploreWorld:
         )
         self.explorers = Team.create(e, self._explorer_start(), self.space, EXPLORER_CAT)
         self.aliens = Team.create(a, self._alien_spawn(), self.space, ALIEN_CAT)
+        # both teams' positions in one array (explorers, then aliens), each team's a view of
+        # it: the step reads them at once and writes pymunk's back in one assignment
+        self._positions = np.concatenate([self.explorers.pos, self.aliens.pos])
+        self.explorers.pos = self._positions[:e.count]
+        self.aliens.pos = self._positions[e.count:]
         self.alien_home = self.aliens.pos.copy()
         # the aliens' unit costs for every view: constants, shared read-only
         self._alien_attack_costs = np.full(a.count, a.costs.attack)
@@ -346,10 +351,12 @@ class ExploreWorld:
         a_goal = self._route(a, a_goal, self._alien_waypoints)
         # both teams at once (elementwise: the numbers each team's own pass gave)
         fast = np.concatenate([e_fast, a_fast])
+        can_move = ~np.concatenate([e.dead, a.dead])  # Team.can_move of both teams
+        can_move &= np.concatenate([e.energy, a.energy]) > 0
         vel, moving = _velocities(
-            np.concatenate([e.pos, a.pos]), np.concatenate([e_goal, a_goal]),
+            self._both_positions(), np.concatenate([e_goal, a_goal]),
             self._top_speed * np.where(fast, self._flee_factor, 1.0),
-            np.concatenate([e.can_move, a.can_move]), self._least_move, dt)
+            can_move, self._least_move, dt)
         self._physics(vel, dt)
         e_moving, a_moving = moving[:len(e.hp)], moving[len(e.hp):]
         k = sc.events_per_step
@@ -412,8 +419,23 @@ class ExploreWorld:
         buf.clear()
         pbatch.get_space_bodies(self.space, pbatch.BodyFields.POSITION, buf)
         pos = np.frombuffer(buf.float_buf(), dtype=float).reshape(-1, 2)
-        self.explorers.pos[self._explorer_ids] = pos[self._explorer_slots]
-        self.aliens.pos[self._alien_ids] = pos[self._alien_slots]
+        if self._shared_positions():  # every agent's row at once
+            self._positions[self._agents] = pos if self._all_known else pos[known]
+        else:
+            self.explorers.pos[self._explorer_ids] = pos[self._explorer_slots]
+            self.aliens.pos[self._alien_ids] = pos[self._alien_slots]
+
+    def _shared_positions(self) -> bool:
+        """Whether the teams' positions are still views of the one array (a caller may have
+        given a team a new array)."""
+        return self.explorers.pos.base is self._positions \
+            and self.aliens.pos.base is self._positions
+
+    def _both_positions(self) -> np.ndarray:
+        """Every agent's position, explorers then aliens (the shared array, read-only use)."""
+        if self._shared_positions():
+            return self._positions
+        return np.concatenate([self.explorers.pos, self.aliens.pos])
 
     def _route(self, team: Team, goals: np.ndarray, cache: behaviour.WaypointCache) -> np.ndarray:
         if not self.navigator.active:

@@ -213,3 +213,19 @@ def test_the_aliens_few_groups_perceive_equal_those_of_the_perceived_pairs(n, m,
             assert perceived_by(view, groups) == want
             bare = replace(view, pair_squares=None, pair_distances=None)
             assert perceived_by(bare, groups) == want
+
+
+def test_a_team_given_a_new_position_array_moves_as_the_shared_one():
+    """The teams' positions are views of one array the step reads and writes at once; a
+    team handed an array of its own (any caller may) moves exactly the same."""
+    shared, own = _world(5), _world(5)
+    own.explorers.pos = own.explorers.pos.copy()
+    own.aliens.pos = own.aliens.pos.copy()
+    assert shared._shared_positions() and not own._shared_positions()
+    for _ in range(150):
+        shared.step()
+        own.step()
+        for a, b in ((shared.explorers, own.explorers), (shared.aliens, own.aliens)):
+            assert np.array_equal(a.pos, b.pos)
+            assert np.array_equal(a.hp, b.hp) and np.array_equal(a.energy, b.energy)
+    assert shared.explorers.pos.base is shared._positions  # still views after the steps
