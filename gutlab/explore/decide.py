@@ -138,7 +138,7 @@ def perceived_by(view: WorldView, groups: Sequence[tuple[int, ...]]) -> list[tup
     within = view.pair_squares <= view.perception ** 2  # nearby.pairs_in's mask
     within &= view.explorer_alive[:, None]
     within &= view.alien_alive[None, :]
-    return [tuple(within[list(members)].any(axis=0).nonzero()[0].tolist()) if len(members)
+    return [tuple(within[np.array(members)].any(axis=0).nonzero()[0].tolist()) if len(members)
             else () for members in groups]
 
 

@@ -196,6 +196,8 @@ def victims_in(distances: np.ndarray, reach: float, attackers: np.ndarray,
     within = distances <= reach
     within &= attackers[:, None]
     within &= enemies[None, :]
+    if not np.count_nonzero(within):  # nobody in reach (what follows gives -1 everywhere)
+        return np.full(len(distances), -1)
     rows = np.arange(len(distances))
     nearest = np.where(within, distances, np.inf).argmin(axis=1)  # the first minimum
     victim = np.where(within[rows, nearest], nearest, -1)
