@@ -129,6 +129,7 @@ class ExploreWorld:
         counts = (e.count, a.count)
         self._top_speed = np.repeat([float(e.speed), float(a.speed)], counts)
         self._flee_factor = np.repeat([float(e.flee_factor), float(a.flee_factor)], counts)
+        self._flee_speed = self._top_speed * self._flee_factor  # (top * 1.0 is top itself)
         self._least_move = np.repeat([1e-3 * e.speed * scenario.dt,
                                       1e-3 * a.speed * scenario.dt], counts)
         angle = rng.uniform(0.0, 2.0 * math.pi, a.count)
@@ -145,7 +146,7 @@ class ExploreWorld:
         self._waypoints = behaviour.WaypointCache(e.count)
         self._alien_waypoints = behaviour.WaypointCache(a.count)
         self._index_bodies()
-        self._pairs_at: tuple[bytes, bytes] | None = None  # positions the pair cache is of
+        self._pairs_at: bytes | tuple[bytes, bytes] | None = None  # positions the pair cache is of
         self._pair_squares: np.ndarray | None = None
         self._pair_distances: np.ndarray | None = None
         self.set_orders([], communicate=False)
@@ -211,7 +212,8 @@ class ExploreWorld:
         positions (nothing moves between the end of a step and the next decisions), so the
         matrix is computed once per set of positions and shared, read-only.
         """
-        at = (self.explorers.pos.tobytes(), self.aliens.pos.tobytes())
+        at = (self._positions.tobytes() if self._shared_positions()
+              else (self.explorers.pos.tobytes(), self.aliens.pos.tobytes()))
         if at != self._pairs_at:
             self._pair_squares = nearby.dense_squares(self.explorers.pos, self.aliens.pos)
             self._pair_distances = None
@@ -355,7 +357,7 @@ class ExploreWorld:
         can_move &= np.concatenate([e.energy, a.energy]) > 0
         vel, moving = _velocities(
             self._both_positions(), np.concatenate([e_goal, a_goal]),
-            self._top_speed * np.where(fast, self._flee_factor, 1.0),
+            np.where(fast, self._flee_speed, self._top_speed),
             can_move, self._least_move, dt)
         self._physics(vel, dt)
         e_moving, a_moving = moving[:len(e.hp)], moving[len(e.hp):]
