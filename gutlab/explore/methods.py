@@ -508,8 +508,9 @@ class RandomAlienPolicy:
         due = self._schedule.due(view.step - self._drawn, changed)
         redraw = due & free & sensing
         draws = int(np.count_nonzero(redraw))
-        self._mode[redraw] = _ATTACK_OR_DEFEND[rng.integers(0, 2, size=draws)]
-        self._drawn[redraw] = view.step
+        if draws:  # (no draw takes nothing from the stream)
+            self._mode[redraw] = _ATTACK_OR_DEFEND[rng.integers(0, 2, size=draws)]
+            self._drawn[redraw] = view.step
         engaged = free & sensing
         mode[engaged] = self._mode[engaged]
         target[engaged] = nearest[engaged]
