@@ -63,6 +63,9 @@ def test_a_random_aliens_draw_is_the_generators_choice():
             got = _ATTACK_OR_DEFEND[a.integers(0, 2, size=k)]
             assert got.tolist() == b.choice(np.array(["attack", "defend"]), size=k).tolist()
         assert a.bit_generator.state == b.bit_generator.state
+        before = a.bit_generator.state
+        a.integers(0, 2, size=0)  # no draw takes nothing (the policy skips the call)
+        assert a.bit_generator.state == before
 
 
 def _pairs_of(view, perception):
