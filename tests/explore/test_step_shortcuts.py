@@ -232,3 +232,80 @@ def test_a_team_given_a_new_position_array_moves_as_the_shared_one():
             assert np.array_equal(a.pos, b.pos)
             assert np.array_equal(a.hp, b.hp) and np.array_equal(a.energy, b.energy)
     assert shared.explorers.pos.base is shared._positions  # still views after the steps
+
+
+def _alien_goals_every_mode(world):
+    """The aliens' goals by the rule, every mode's goals computed for every alien and
+    copied in by mode, in the rule's order (patrol, attack, defend, flee or stand, retreat,
+    follow), the nearest explorer by the range query on positions."""
+    from gutlab.explore.behaviour import ATTACK, DEFEND, FLEE, FOLLOW, clip, row_norms
+
+    sc, beh = world.scenario, world.scenario.alien_behaviour
+    a, e = world.aliens, world.explorers
+    pos, m, mode = a.pos, len(a.hp), world.alien_mode
+    t = world.step_count * sc.dt
+    goals = world.alien_home + world.alien_axis * (
+        beh.patrol_amplitude
+        * np.sin(2.0 * np.pi * t / beh.patrol_period + world.alien_phase)[:, None])
+    fast = np.zeros(m, dtype=bool)
+    active = e.active
+    if active.any():
+        nearest, d_near = nearby.nearest(pos, e.pos, active)
+        sees = d_near <= sc.aliens.perception
+        explicit = (a.target >= 0) & (a.target < len(e.hp))
+        safe = np.where(explicit, a.target, 0)
+        explicit &= active[safe]
+        tgt = np.where(explicit, safe, nearest)
+        goal_of = e.pos[tgt]
+        vec = goal_of - pos
+        dist = np.maximum(row_norms(vec), 1e-9)
+        u = vec / dist[:, None]
+        close = max(sc.explorers.radius + sc.aliens.radius + 0.5, 0.85 * beh.attack_distance)
+        attack = np.where((dist > close)[:, None], goal_of - u * close, pos)
+        defend = np.where((dist < beh.defend_min)[:, None],
+                          pos - u * (beh.defend_min - dist)[:, None],
+                          np.where((dist > beh.defend_max)[:, None],
+                                   goal_of - u * beh.defend_max, pos))
+        away = pos - (e.pos[nearest] - pos) / np.maximum(d_near, 1e-9)[:, None] * (
+            sc.aliens.speed * sc.aliens.flee_factor * sc.dt * 5.0)
+        engaged = explicit | sees
+        for use, where in (((mode == ATTACK) & engaged, attack),
+                           ((mode == DEFEND) & engaged, defend),
+                           ((mode == FLEE) & sees, away), ((mode == FLEE) & ~sees, pos),
+                           (a.retreated & a.alive & np.isfinite(d_near), away)):
+            goals[use] = where[use]
+        fast |= ((mode == FLEE) & sees) | a.retreated
+    follow = (mode == FOLLOW) & a.active
+    if follow.any():
+        leader, d_lead = nearby.nearest(pos, pos, a.active, skip_self=True)
+        u = (pos[leader] - pos) / np.maximum(d_lead, 1e-9)[:, None]
+        trail = np.where((d_lead > beh.follow_distance)[:, None],
+                         pos[leader] - u * beh.follow_distance, pos)
+        use = follow & np.isfinite(d_lead)
+        goals[use] = trail[use]
+    return clip(goals, sc.aliens.radius, sc.arena - sc.aliens.radius), fast
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_aliens_goals_equal_every_modes_goals_copied_in_by_mode(seed):
+    """Mixed modes, targets in and out of range, retreated, dead and fleeing aliens, some
+    explorers out of action: the goals (each mode's only where an alien is in it, copies
+    only where they apply, the world's matrix for the distances) equal the rule's."""
+    from gutlab.explore.behaviour import alien_goals
+
+    rng = np.random.default_rng(seed)
+    for _ in range(40):
+        world = _world(seed)
+        e, a = world.explorers, world.aliens
+        n, m = len(e.hp), len(a.hp)
+        e.pos[:] = rng.uniform(400, 480, (n, 2))
+        a.pos[:] = rng.uniform(400, 480, (m, 2))
+        world.step_count = int(rng.integers(0, 500))
+        world.alien_mode = rng.choice(5, m, p=rng.dirichlet(np.ones(5)))
+        a.target = rng.integers(-2, n + 2, m)
+        a.retreated[:] = rng.random(m) < rng.choice([0.0, 0.3])
+        a.dead[:] = rng.random(m) < 0.1
+        e.retreated[:] = rng.random(n) < rng.choice([0.0, 0.5, 1.0])
+        got, want = alien_goals(world), _alien_goals_every_mode(world)
+        assert np.array_equal(got[0], want[0]) and np.array_equal(got[1], want[1])
+        assert np.array_equal(alien_goals(world, e.active)[0], want[0])
