@@ -306,10 +306,11 @@ def clip(x: np.ndarray, low: float, high: np.ndarray) -> np.ndarray:
 
 
 def row_norms(x: np.ndarray) -> np.ndarray:
-    """``np.linalg.norm(x, axis=1)`` of a real (k, 2) array: its own expression (the sum of
-    squares reduced by ``np.add``, then the root), without its dispatch, which costs more
-    than the numbers of a 25-agent team."""
-    return np.sqrt(np.add.reduce(x * x, axis=1))
+    """``np.linalg.norm(x, axis=1)`` of a real (k, 2) array: its own expression (the squares'
+    sum, then the root; a sum of two numbers is the one addition, in either order), without
+    its dispatch or a reduction, which cost more than the numbers of a 25-agent team."""
+    squares = x * x
+    return np.sqrt(squares[:, 0] + squares[:, 1])
 
 
 def alien_goals(world: WorldState, explorers_active: np.ndarray | None = None

@@ -309,3 +309,17 @@ def test_the_aliens_goals_equal_every_modes_goals_copied_in_by_mode(seed):
         got, want = alien_goals(world), _alien_goals_every_mode(world)
         assert np.array_equal(got[0], want[0]) and np.array_equal(got[1], want[1])
         assert np.array_equal(alien_goals(world, e.active)[0], want[0])
+
+
+def test_row_norms_are_numpys_norms_over_every_scale():
+    """The two squares' one addition is numpy's norm over rows of two: huge, tiny,
+    subnormal, zero, negative zero, infinite and empty inputs too."""
+    from gutlab.explore.behaviour import row_norms
+
+    rng = np.random.default_rng(11)
+    x = np.concatenate([rng.normal(0, 1, (300, 2)) * 10.0 ** rng.integers(-320, 300, (300, 1)),
+                        [[0.0, -0.0], [-0.0, 0.0], [np.inf, 1.0], [-np.inf, np.nan]]])
+    with np.errstate(over="ignore", under="ignore", invalid="ignore"):
+        got, want = row_norms(x), np.linalg.norm(x, axis=1)
+    assert np.array_equal(got, want, equal_nan=True)
+    assert row_norms(np.zeros((0, 2))).shape == (0,)
