@@ -87,6 +87,10 @@ class OrderState:
     anchor: np.ndarray
     waypoint: np.ndarray | None = None
     planned_at: int = -(10**9)
+    members: np.ndarray = field(init=False, repr=False)  # the order's members as an array
+
+    def __post_init__(self) -> None:
+        self.members = np.asarray(self.order.members, dtype=int)
 
 
 @dataclass
@@ -210,34 +214,41 @@ def _anchor_waypoint(world: WorldState, state: OrderState) -> np.ndarray:
     return state.waypoint
 
 
-def explorer_goals(world: WorldState) -> tuple[np.ndarray, np.ndarray]:
-    """Goal point per explorer and whether it moves at its fleeing speed."""
+def explorer_goals(world: WorldState, active: np.ndarray | None = None
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """Goal point per explorer and whether it moves at its fleeing speed (``active``: the
+    explorers' :attr:`Team.active` mask, if the caller has it)."""
     sc = world.scenario
     e = world.explorers
     forms = sc.formations
     goals = e.pos.copy()
     fast = e.retreated.copy()
-    np.copyto(goals, sc.start, where=e.retreated[:, None])
-    active = e.active
-    aliens_active = world.aliens.active
+    if np.count_nonzero(fast):
+        np.copyto(goals, sc.start, where=fast[:, None])
+    active = e.active if active is None else active
+    a_dead, a_retreated = world.aliens.dead, world.aliens.retreated
+    m = len(a_dead)
+
+    def alien_active(j: int) -> bool:  # Team.active of one alien, without the whole mask
+        return 0 <= j < m and not (a_dead[j] or a_retreated[j])
     step_len = sc.explorers.speed * sc.dt
     far = sc.arena - sc.explorers.radius  # the slots' upper clip, once a step
     for state in world.plan.orders:
         order = state.order
-        members = np.asarray(order.members, dtype=int)
+        members = state.members
         members = members[active[members]]
         if len(members) == 0:
             continue
         centroid = _centroid(e.pos[members])
         t = order.target
-        engaged = 0 <= t < len(aliens_active) and bool(aliens_active[t])
+        engaged = alien_active(t)
         mode = order.posture if engaged and order.posture in (_ATTACK, _DEFEND) else _PATROL
         k = len(state.subgroups)
         if mode == _ATTACK:
             frames = []
             for sub in state.subgroups:
                 own = order.target_of(sub.index)
-                if not (0 <= own < len(aliens_active) and aliens_active[own]):
+                if not alien_active(own):
                     own = t  # its alien is out of action: join the order's target
                 target = world.aliens.pos[own]
                 heading = _unit(target - centroid)
@@ -295,14 +306,17 @@ def clip(x: np.ndarray, low: float, high: np.ndarray) -> np.ndarray:
 
 
 def row_norms(x: np.ndarray) -> np.ndarray:
-    """``np.linalg.norm(x, axis=1)`` of a real (k, 2) array: its own expression (the sum of
-    squares reduced by ``np.add``, then the root), without its dispatch, which costs more
-    than the numbers of a 25-agent team."""
-    return np.sqrt(np.add.reduce(x * x, axis=1))
+    """``np.linalg.norm(x, axis=1)`` of a real (k, 2) array: its own expression (the squares'
+    sum, then the root; a sum of two numbers is the one addition, in either order), without
+    its dispatch or a reduction, which cost more than the numbers of a 25-agent team."""
+    squares = x * x
+    return np.sqrt(squares[:, 0] + squares[:, 1])
 
 
-def alien_goals(world: WorldState) -> tuple[np.ndarray, np.ndarray]:
-    """Goal point per alien (vectorised over all aliens) and whether it moves at flee speed.
+def alien_goals(world: WorldState, explorers_active: np.ndarray | None = None
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """Goal point per alien (vectorised over all aliens) and whether it moves at flee speed
+    (``explorers_active``: the explorers' :attr:`Team.active` mask, if the caller has it).
 
     Each mode's goals are computed only when an alien is in that mode, for all aliens
     (elementwise: the same numbers), and copied in only for those in it. (``np.count_nonzero``
@@ -321,7 +335,8 @@ def alien_goals(world: WorldState) -> tuple[np.ndarray, np.ndarray]:
     )
     fast = np.zeros(m, dtype=bool)
     mode = world.alien_mode
-    explorers_active = e.active
+    if explorers_active is None:
+        explorers_active = e.active
     if len(e.hp) and np.count_nonzero(explorers_active):
         distances = world.pair_distances()  # the nearest active explorer:
         nearest, d_near = (nearby.nearest(pos, e.pos, explorers_active) if distances is None
@@ -369,29 +384,31 @@ def alien_goals(world: WorldState) -> tuple[np.ndarray, np.ndarray]:
         if np.count_nonzero(fleeing) or np.count_nonzero(retreated):
             use_flee = fleeing & sees
             retreat = retreated & a.alive & np.isfinite(d_near)
-            if np.count_nonzero(use_flee) or np.count_nonzero(retreat):
+            flee_some, retreat_some = np.count_nonzero(use_flee), np.count_nonzero(retreat)
+            if flee_some or retreat_some:
                 away = pos - (e.pos[nearest] - pos) / np.maximum(d_near, 1e-9)[:, None] * (
                     sc.aliens.speed * sc.aliens.flee_factor * sc.dt * 5.0
                 )
+            if flee_some:  # (each copy only where it applies; the order of the copies kept)
                 np.copyto(goals, away, where=use_flee[:, None])
+                fast |= use_flee
             still = fleeing & ~sees
-            np.copyto(goals, pos, where=still[:, None])
-            fast |= use_flee
-            if np.count_nonzero(retreat):
+            if np.count_nonzero(still):
+                np.copyto(goals, pos, where=still[:, None])
+            if retreat_some:
                 np.copyto(goals, away, where=retreat[:, None])
             fast |= retreated
     follow = mode == FOLLOW
     if np.count_nonzero(follow):
         follow &= a.active
-    if np.count_nonzero(follow):
-        leader, d_lead = nearby.nearest(pos, pos, a.active, skip_self=True)
-        ok = follow & np.isfinite(d_lead)
-        vec = pos[leader] - pos
-        u = vec / np.maximum(d_lead, 1e-9)[:, None]
-        trail = np.where(
-            (d_lead > beh.follow_distance)[:, None], pos[leader] - u * beh.follow_distance, pos
-        )
-        np.copyto(goals, trail, where=ok[:, None])
+        if np.count_nonzero(follow):
+            leader, d_lead = nearby.nearest(pos, pos, a.active, skip_self=True)
+            ok = follow & np.isfinite(d_lead)
+            vec = pos[leader] - pos
+            u = vec / np.maximum(d_lead, 1e-9)[:, None]
+            trail = np.where((d_lead > beh.follow_distance)[:, None],
+                             pos[leader] - u * beh.follow_distance, pos)
+            np.copyto(goals, trail, where=ok[:, None])
     lo = sc.aliens.radius
     goals = clip(goals, lo, sc.arena - lo)
     if world.navigator.active:

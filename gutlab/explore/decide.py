@@ -100,18 +100,46 @@ def perceived(view: WorldView) -> np.ndarray:
 def sensed_by(groups: Sequence[tuple[int, ...]], pairs: tuple[np.ndarray, np.ndarray],
               ) -> list[tuple[int, ...]]:
     """The aliens each group perceives (any member senses them), ascending ids, from the
-    (explorer, alien) pairs of :func:`perceived_pairs`: one pass over the pairs, then one
-    over the members (groups may overlap)."""
+    (explorer, alien) pairs of :func:`perceived_pairs`: one pass over the pairs, then per
+    group one over its members or over the sensing explorers, whichever are fewer (groups
+    may overlap)."""
     seen: dict[int, list[int]] = {}
     for explorer, alien in zip(pairs[0].tolist(), pairs[1].tolist(), strict=True):
         seen.setdefault(explorer, []).append(alien)
     out = []
     for members in groups:
         aliens: set[int] = set()
-        for member in members:
-            aliens.update(seen.get(int(member), ()))
+        if len(members) > len(seen):  # fewer explorers sense aliens than the group has
+            group = set(members)
+            for explorer, sensed in seen.items():
+                if explorer in group:
+                    aliens.update(sensed)
+        else:
+            for member in members:
+                aliens.update(seen.get(int(member), ()))
         out.append(tuple(sorted(aliens)))
     return out
+
+
+FEW_GROUPS = 4
+"""Groups up to which :func:`perceived_by` reads each group's aliens from the perception
+mask (one row selection and column search per group) instead of listing the pairs (a
+Python pass over them): partial communication's groups in a 25v25 fight are one or two."""
+
+
+def perceived_by(view: WorldView, groups: Sequence[tuple[int, ...]]) -> list[tuple[int, ...]]:
+    """The aliens each group perceives, ascending ids: :func:`sensed_by` of
+    :func:`perceived_pairs`, read from the perception mask of the view's pair matrix when
+    there are few groups (the same mask the pairs are listed from)."""
+    n = len(view.explorer_pos)
+    if view.pair_squares is None or len(groups) > FEW_GROUPS or not view.perception >= 0 \
+            or not all(0 <= min(g) and max(g) < n for g in groups if len(g)):
+        return sensed_by(groups, perceived_pairs(view))  # (ids outside the team sense nothing)
+    within = view.pair_squares <= view.perception ** 2  # nearby.pairs_in's mask
+    within &= view.explorer_alive[:, None]
+    within &= view.alien_alive[None, :]
+    return [tuple(within[np.array(members)].any(axis=0).nonzero()[0].tolist()) if len(members)
+            else () for members in groups]
 
 
 def subgroups(positions: np.ndarray, alive: np.ndarray, radius: float) -> list[tuple[int, ...]]:
@@ -468,7 +496,7 @@ def decide(
     context = DecisionContext(config, tree, resolve_predictor(predictor))
     groups = plugin.groups(view)
     orders = []
-    for members, aliens in zip(groups, sensed_by(groups, perceived_pairs(view)), strict=True):
+    for members, aliens in zip(groups, perceived_by(view, groups), strict=True):
         orders.append(plugin.order(members, aliens, view, rng=rng, context=context)
                       if aliens else patrol(members))
     return orders

@@ -141,9 +141,10 @@ class SensingGroups:
     groups are the very same as a search every step would give.
 
     A search notes the alive explorers, their positions, and the pairs closer than twice the
-    radius with whether each is linked. On a later step with the same explorers alive and
-    the same radius, while each explorer's displacement from the team's mean displacement is
-    under half the radius, no pair noted as far apart can have come within the radius, so
+    radius (every pair, in a team small enough for its dense matrix) with whether each is
+    linked. On a later step with the same explorers alive and the same radius, while each
+    explorer's displacement from the team's mean displacement is under half the radius (or
+    when every pair is noted), no pair left unnoted can have come within the radius, so
     the links are the noted pairs' links now: when every one is clear of the radius by
     :data:`LINK_SLACK` (so no rounding can decide it), the groups are those links'
     components, unchanged when the links are. Anything else searches afresh; a search's own
@@ -161,6 +162,7 @@ class SensingGroups:
         self._flat = np.zeros(0, dtype=int)  # the pairs' flat indices in an (n, n) matrix
         self._linked = np.zeros(0, dtype=bool)
         self._trusted = False  # every noted pair was clear of the radius at the search
+        self._every_pair = False  # every pair is noted (a team small enough for its matrix)
         self._label: np.ndarray | None = None  # per noted position its group's number
         self.searches = 0  # graph searches made (the benchmark reports them)
 
@@ -206,7 +208,7 @@ class SensingGroups:
         adjacent[first[linked], second[linked]] = True
         adjacent[second[linked], first[linked]] = True
         shared = adjacent[first[broken]] & adjacent[second[broken]]
-        return bool(np.all(np.any(shared, axis=1)))
+        return bool(shared.any(axis=1).all())
 
     def _links(self, positions: np.ndarray) -> np.ndarray | None:
         """The noted pairs' links at ``positions``; None if one is too close to call."""
@@ -225,8 +227,15 @@ class SensingGroups:
         from scipy.spatial import cKDTree
 
         self._alive, self._anchor, self._radius = alive.tobytes(), positions.copy(), radius
-        self._pairs = (cKDTree(positions).query_pairs(2.0 * radius, output_type="ndarray")
-                       if len(positions) > 1 else np.zeros((0, 2), dtype=int))
+        count = len(positions)
+        # a team whose matrix is taken anyway notes every pair (no pair can come near
+        # unnoted, so no spread check); a larger one the pairs within twice the radius
+        self._every_pair = count > 1 and count * count <= nearby.DENSE_PAIRS
+        if self._every_pair:
+            self._pairs = np.column_stack(np.triu_indices(count, 1))
+        else:
+            self._pairs = (cKDTree(positions).query_pairs(2.0 * radius, output_type="ndarray")
+                           if count > 1 else np.zeros((0, 2), dtype=int))
         self._first, self._second = self._pairs[:, 0].copy(), self._pairs[:, 1].copy()
         self._flat = self._first * len(positions) + self._second  # in an (n, n) matrix
         linked = self._links(positions)
@@ -239,10 +248,11 @@ class SensingGroups:
         if self._groups is None or not self._trusted or radius != self._radius \
                 or alive.tobytes() != self._alive:
             return None
-        if len(positions) > 1:
+        if len(positions) > 1 and not self._every_pair:
             moved = positions - self._anchor
             spread = moved - np.add.reduce(moved, axis=0) / len(moved)  # from the mean
-            if float(np.einsum("ij,ij->i", spread, spread).max()) >= (0.5 * radius) ** 2:
+            # any (a count costs less than max(); where they differ, on NaN, it searches)
+            if np.count_nonzero(np.einsum("ij,ij->i", spread, spread) >= (0.5 * radius) ** 2):
                 return None  # a pair noted as far apart may have come within the radius
         return self._links(positions)
 
@@ -446,6 +456,11 @@ def _check_params(name: str, **values: float) -> None:
             raise ConfigError(f"{name}: {key} must be a number >= 0, got {value!r}", key=key)
 
 
+_ATTACK_OR_DEFEND = np.array(["attack", "defend"])
+"""What a random alien draws from (``rng.choice(_ATTACK_OR_DEFEND, size=k)``'s draws are
+``_ATTACK_OR_DEFEND[rng.integers(0, 2, size=k)]``, the same numbers from the same stream)."""
+
+
 @dataclass
 class RandomAlienPolicy:
     """E1 aliens: each alone draws attack or defend at random, against its nearest explorer.
@@ -454,44 +469,95 @@ class RandomAlienPolicy:
     to it. A draw is kept while the set it senses is unchanged and younger than
     ``redecide_every`` steps (0: until the set changes), so aliens do not flicker each step;
     in an episode ``redecide_every`` is the scenario's ``decisions.alien_redecide_every``.
+    A view with the world's pair matrix is read as (alien, explorer) masks (the same pairs,
+    the same squared distances, ties to the lowest id); without it, as sensed pairs.
     """
 
     perception: float = 30.0
     flee_hp: float = 10.0
     redecide_every: int = 20
-    _last: np.ndarray | None = field(default=None, init=False, repr=False)  # pair codes
+    _last: np.ndarray | None = field(default=None, init=False, repr=False)  # pair codes,
+    #   or the (m, n) sensed mask when the last view had the pair matrix
     _shape: tuple[int, int] = field(default=(-1, -1), init=False, repr=False)
     _mode: np.ndarray | None = field(default=None, init=False, repr=False)
     _drawn: np.ndarray | None = field(default=None, init=False, repr=False)
+    _schedule: Schedule = field(default=Schedule(), init=False, repr=False)
 
     def __post_init__(self) -> None:
         _check_params("random alien policy", perception=self.perception,
                       flee_hp=self.flee_hp, redecide_every=self.redecide_every)
+        self._schedule = Schedule(every=self.redecide_every)
+
+    def _start(self, shape: tuple[int, int]) -> None:
+        """Fresh memory for ``shape`` (aliens, explorers): nothing sensed, nothing drawn."""
+        m = shape[0]
+        self._last = None
+        self._shape = shape
+        self._mode = np.full(m, "attack", dtype="<U6")
+        self._drawn = np.full(m, -NEVER, dtype=int)
 
     def __call__(self, view: WorldView, *, rng: np.random.Generator) -> AlienOrders:
         mode, target, free = _base_orders(view, self.flee_hp)
-        senses = alien_senses(view, self.perception)
-        m = len(mode)
-        codes = senses.alien * senses.n + senses.explorer  # one number per pair, ascending
-        if self._last is None or self._shape != (senses.m, senses.n):
-            self._last = np.zeros(0, dtype=int)
-            self._shape = (senses.m, senses.n)
-            self._mode = np.full(m, "attack", dtype="<U6")
-            self._drawn = np.full(m, -NEVER, dtype=int)
-        changed = np.zeros(m, dtype=bool)  # the aliens whose sensed set changed
-        changed[np.setxor1d(codes, self._last, assume_unique=True) // max(senses.n, 1)] = True
-        sensing = senses.counts > 0
-        due = Schedule(every=self.redecide_every).due(view.step - self._drawn, changed)
+        shape = (len(view.alien_pos), len(view.explorer_pos))
+        if self._last is None or self._shape != shape:
+            self._start(shape)
+        if view.pair_squares is not None:
+            sensing, changed, nearest = self._sense_matrix(view)
+        else:
+            sensing, changed, nearest = self._sense_pairs(view)
+        due = self._schedule.due(view.step - self._drawn, changed)
         redraw = due & free & sensing
-        self._mode[redraw] = rng.choice(np.array(["attack", "defend"]), size=int(redraw.sum()))
-        self._drawn[redraw] = view.step
-        self._last = codes
+        draws = int(np.count_nonzero(redraw))
+        if draws:  # (no draw takes nothing from the stream)
+            self._mode[redraw] = _ATTACK_OR_DEFEND[rng.integers(0, 2, size=draws)]
+            self._drawn[redraw] = view.step
         engaged = free & sensing
-        gap = view.alien_pos[senses.alien] - view.explorer_pos[senses.explorer]
-        nearest = senses.first_by((gap ** 2).sum(axis=1))
         mode[engaged] = self._mode[engaged]
         target[engaged] = nearest[engaged]
         return AlienOrders(mode, target)
+
+    def _sense_matrix(self, view: WorldView) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(sensing, changed, nearest) per alien from the view's pair matrix: the mask
+        :func:`alien_senses` takes its pairs from, compared with the last one row by row,
+        and per row the first minimum of the sensed squares (:meth:`AlienSenses.first_by`'s
+        key and tie-break)."""
+        squares = view.pair_squares.T  # (m, n)
+        within = squares <= self.perception ** 2
+        within &= view.alien_alive[:, None]
+        within &= view.explorer_alive[None, :]
+        last = self._last
+        if last is None:
+            changed = within.any(axis=1)
+        elif last.ndim == 2:
+            changed = (within != last).any(axis=1)
+        else:  # codes of the pairs view: their mask
+            before = np.zeros(within.size, dtype=bool)
+            before[last] = True
+            changed = (within != before.reshape(within.shape)).any(axis=1)
+        self._last = within
+        sensing = within.any(axis=1)
+        if squares.shape[1] == 0:  # no explorer: nobody sensed, no nearest to pick
+            return sensing, changed, np.zeros(len(squares), dtype=int)
+        nearest = np.where(within, squares, np.inf).argmin(axis=1)  # the first minimum
+        return sensing, changed, nearest
+
+    def _sense_pairs(self, view: WorldView) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(sensing, changed, nearest) per alien from the sensed pairs
+        (:func:`alien_senses`), the set changed where the pairs' codes differ."""
+        senses = alien_senses(view, self.perception)
+        codes = senses.alien * senses.n + senses.explorer  # one number per pair, ascending
+        last = self._last
+        if last is None:
+            last = np.zeros(0, dtype=int)
+        elif last.ndim == 2:  # the mask of the matrix view: its codes
+            last = np.flatnonzero(last)
+        changed = np.zeros(senses.m, dtype=bool)  # the aliens whose sensed set changed
+        changed[np.setxor1d(codes, last, assume_unique=True) // max(senses.n, 1)] = True
+        self._last = codes
+        sensing = senses.counts > 0
+        gap = view.alien_pos[senses.alien] - view.explorer_pos[senses.explorer]
+        nearest = senses.first_by((gap ** 2).sum(axis=1))
+        return sensing, changed, nearest
 
 
 @dataclass

@@ -114,6 +114,11 @@ class ExploreWorld:
         )
         self.explorers = Team.create(e, self._explorer_start(), self.space, EXPLORER_CAT)
         self.aliens = Team.create(a, self._alien_spawn(), self.space, ALIEN_CAT)
+        # both teams' positions in one array (explorers, then aliens), each team's a view of
+        # it: the step reads them at once and writes pymunk's back in one assignment
+        self._positions = np.concatenate([self.explorers.pos, self.aliens.pos])
+        self.explorers.pos = self._positions[:e.count]
+        self.aliens.pos = self._positions[e.count:]
         self.alien_home = self.aliens.pos.copy()
         # the aliens' unit costs for every view: constants, shared read-only
         self._alien_attack_costs = np.full(a.count, a.costs.attack)
@@ -124,6 +129,7 @@ class ExploreWorld:
         counts = (e.count, a.count)
         self._top_speed = np.repeat([float(e.speed), float(a.speed)], counts)
         self._flee_factor = np.repeat([float(e.flee_factor), float(a.flee_factor)], counts)
+        self._flee_speed = self._top_speed * self._flee_factor  # (top * 1.0 is top itself)
         self._least_move = np.repeat([1e-3 * e.speed * scenario.dt,
                                       1e-3 * a.speed * scenario.dt], counts)
         angle = rng.uniform(0.0, 2.0 * math.pi, a.count)
@@ -134,10 +140,13 @@ class ExploreWorld:
         self._adopted: dict[tuple[int, ...], GroupOrder] = {}
         self.plan = behaviour.TeamPlan.empty()
         self._given: tuple[tuple[GroupOrder, ...], bytes] | None = None  # last set_orders input
+        # the last communication round was on the given orders, one per member set: the very
+        # same orders again make no round (nothing to charge, nothing to note)
+        self._round_kept = False
         self._waypoints = behaviour.WaypointCache(e.count)
         self._alien_waypoints = behaviour.WaypointCache(a.count)
         self._index_bodies()
-        self._pairs_at: tuple[bytes, bytes] | None = None  # positions the pair cache is of
+        self._pairs_at: bytes | tuple[bytes, bytes] | None = None  # positions the pair cache is of
         self._pair_squares: np.ndarray | None = None
         self._pair_distances: np.ndarray | None = None
         self.set_orders([], communicate=False)
@@ -203,7 +212,8 @@ class ExploreWorld:
         positions (nothing moves between the end of a step and the next decisions), so the
         matrix is computed once per set of positions and shared, read-only.
         """
-        at = (self.explorers.pos.tobytes(), self.aliens.pos.tobytes())
+        at = (self._positions.tobytes() if self._shared_positions()
+              else (self.explorers.pos.tobytes(), self.aliens.pos.tobytes()))
         if at != self._pairs_at:
             self._pair_squares = nearby.dense_squares(self.explorers.pos, self.aliens.pos)
             self._pair_distances = None
@@ -225,6 +235,7 @@ class ExploreWorld:
         cannot change the world)."""
         e, a = self.explorers, self.aliens
         sc = self.scenario
+        distances = self.pair_distances()  # (and the squares they are the roots of)
         return WorldView(
             step=self.step_count,
             explorer_pos=e.pos.copy(),
@@ -245,8 +256,8 @@ class ExploreWorld:
             perception=sc.explorers.perception,
             communication=sc.explorers.communication,
             treasure=sc.treasure.copy(),
-            pair_squares=self.pair_squares(),
-            pair_distances=self.pair_distances(),
+            pair_squares=self._pair_squares if distances is not None else None,
+            pair_distances=distances,
         )
 
     def set_orders(self, orders: Sequence[GroupOrder], *, communicate: bool = True) -> None:
@@ -263,10 +274,11 @@ class ExploreWorld:
                 and given[1] == self._given[1]:
             # the very order objects of the last round on the same active explorers: the
             # same team action (only a communication round can be due)
-            if communicate:
+            if communicate and not self._round_kept:
                 self._communicate(orders, active)
             return
         self._given = given
+        self._round_kept = False
         clean: list[GroupOrder] = []
         seen: set[int] = set()
         for order in orders:
@@ -315,6 +327,8 @@ class ExploreWorld:
                 e.comms[idx] += 1
                 e.energy[idx] = np.maximum(e.energy[idx] - cost, 0.0)
         self.decisions += int(fresh)
+        # handed these very orders again, every one finds itself noted: no fresh round
+        self._round_kept = len(self._adopted) == len(orders)
 
     def set_alien_actions(self, actions: Any) -> None:
         """Adopt the aliens' per-alien actions (see :func:`normalise_alien_actions`)."""
@@ -331,23 +345,28 @@ class ExploreWorld:
         sc = self.scenario
         e, a = self.explorers, self.aliens
         dt = sc.dt
-        e_goal, e_fast = behaviour.explorer_goals(self)
-        a_goal, a_fast = behaviour.alien_goals(self)
+        # who is active stays so until the state pass after combat: one mask each, shared
+        e_active, a_active = e.active, a.active
+        e_goal, e_fast = behaviour.explorer_goals(self, e_active)
+        a_goal, a_fast = behaviour.alien_goals(self, e_active)
         e_goal = self._route(e, e_goal, self._waypoints)
         a_goal = self._route(a, a_goal, self._alien_waypoints)
         # both teams at once (elementwise: the numbers each team's own pass gave)
         fast = np.concatenate([e_fast, a_fast])
+        can_move = ~np.concatenate([e.dead, a.dead])  # Team.can_move of both teams
+        can_move &= np.concatenate([e.energy, a.energy]) > 0
         vel, moving = _velocities(
-            np.concatenate([e.pos, a.pos]), np.concatenate([e_goal, a_goal]),
-            self._top_speed * np.where(fast, self._flee_factor, 1.0),
-            np.concatenate([e.can_move, a.can_move]), self._least_move, dt)
+            self._both_positions(), np.concatenate([e_goal, a_goal]),
+            np.where(fast, self._flee_speed, self._top_speed),
+            can_move, self._least_move, dt)
         self._physics(vel, dt)
         e_moving, a_moving = moving[:len(e.hp)], moving[len(e.hp):]
         k = sc.events_per_step
-        for team, moved in ((e, e_moving), (a, a_moving)):
-            team.moves += k * moved
-            team.energy[moved] = np.maximum(team.energy[moved] - k * team.side.costs.move, 0.0)
-        attacked = self._combat()
+        for team, moved in ((e, e_moving), (a, a_moving)):  # written only where it moved:
+            np.add(team.moves, k, out=team.moves, where=moved)  # the same sums, in place
+            np.maximum(team.energy - k * team.side.costs.move, 0.0, out=team.energy,
+                       where=moved)
+        attacked = self._combat(e_active, a_active)
         self._update_states()
         self.step_count += 1
         still = not (np.count_nonzero(moving) or attacked)
@@ -381,8 +400,10 @@ class ExploreWorld:
         self._alien_ids = agents[~self._is_explorer] - n
         self._agents = agents
         self._all_known = bool(self._known.all())  # no body of another owner in the space
-        self._explorer_slots = np.flatnonzero(self._is_explorer)
-        self._alien_slots = np.flatnonzero(~self._is_explorer)
+        # per explorer and per alien with a body, its native slot (positions read from there)
+        known_slots = np.flatnonzero(self._known)
+        self._explorer_slots = known_slots[np.flatnonzero(self._is_explorer)]
+        self._alien_slots = known_slots[np.flatnonzero(~self._is_explorer)]
 
     def _physics(self, vel: np.ndarray, dt: float) -> None:
         """Set every body's velocity, step the space, read positions back."""
@@ -390,8 +411,7 @@ class ExploreWorld:
         records = self._records
         if self._all_known:
             np.take(vel, self._agents, axis=0, out=records)
-        else:
-            records[:] = 0.0
+        else:  # the rows of other bodies stay the zeros they were made with
             records[known] = vel[self._agents]
         pbatch.set_space_bodies(self.space, pbatch.BodyFields.VELOCITY, self._update)
         sub = self.scenario.substeps
@@ -401,9 +421,23 @@ class ExploreWorld:
         buf.clear()
         pbatch.get_space_bodies(self.space, pbatch.BodyFields.POSITION, buf)
         pos = np.frombuffer(buf.float_buf(), dtype=float).reshape(-1, 2)
-        got = pos if self._all_known else pos[known]
-        self.explorers.pos[self._explorer_ids] = got[self._explorer_slots]
-        self.aliens.pos[self._alien_ids] = got[self._alien_slots]
+        if self._shared_positions():  # every agent's row at once
+            self._positions[self._agents] = pos if self._all_known else pos[known]
+        else:
+            self.explorers.pos[self._explorer_ids] = pos[self._explorer_slots]
+            self.aliens.pos[self._alien_ids] = pos[self._alien_slots]
+
+    def _shared_positions(self) -> bool:
+        """Whether the teams' positions are still views of the one array (a caller may have
+        given a team a new array)."""
+        return self.explorers.pos.base is self._positions \
+            and self.aliens.pos.base is self._positions
+
+    def _both_positions(self) -> np.ndarray:
+        """Every agent's position, explorers then aliens (the shared array, read-only use)."""
+        if self._shared_positions():
+            return self._positions
+        return np.concatenate([self.explorers.pos, self.aliens.pos])
 
     def _route(self, team: Team, goals: np.ndarray, cache: behaviour.WaypointCache) -> np.ndarray:
         if not self.navigator.active:
@@ -418,8 +452,10 @@ class ExploreWorld:
             self.scenario.replan_every,
         )
 
-    def _combat(self) -> bool:
-        """One step of attacks; whether any was made."""
+    def _combat(self, e_active: np.ndarray | None = None,
+                a_active: np.ndarray | None = None) -> bool:
+        """One step of attacks; whether any was made (``e_active``, ``a_active``: the teams'
+        :attr:`Team.active` masks, if the caller has them)."""
         e, a = self.explorers, self.aliens
         n, m = len(e.hp), len(a.hp)
         if n == 0 or m == 0:
@@ -429,10 +465,12 @@ class ExploreWorld:
         if distances is not None:  # straight from the step's matrix: the same victims
             if not distances.min() <= reach:
                 return False  # nobody within reach of an enemy: no attack, nothing changes
-            engaging = e.can_attack & (e.target >= 0)  # an order with no target holds fire
+            e_can = e.can_attack if e_active is None else e.attack_ready(e_active)
+            a_can = a.can_attack if a_active is None else a.attack_ready(a_active)
+            engaging = e_can & (e.target >= 0)  # an order with no target holds fire
             e_victim = nearby.victims_in(distances, e.side.attack_range, engaging, a.alive,
                                          e.target)
-            a_victim = nearby.victims_in(distances.T, a.side.attack_range, a.can_attack,
+            a_victim = nearby.victims_in(distances.T, a.side.attack_range, a_can,
                                          e.alive, a.target)
         else:
             ei, aj, d = nearby.close_pairs(e.pos, a.pos, reach)
@@ -450,10 +488,9 @@ class ExploreWorld:
         k = self.scenario.events_per_step  # each step stands for k attack events
         for attacker, victims, hitting, enemy in ((e, e_victim, e_hitting, a),
                                                   (a, a_victim, a_hitting, e)):
-            attacker.attacks += k * hitting
-            attacker.energy[hitting] = np.maximum(
-                attacker.energy[hitting] - k * attacker.side.costs.attack, 0.0
-            )
+            np.add(attacker.attacks, k, out=attacker.attacks, where=hitting)
+            np.maximum(attacker.energy - k * attacker.side.costs.attack, 0.0,
+                       out=attacker.energy, where=hitting)
             received = k * np.bincount(victims[hitting], minlength=len(enemy.hp))
             enemy.hits += received
             enemy.hp = np.maximum(enemy.hp - received * enemy.side.costs.attacked, 0.0)
@@ -461,8 +498,15 @@ class ExploreWorld:
 
     def _update_states(self) -> None:
         for team in (self.explorers, self.aliens):
-            if not np.count_nonzero(team.hp <= max(0.0, team.side.retreat_hp)):
+            hp = team.hp
+            low = hp <= max(0.0, team.side.retreat_hp)
+            if not np.count_nonzero(low):
                 continue  # nobody at or below 0 HP or the retreat HP: no state changes
+            # who can change: alive, at or below the threshold, and not a retreated agent
+            # with HP left (one that already retreated changes only by dying)
+            low &= ~(team.dead | (team.retreated & (hp > 0)))
+            if not np.count_nonzero(low):
+                continue  # every one of them is dead, or retreated and still alive
             newly_dead = team.alive & (team.hp <= 0)
             for i in np.flatnonzero(newly_dead):
                 self.space.remove(team.bodies[i], team.shapes[i])
@@ -475,7 +519,8 @@ class ExploreWorld:
         if self.outcome is not None:
             return
         sc = self.scenario
-        if self.explorers_lost.all():
+        lost = self.explorers_lost
+        if np.count_nonzero(lost) == len(lost):  # all() (a count costs less)
             self.outcome = "loss"  # checked first: the last explorer's fall is a loss
         elif self.secured:
             self.outcome = "win"
@@ -490,7 +535,7 @@ class ExploreWorld:
         sc = self.scenario
         e, a = self.explorers, self.aliens
         near = behaviour.row_norms(e.pos - sc.treasure) <= sc.treasure_radius
-        if not np.count_nonzero(near & e.active):
+        if not np.count_nonzero(near) or not np.count_nonzero(near & e.active):
             return False
         guarded = behaviour.row_norms(a.pos - sc.treasure) <= sc.goal.guard_radius
         return not np.count_nonzero(guarded & a.active)
