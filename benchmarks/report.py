@@ -29,6 +29,8 @@ import parallel_ceiling  # noqa: E402
 import robotarium_step  # noqa: E402
 import sweep_overhead  # noqa: E402
 
+from gutlab import tree  # noqa: E402
+
 PAPER_TRIALS = 10
 """`gutlab paper`'s own trials per configuration (conf/experiment/*.yaml)."""
 
@@ -109,7 +111,8 @@ def decision_rows(quick: bool) -> list[Row]:
     return [(f"decision, every sub-game met again by its inputs, best case ({game})",
              f"{figures['input_hit']:.0f} µs", f"{lookup:.1f} µs (cache lookup)",
              f"{figures['input_hit'] / lookup:.0f}", "<= 60 µs"),
-            (f"decision on a repeated-matrix state, matrices rebuilt ({game})",
+            (f"decision on a repeated-matrix state, matrices rebuilt ({game}; levels past "
+             f"their first {tree.CELLWISE_AFTER_BUILDS} builds, as in a sweep job)",
              f"{figures['matrix_cache_hit']:.0f} µs", f"{lookup:.1f} µs (cache lookup)",
              f"{figures['matrix_cache_hit'] / lookup:.0f}", "<= 60 µs")]
 

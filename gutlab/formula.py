@@ -56,16 +56,18 @@ MAX_CELLWISE_CELLS = 16
 """Largest matrix (rows x columns) a formula is also compiled for cell by cell
 (:meth:`Formula.cellwise`); the paper's levels have at most 9 cells. Beyond a few dozen
 cells numpy's fixed cost per call is spread thin and whole arrays are as fast."""
-MAX_CELLWISE_LINES = 1000
-"""Most lines of cell-by-cell code one formula may become (operations x cells); the paper's
-largest payoff (3x3) becomes about 130. It bounds what a long hostile formula costs to
-compile, about 20 ms a level; beyond it the formula is evaluated on arrays only."""
+MAX_CELLWISE_TERMS = 2000
+"""Most names the cell-by-cell code of one formula may write and read (each operation's
+result and operands, cell by cell), which its compile time grows with; the shipped games'
+largest payoff (explore's 3x3 ``who``) makes 371. It bounds what a long hostile formula costs
+to compile, about 10 ms a level (measured on 4x4 levels: long sums, products, ``max`` of many
+operands); beyond it the formula is evaluated on arrays only."""
 MAX_CELLWISE_KEPT = 64
 """Cell codes a process keeps (by formula, vector shapes and sources) before it forgets them
 all, so that a game loaded again (a sweep's worker runs job after job of the same games)
 reuses its levels' code instead of compiling it again (a millisecond or two a level): the
 paper's seven games have 3 levels or fewer, about 20 codes; at most 64 of the largest
-(:data:`MAX_CELLWISE_LINES`) hold a few megabytes."""
+(:data:`MAX_CELLWISE_TERMS`) hold a few megabytes."""
 
 CONSTANTS = {"pi": math.pi, "e": math.e}
 
@@ -337,7 +339,11 @@ class Formula:
         if self._program is None:
             return None
         sources = sources or {}
-        key = (self.text, self.names_used, tuple(sorted(shapes.items())), rows, cols,
+        program, result = self._program
+        # the functions its names call by identity: a helper registered later may give the
+        # same text another function (a kept code's globals keep them, so their ids hold)
+        functions = tuple(id(value) for value in program.namespace.values() if callable(value))
+        key = (self.text, self.names_used, functions, tuple(sorted(shapes.items())), rows, cols,
                tuple(sorted((name, tuple((1, item) if isinstance(item, str)
                                          else (0, float(item).hex()) for item in items))
                             for name, items in sources.items())))
@@ -346,7 +352,6 @@ class Formula:
         except KeyError:
             if not compile_new:
                 return NOT_COMPILED
-        program, result = self._program
         cells = program.cellwise(result, shapes, (rows, cols), sources)
         if len(_CELLWISE_KEPT) >= MAX_CELLWISE_KEPT:
             _CELLWISE_KEPT.clear()
@@ -674,7 +679,10 @@ class _Program:
     computed on the same variables is not computed again (``sqrt((ax - bx) ** 2 ...)``
     written twice is evaluated once: the same operations on the same values, so the same
     bits). Registered helpers are pure functions of their arguments (see
-    :mod:`gutlab.plugins.helpers`), so a repeated helper call is shared too.
+    :mod:`gutlab.plugins.helpers`), so a repeated helper call is shared too. Its cell code
+    (:meth:`cellwise`) is built the same way; it adds ``vectors`` and names of its own
+    (``_v1_0``: a variable's cell; ``_cell_...``: its functions), none of which a formula
+    can spell (a declared name never starts with ``_``, and is read as a string key).
     """
 
     def __init__(self) -> None:
@@ -788,6 +796,7 @@ class _Program:
             return names[(i if of[0] > 1 else 0) * of[1] + (j if of[1] > 1 else 0)]
 
         body: list[ast.stmt] = []
+        terms = 0  # the names the code writes and reads: what its compile time grows with
         for variable, function, operands in self.operations:
             if function is _READ:
                 of = shapes.get(operands, ())
@@ -810,6 +819,7 @@ class _Program:
                     body.append(_node(ast.Assign, [store(variable)], subscript))
                     names = [variable]
                 cells[variable] = (of, names)
+                terms += len(names)
                 continue
             kinds = [cells.get(operand, ((), None))[0] for operand in operands]
             try:
@@ -821,6 +831,7 @@ class _Program:
             exact = _identical(function, _CELL_INFIX)
             unary = _identical(function, _CELL_UNARY)
             if exact is not None or unary is not None or function is np.sqrt:
+                terms += len(names) * (1 + len(operands))
                 for name, (i, j) in zip(names, positions, strict=True):
                     args = [load(element(operand, i, j)) for operand in operands]
                     if exact is not None:
@@ -838,8 +849,10 @@ class _Program:
                 elif kinds[0] and function is _power:
                     namespace[callee] = _array_power
                 args = []
+                terms += 1 + len(names)
                 for operand, kind in zip(operands, kinds, strict=True):
                     listed = cells.get(operand, ((), [operand]))[1]
+                    terms += len(listed)
                     args.append(load(listed[0]) if not kind else _node(
                         ast.Call, load("_cell_array"),
                         [_node(ast.List, [load(n) for n in listed], ast.Load()),
@@ -853,7 +866,7 @@ class _Program:
             else:
                 return None
             cells[variable] = (of, names)
-            if len(body) > MAX_CELLWISE_LINES:
+            if terms > MAX_CELLWISE_TERMS:
                 return None
         listed = [load(element(result, i, j)) for i in range(rows) for j in range(cols)]
         body.append(_node(ast.Return, _node(ast.List, listed, ast.Load())))

@@ -108,8 +108,8 @@ class SolutionCache:
     def __init__(self, solver: str = "gambit", capacity: int = 65536) -> None:
         self.solver = solver
         self.capacity = capacity
-        self._store: OrderedDict[tuple[tuple[int, ...], bytes], Solution] = OrderedDict()
-        self._by_objective: dict[tuple[str, tuple[int, ...], bytes], Solution] = {}
+        self._store: OrderedDict[tuple, Solution] = OrderedDict()  # (shape, bytes); a cost
+        # game's ("min", shape, bytes)
         self.hits = 0
         self.misses = 0
 
@@ -131,25 +131,25 @@ class SolutionCache:
     def solve_for(self, matrix: np.ndarray, objective: str) -> Solution:
         """The equilibrium of a level's ``matrix`` (float64) whose ally maximises or
         minimises it (``objective``), its value in the level's units: a cost is solved
-        negated (:meth:`solve`). Kept by objective and matrix too, so a repeated cost game
-        costs one lookup, not a negation and a new :class:`Solution`."""
-        key = (objective, matrix.shape, matrix.tobytes())
-        found = self._by_objective.get(key)
+        negated, and kept by the matrix as given, so a repeated cost game costs one lookup,
+        not a negation and a new :class:`Solution` (one entry per game either way)."""
+        if objective == "max":
+            return self.solve(matrix)
+        a = np.ascontiguousarray(matrix, dtype=float)
+        key = ("min", a.shape, a.tobytes())
+        found = self._store.get(key)
         if found is not None:
             self.hits += 1
             return found
-        if objective == "max":
-            solution = self.solve(matrix)
-        else:
-            negated = self.solve(-matrix)
-            solution = Solution(negated.ally, negated.adversary, -negated.value, negated.pure,
-                                negated.solver)
-        if len(self._by_objective) >= self.capacity:
-            self._by_objective.clear()
-        self._by_objective[key] = solution
+        self.misses += 1
+        negated = solve_zero_sum(-a, self.solver)
+        solution = Solution(negated.ally, negated.adversary, -negated.value, negated.pure,
+                            negated.solver)
+        self._store[key] = solution
+        if len(self._store) > self.capacity:
+            self._store.popitem(last=False)
         return solution
 
     def clear(self) -> None:
         self._store.clear()
-        self._by_objective.clear()
         self.hits = self.misses = 0

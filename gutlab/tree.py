@@ -114,7 +114,9 @@ CELLWISE_AFTER_BUILDS = 100
 """Builds of a level on arrays before its payoff's cell code is compiled, unless the process
 holds it already (:data:`gutlab.formula.MAX_CELLWISE_KEPT`): compiling costs a millisecond or
 two a level, and a level built cell by cell is about 10 µs faster, so a hundred builds repay
-it; an episode of the paper builds each level about 70 times, a job of 10 trials 700."""
+it. An episode of the paper builds each level about 70 times, so a single `gutlab run`
+episode stays on arrays, while a sweep job of 5 seeds (about 350 builds) and every later job
+of its worker use cell code."""
 MAX_FILE_STEM = 200
 """Longest file stem :meth:`SubGame.file_stem` gives (file systems allow 255 bytes)."""
 LABEL = re.compile(r"[A-Za-z][A-Za-z0-9_-]*\Z")
@@ -429,17 +431,17 @@ class GameTree:
         in ``plan`` with the level's input reader and bindings) when every value
         the level reads is a Python float (as in every environment :meth:`expand` builds):
         then it is bit for bit the matrix of :meth:`_array_matrix`. None where the array code
-        has the last word: a value that is not a float, a binding that is not one number,
-        a division by zero, a cell that is not finite (the arrays give their value or
-        their error)."""
+        has the last word: a value that is not a float, a binding that is not one number
+        or fails, a missing measured value, a division by zero, a cell that is not finite
+        (the arrays give their value or their error, in their own order)."""
         cells, read, computed, shape = plan
         try:
             if not (env.get(_FLOAT_SCOPE) or {*map(type, read(env))} <= _FLOAT_ONLY):
                 return None
             listed = cells(env, {name: [float(f.evaluate(env)) for f in formulas]
                                  for name, formulas in computed} if computed else _NONE)
-        except (ArithmeticError, ValueError, TypeError, KeyError, IndexError):
-            return None
+        except (ArithmeticError, ValueError, TypeError, KeyError, IndexError, ConfigError):
+            return None  # (a binding's error too: the arrays name the first, in their order)
         total = sum(listed)
         if total - total != 0.0:  # a cell is inf or nan (or the sum overflows)
             return None

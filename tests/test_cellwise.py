@@ -184,6 +184,9 @@ def test_cell_code_leaves_what_it_does_not_do_cell_by_cell_to_the_arrays():
     chain = "+".join(f"x*u*{i}" for i in range(1, 300))  # 600 lines of code per cell
     assert compile_formula(chain, names).cellwise(shapes_of(3, 3), 3, 3) is None
     assert compile_formula(chain, names).cellwise(shapes_of(1, 1), 1, 1) is not None
+    wide = "max(" + ", ".join(["x"] * 1000) + ")"  # one line of code, 4000 names at 4x4
+    assert compile_formula(wide, names).cellwise(shapes_of(4, 4), 4, 4) is None
+    assert compile_formula("max(x, u, s)", names).cellwise(shapes_of(4, 4), 4, 4) is not None
 
 
 # -- decisions: cell code or arrays, the same decision ---------------------------------------
@@ -333,6 +336,7 @@ def test_a_cost_games_solution_is_the_negated_games_in_the_levels_units():
     assert cache.solve_for(cost, "max") is not solution  # the same matrix maximised
     cache.clear()
     assert cache.solve_for(cost, "min") is not solution and cache.misses == 1
+    assert len(cache._store) == 1  # one entry per game: its memory bound is the store's
 
 
 # -- when cell code is compiled ------------------------------------------------------------
@@ -381,3 +385,80 @@ def test_powers_by_cells_equal_the_array_code(text):
         assert same_bits(got, expected), (text, values, got, expected)
         compared += 1
     assert compared > 100
+
+
+# -- what the review found ----------------------------------------------------------------
+
+
+def test_decisions_on_the_shipped_games_are_built_by_cells(monkeypatch):
+    """The cell path is taken, not merely planned: most builds of explore_fitted's levels,
+    their measured values given as in an episode, come from the cell code."""
+    config = yaml.safe_load((CONF / "explore_fitted.yaml").read_text())
+    tree = load_game(config, source="explore_fitted")
+    by_cells, calls = [], GameTree._cell_matrix
+
+    def counted(self, level, env, plan):
+        matrix = calls(self, level, env, plan)
+        by_cells.append((level.name, matrix is not None))
+        return matrix
+
+    monkeypatch.setattr(GameTree, "_cell_matrix", counted)
+    rng = np.random.default_rng(3)
+    for _ in range(40):  # states an episode gives: counts, energies, measured positions
+        state = {"n": float(rng.integers(1, 30)), "m": float(rng.integers(1, 30)),
+                 "e_e": float(rng.uniform(20, 100)), "e_a": float(rng.uniform(20, 150)),
+                 **{f"who.{rule}.{binding}": float(rng.uniform(-30, 30))
+                    for rule in ("nearest", "lowest", "highest")
+                    for binding in ("ax", "ay", "bx", "by")}}
+        tree.expand(state)
+    for level in ("what", "who", "how"):
+        taken = [used for name, used in by_cells if name == level]
+        assert taken and sum(taken) >= 0.9 * len(taken), (level, sum(taken), len(taken))
+
+
+def test_a_failing_binding_is_reported_as_the_array_code_reports_it():
+    """Two bindings fail at one state: the error names the one the array code evaluates
+    first (the ally's measured binding), at every build, cell code compiled or not."""
+    game = {"state": {"s": 1.5, "t": 2.0}, "levels": {"only": {
+        "objective": "max", "ally": {"a": {"y": "s ** t"}, "b": {"y": 2.0}},
+        "adversary": {"p": {"v": "s ** t * 2"}, "q": {"v": 1.5}},
+        "observe": {"y": "y"}, "payoff": "y * v + s"}}}
+    tree = load_game(game, source="g.yaml")
+    bad = {"s": 1.5, "t": 5000.0, "only.b.y": 2.0}  # t beyond the exponent limit
+    with pytest.raises(ConfigError) as first:
+        tree.solve(bad)
+    for i in range(3):  # built cell by cell now
+        tree.solve({"s": 1.0 + i / 1000, "t": 2.0, "only.a.y": 1.0, "only.b.y": 2.0})
+    assert tree._cellwise["only"]
+    with pytest.raises(ConfigError) as later:
+        tree.solve(bad)
+    assert str(later.value) == str(first.value)
+    assert "levels.only.ally.a.y" in str(first.value)
+
+
+def test_the_same_text_with_other_fixed_values_or_functions_gets_its_own_code(monkeypatch):
+    """The process keeps cell code by formula text: another tree with other fixed values,
+    or whose name calls another function (a helper registered since), must not reuse it."""
+    from gutlab.registry import registry
+
+    monkeypatch.setattr(formula_module, "_CELLWISE_KEPT", {})
+
+    def game(values, payoff="x * u + s"):
+        return {"state": {"s": 1.0}, "levels": {"only": {
+            "objective": "max", "ally": {"a": {"x": values[0]}, "b": {"x": values[1]}},
+            "adversary": {"p": {"u": 0.5}, "q": {"u": 1.5}}, "payoff": payoff}}}
+
+    def both(tree):
+        env = tree.environment({"s": 0.25})
+        with np.errstate(all="ignore"):
+            return tree.solve({"s": 0.25}).subgames[0].matrix, tree._array_matrix(
+                tree.levels[0], env)
+
+    load_game(game([1.0, 2.0]), source="a").solve({"s": 0.5})
+    by_cells, by_arrays = both(load_game(game([3.0, 4.0]), source="b"))
+    assert same_bits(by_cells, by_arrays)
+    load_game(game([1.0, 2.0], "exp(x * u) + s"), source="c").solve({"s": 0.5})
+    monkeypatch.setitem(registry("helper")._items, "exp", lambda v: np.asarray(v) * 0 + 42.0)
+    by_cells, by_arrays = both(load_game(game([1.0, 2.0], "exp(x * u) + s"), source="d"))
+    assert same_bits(by_arrays, np.full((2, 2), 42.25))  # the helper, by the arrays
+    assert same_bits(by_cells, by_arrays)
