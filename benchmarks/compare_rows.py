@@ -72,6 +72,18 @@ def _configurations() -> dict[str, list[str]]:
     add("scenario=explore_25v25", "method=gut_fc", "method.rule=sample")
     add("scenario=explore_20v30", "method=gut_pc", "method.rule=first_nonzero")
     add("scenario=explore_20v30", "method=gut_fc", "scenario.formations.defend=rows")
+    # paths the paper's sizes never take: a crowd beyond the pair matrix and the sensing
+    # groups' all-pairs notes, a team of one, energy running out, aliens outnumbering, the
+    # reference policies and the ablation
+    add("scenario=explore_25v25", "method=gut_pc", "scenario.explorers.count=70",
+        "scenario.aliens.count=70", "scenario.max_steps=600")
+    add("scenario=explore_25v25", "method=gut_fc", "scenario.explorers.count=1",
+        "scenario.aliens.count=1")
+    add("scenario=explore_25v25", "method=qmix_pc", "scenario.explorers.energy=3")
+    add("scenario=explore_25v25", "method=gut_nc", "scenario.explorers.count=10",
+        "scenario.aliens.count=60")
+    for method in ("patrol", "random_posture", "gut_fc_brief"):
+        add("scenario=explore_25v25", f"method={method}")
     for scenario in _ROBOTARIUM:
         for method in _ROBOTARIUM_METHODS:
             add(f"scenario={scenario}", f"method={method}", seeds=(0, 1))

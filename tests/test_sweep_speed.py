@@ -400,3 +400,36 @@ def test_a_sweep_on_several_workers_ends_on_single_seed_jobs(configurations, see
         assert spread[:kept] == alone[:kept]
         assert all(len(chunk) == 1 for chunk in spread[kept:])
         assert len(spread) == kept + sum(len(chunk) for chunk in alone[kept:])
+
+
+def test_jobs_are_handed_out_longest_first_a_never_timed_row_as_the_longest_row():
+    from hydra_plugins.gutlab_sweeper.gutlab_sweeper import _Job, _longest_first
+
+    def job(seeds, estimate=0.0):
+        return _Job([f"seeds={seeds}"], None, [(s, f"s{s}") for s in range(seeds)],
+                    estimate=estimate)
+
+    order = _longest_first([job(1), job(2, 2.0), job(5, 10.0), job(5), job(1, 3.0)])
+    assert [(len(j.rows), j.estimate) for j in order] == \
+        [(5, 15.0), (5, 10.0), (1, 3.0), (1, 3.0), (2, 2.0)]  # the longest row: 3 s
+    fresh = [job(5), job(1), job(2)]  # nothing timed yet: the order they came in
+    assert _longest_first(list(fresh)) == fresh
+    resumed = _longest_first([job(5, 5.0), job(1), job(2, 2.0)])  # the review's case
+    assert [len(j.rows) for j in resumed] == [5, 2, 1]
+
+
+def test_only_joblibs_workers_are_counted_for_the_tail():
+    from hydra._internal.core_plugins.basic_launcher import BasicLauncher
+    from hydra_plugins.hydra_joblib_launcher.joblib_launcher import JoblibLauncher
+
+    from hydra_plugins.gutlab_sweeper.gutlab_sweeper import _joblib_workers
+
+    def joblib(n_jobs):
+        return JoblibLauncher(n_jobs=n_jobs, backend=None, prefer="processes", require=None,
+                              verbose=0, timeout=None, pre_dispatch="2*n_jobs",
+                              batch_size="auto", temp_folder=None, max_nbytes=None,
+                              mmap_mode="r")
+
+    assert _joblib_workers(BasicLauncher()) == 1  # one job at a time: no tail to split
+    assert _joblib_workers(joblib(2)) == 2 and _joblib_workers(joblib(1)) == 1
+    assert _joblib_workers(object()) == 1  # Ray, Slurm: not the sweeper's to see

@@ -505,6 +505,8 @@ class RandomAlienPolicy:
             sensing, changed, nearest = self._sense_matrix(view)
         else:
             sensing, changed, nearest = self._sense_pairs(view)
+        if self._schedule.every != self.redecide_every:  # (a setting changed since)
+            self._schedule = Schedule(every=self.redecide_every)
         due = self._schedule.due(view.step - self._drawn, changed)
         redraw = due & free & sensing
         draws = int(np.count_nonzero(redraw))

@@ -212,12 +212,7 @@ class GutlabSweeper(BasicSweeper):
                 mark_reused(sweep_dir / subdir)
                 if talk:
                     print(f"{sweep_dir / subdir}: row exists, skipped")
-        unknown = [job for job in todo if not job.estimate]
-        if unknown and len(unknown) < len(todo):  # a never-timed job counts as the longest
-            longest = max(job.estimate for job in todo)
-            for job in unknown:
-                job.estimate = longest
-        return sorted(todo, key=lambda job: -job.estimate)
+        return _longest_first(todo)
 
     def _inputs(self) -> str:
         """The digest of what every composition of this sweep reads besides its overrides."""
@@ -588,10 +583,24 @@ are composed again). Any override it cannot follow (a
         return cfg
 
 
+def _longest_first(jobs: list["_Job"]) -> list["_Job"]:
+    """The jobs by their estimated seconds, longest first (a stable sort). A job none of
+    whose rows was ever timed counts each of its rows as long as the longest timed row, so
+    a never-timed 5-seed job comes first and a never-timed single seed of the tail does
+    not pass a timed 2-seed job; with no row timed at all the order is kept."""
+    longest = max((job.estimate / len(job.rows) for job in jobs if job.estimate),
+                  default=0.0)
+    for job in jobs:
+        if not job.estimate:
+            job.estimate = longest * len(job.rows)
+    return sorted(jobs, key=lambda job: -job.estimate)
+
+
 def _chunks(batch: Sequence[Sequence[str]], workers: int) -> list[list[Sequence[str]]]:
-    """The batch's jobs in launch order, each configuration's seeds in chunks of up to
+    """The batch's jobs in its order, each configuration's seeds in chunks of up to
     MAX_SEEDS_PER_JOB; with ``workers`` > 1 the last ``workers`` chunks go one seed each, so
-    that a sweep ends on single episodes, not on one worker's chunk while the others idle."""
+    that a sweep ends on single episodes, not on one worker's chunk while the others idle
+    (launched longest first, :func:`_longest_first`, single seeds still come last)."""
     from gutlab.jobs import MAX_SEEDS_PER_JOB
 
     by_configuration: dict[tuple[str, ...], list[Sequence[str]]] = {}

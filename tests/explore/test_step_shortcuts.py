@@ -140,14 +140,19 @@ def test_the_state_pass_kills_and_retreats_as_the_rule_says(retreat_hp):
     rng = np.random.default_rng(int(retreat_hp))
     for _ in range(60):
         world = _world()
+        for team in (world.explorers, world.aliens):  # some dead first, as a world kills
+            team.side = replaced(team.side, retreat_hp=retreat_hp)
+            team.hp = np.where(rng.random(len(team.hp)) < 0.3, 0.0, 100.0)
+        world._update_states()
         for team in (world.explorers, world.aliens):
             count = len(team.hp)
-            team.side = replaced(team.side, retreat_hp=retreat_hp)
+            assert np.count_nonzero(team.dead)
             team.hp = rng.choice([0.0, retreat_hp / 2, retreat_hp, retreat_hp + 1, 100.0],
                                  count)
             team.retreated[:] = rng.random(count) < 0.3
-            if rng.random() < 0.5:  # most steps: nobody can change (the exits)
-                team.hp = np.where(team.retreated, team.hp, 100.0)
+            if rng.random() < 0.5:  # most steps: nobody can change (the exits: every one
+                # at or below the threshold dead, or retreated with HP left)
+                team.hp = np.where(team.retreated | team.dead, team.hp, 100.0)
         dead_before = {id(t): (t.dead.copy(), t.retreated.copy(), t.hp.copy())
                        for t in (world.explorers, world.aliens)}
         world._update_states()
@@ -185,6 +190,7 @@ def test_the_very_same_orders_again_make_no_round_as_a_full_count_says():
             twice = [*kept, GroupOrder(kept[0].members, "defend", -1)]
         communicate = rng.random() < 0.85
         fast.set_orders(orders, communicate=communicate)
+        assert hasattr(full, "_round_kept")  # (a renamed flag would test nothing)
         full._round_kept = False  # the full count: every round looked at
         full.set_orders(orders, communicate=communicate)
         if step % 50 == 49:  # an explorer retreats: the same orders on other explorers
@@ -323,3 +329,50 @@ def test_row_norms_are_numpys_norms_over_every_scale():
         got, want = row_norms(x), np.linalg.norm(x, axis=1)
     assert np.array_equal(got, want, equal_nan=True)
     assert row_norms(np.zeros((0, 2))).shape == (0,)
+
+
+def test_a_retuned_random_alien_policy_redraws_as_a_new_one_would():
+    """``redecide_every`` changed after the policy is built takes effect, as it did when
+    the schedule was read at every call: the same modes and generator state as a policy
+    built with the new value."""
+    retuned = RandomAlienPolicy(perception=5.0, flee_hp=10.0, redecide_every=1000)
+    retuned.redecide_every = 1
+    fresh = RandomAlienPolicy(perception=5.0, flee_hp=10.0, redecide_every=1)
+    rngs = np.random.default_rng(0), np.random.default_rng(0)
+    view = make_view(np.array([[0.0, 0.0]]), np.array([[1.0, 0.0]]), perception=5.0)
+    for step in range(0, 40, 2):
+        got, want = (policy(replace(view, step=step), rng=rng)
+                     for policy, rng in zip((retuned, fresh), rngs, strict=True))
+        assert got.mode.tolist() == want.mode.tolist()
+    assert rngs[0].bit_generator.state == rngs[1].bit_generator.state
+
+
+@pytest.mark.parametrize("out", ["dead", "retreated", None])
+def test_explorers_take_a_target_out_of_action_as_no_target(out):
+    """An attack order's alien that is dead or retreated (not active) leaves the explorers
+    patrolling, exactly as an order without a target; an active one they attack. The goals
+    with the team's active mask handed in equal those without it."""
+    from gutlab.explore.behaviour import explorer_goals
+    from gutlab.explore.types import GroupOrder
+
+    target = 3
+
+    def world_aiming_at(aim):
+        world = _world(7)
+        world.set_orders([GroupOrder(tuple(range(25)), "attack", aim)], communicate=False)
+        if out == "dead":
+            world.aliens.hp[target] = 0.0
+            world._update_states()
+        elif out == "retreated":
+            world.aliens.retreated[target] = True
+        assert bool(world.aliens.active[target]) == (out is None)
+        return world
+
+    goals = []
+    for aim in (target, -1):  # (goals move formations' anchors: a fresh world each call)
+        got = explorer_goals(world_aiming_at(aim))
+        handed = world_aiming_at(aim)
+        with_mask = explorer_goals(handed, handed.explorers.active.copy())
+        assert all(np.array_equal(a, b) for a, b in zip(got, with_mask, strict=True))
+        goals.append(got[0])
+    assert np.array_equal(goals[0], goals[1]) == (out is not None)
