@@ -8,7 +8,7 @@ linear growth, a decision against a cache lookup, ``gutlab solve`` against impor
 pygambit, the Robotarium profile (its speed, and its replay entry for entry) against the
 official simulator. ``--quick`` runs smaller cases (one trial, fewer episodes and steps) for a
 fast pass; its figures are rougher. The full pass also times `gutlab paper` at its own 10
-trials (about 6 minutes in all).
+trials, on 1 and on 2 workers (about 8 minutes in all).
 """
 
 from __future__ import annotations
@@ -60,11 +60,20 @@ def sweep_rows(quick: bool) -> list[Row]:
     if not quick:  # `gutlab paper` as the issue timed it: its own trials (10), one worker
         paper = _timed(f"`gutlab paper` (trials={PAPER_TRIALS}) --jobs 1",
                        lambda: sweep_overhead.measure(trials=PAPER_TRIALS, jobs=1))
+        paper_two = _timed(f"`gutlab paper` (trials={PAPER_TRIALS}) --jobs 2",
+                           lambda: sweep_overhead.measure(trials=PAPER_TRIALS, jobs=2))
+        paper_ceiling = _timed("parallel ceiling, 2 workers",
+                               lambda: parallel_ceiling.measure(2))
         paper_episode_ms = 1e3 * paper["episodes_s"] / max(paper["rows"], 1)
+        paper_speedup = paper["sweep_s"] / paper_two["sweep_s"]
         rows.append((f"fixed cost per sweep job (`gutlab paper`, --jobs 1, "
                      f"{paper['rows']:.0f} rows)", f"{paper['per_job_ms']:.0f} ms",
                      f"{paper_episode_ms:.0f} ms (an episode)",
                      f"{paper['per_job_ms'] / paper_episode_ms:.2f}", "<= 30 ms a job"))
+        rows.append(("2 workers vs 1 (`gutlab paper` sweep wall time)", f"{paper_speedup:.2f}x",
+                     f"{paper_ceiling['ceiling']:.2f}x (ceiling measured beside it)",
+                     f"{paper_speedup / paper_ceiling['ceiling']:.2f}",
+                     ">= 0.9 of the ceiling"))
     return rows + [
         (f"fixed cost per sweep job ({what}, --jobs 1, {one['rows']:.0f} rows)",
          f"{one['per_job_ms']:.0f} ms", f"{episode_ms:.0f} ms (an episode)",
@@ -73,7 +82,7 @@ def sweep_rows(quick: bool) -> list[Row]:
          f"{one['rerun_sweeps_s']:.2f} s (whole command {one['rerun_wall_s']:.1f} s)",
          f"{one['sweep_s']:.1f} s (the first sweep)",
          f"{one['rerun_sweeps_s'] / one['sweep_s']:.3f}", "< 3 s"),
-        ("2 workers vs 1 (sweep wall time)", f"{speedup:.2f}x",
+        (f"2 workers vs 1 ({what} sweep wall time)", f"{speedup:.2f}x",
          f"{ceiling['ceiling']:.2f}x (ceiling measured beside it)",
          f"{speedup / ceiling['ceiling']:.2f}", ">= 0.9 of the ceiling"),
     ]
@@ -95,8 +104,8 @@ def explore_rows(quick: bool) -> list[Row]:
          f"{figures['gut_fc_episode_s']:.2f} s (gut_fc)",
          f"{figures['qmix_pc_episode_s'] / figures['gut_fc_episode_s']:.1f}", "<= 0.3 s"),
         # the issue's 0.3 s was an 838-step episode; the fidelity rules made them 1300-2300
-        ("qmix_pc 25v25, ms per step", f"{figures['qmix_pc_ms_per_step']:.2f} ms",
-         f"{figures['gut_fc_ms_per_step']:.2f} ms (gut_fc)",
+        ("qmix_pc 25v25, ms per step", f"{figures['qmix_pc_ms_per_step']:.3f} ms",
+         f"{figures['gut_fc_ms_per_step']:.3f} ms (gut_fc)",
          f"{figures['qmix_pc_ms_per_step'] / figures['gut_fc_ms_per_step']:.2f}",
          f"<= {explore_episode.GOAL_MS_PER_STEP} ms (0.3 s over the issue's 838 steps)"),
     ]
