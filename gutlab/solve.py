@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from collections import OrderedDict
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -116,17 +117,7 @@ class SolutionCache:
     def solve(self, matrix: np.ndarray) -> Solution:
         """Like :func:`solve_zero_sum`, from the cache when this exact matrix was seen."""
         a = np.ascontiguousarray(matrix, dtype=float)
-        key = (a.shape, a.tobytes())
-        found = self._store.get(key)
-        if found is not None:
-            self.hits += 1
-            return found
-        self.misses += 1
-        solution = solve_zero_sum(a, self.solver)
-        self._store[key] = solution
-        if len(self._store) > self.capacity:
-            self._store.popitem(last=False)
-        return solution
+        return self._kept((a.shape, a.tobytes()), lambda: solve_zero_sum(a, self.solver))
 
     def solve_for(self, matrix: np.ndarray, objective: str) -> Solution:
         """The equilibrium of a level's ``matrix`` (float64) whose ally maximises or
@@ -136,15 +127,23 @@ class SolutionCache:
         if objective == "max":
             return self.solve(matrix)
         a = np.ascontiguousarray(matrix, dtype=float)
-        key = ("min", a.shape, a.tobytes())
+
+        def in_its_units() -> Solution:
+            negated = solve_zero_sum(-a, self.solver)
+            return Solution(negated.ally, negated.adversary, -negated.value, negated.pure,
+                            negated.solver)
+
+        return self._kept(("min", a.shape, a.tobytes()), in_its_units)
+
+    def _kept(self, key: tuple, solve: Callable[[], Solution]) -> Solution:
+        """The solution kept under ``key``, else ``solve()``'s, kept (the oldest dropped
+        beyond the capacity)."""
         found = self._store.get(key)
         if found is not None:
             self.hits += 1
             return found
         self.misses += 1
-        negated = solve_zero_sum(-a, self.solver)
-        solution = Solution(negated.ally, negated.adversary, -negated.value, negated.pure,
-                            negated.solver)
+        solution = solve()
         self._store[key] = solution
         if len(self._store) > self.capacity:
             self._store.popitem(last=False)

@@ -352,7 +352,7 @@ class GameTree:
                                                  repr=False)
     _array_builds: dict[str, int] = field(init=False, default_factory=dict, repr=False)
     _level_names: tuple[str, ...] = field(init=False, default=())
-    _floats: bool = field(init=False, default=False)  # params and draws' means all floats
+    _floats: bool = field(init=False, default=False)  # params, draws' means, state: floats
 
     def __post_init__(self) -> None:
         self.cache = SolutionCache(self.solver)
@@ -371,7 +371,8 @@ class GameTree:
                                        for key in _measured_keys(level))
         self._state_keys = frozenset(self.state) | self.observed_keys
         self._level_names = tuple(level.name for level in self.levels)
-        self._floats = {*map(type, self._constants.values())} <= _FLOAT_ONLY
+        self._floats = {*map(type, self._constants.values()),
+                        *map(type, self.state.values())} <= _FLOAT_ONLY
 
     # -- evaluation -------------------------------------------------------------------------
     def environment(self, state: Mapping[str, float] | None = None,
@@ -609,8 +610,8 @@ class GameTree:
         with np.errstate(all="ignore"):  # once: every formula below evaluates bare
             env = self._environment(state, drawn)
             # the state is converted and derived values are floats: the rest decides
-            env[_FLOAT_SCOPE] = (self._floats and {*map(type, self.state.values())} <= _FLOAT_ONLY
-                                 and (not drawn or {*map(type, drawn.values())} <= _FLOAT_ONLY))
+            env[_FLOAT_SCOPE] = self._floats and (not drawn or {*map(type, drawn.values())}
+                                                  <= _FLOAT_ONLY)
             visit(0, env, (), 1.0)
         result = (tuple(subgames), tuple(leaves))
         if len(self._memo) > 4096:
