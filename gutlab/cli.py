@@ -481,9 +481,10 @@ def _validate(cfg: Any) -> None:
 def _paper(args: list[str]) -> None:
     """Run the three experiment sweeps on the local cores, then write their tables/figures.
 
-    The sweeps run in this process one after the other, so the launcher's worker processes
-    start once for all of them (joblib keeps its workers between sweeps)."""
-    from gutlab.jobs import check_count
+    The sweeps are composed and checked in this process one after the other. On several
+    workers they share one pool (:class:`gutlab.jobs.SweepQueue`), started once: a sweep hands
+    its checked jobs over and the next is composed while they run."""
+    from gutlab.jobs import check_count, queued_sweeps
 
     jobs = _int_option(args, "--jobs", os.cpu_count() or 1, limit=1024)
     results = Path(_pop_option(args, "--results") or "results")
@@ -502,17 +503,24 @@ def _paper(args: list[str]) -> None:
                 else [])
     start = time.perf_counter()
     failed = []
-    for index, name in enumerate(chosen, start=1):
-        print(f"[{index}/{len(chosen)}] experiment {name} on {jobs} worker(s)", flush=True)
-        try:
-            _hydra_command("run", ["-m", f"experiment={name}",
-                                   f"hydra.sweep.dir={results}/runs/{name}", *launcher,
-                                   *args, *(["-v"] if talk else [])])
-        except SystemExit as stop:
-            if stop.code == EXIT_USAGE:
-                raise  # a config error or a failed job, already reported in one line
-            if stop.code not in (0, None):
-                failed.append(name)
+    try:
+        with queued_sweeps(jobs) if jobs > 1 else contextlib.nullcontext():
+            for index, name in enumerate(chosen, start=1):
+                print(f"[{index}/{len(chosen)}] experiment {name} on {jobs} worker(s)",
+                      flush=True)
+                try:
+                    _hydra_command("run", ["-m", f"experiment={name}",
+                                           f"hydra.sweep.dir={results}/runs/{name}",
+                                           *launcher, *args, *(["-v"] if talk else [])])
+                except SystemExit as stop:
+                    if stop.code == EXIT_USAGE:
+                        raise  # a config error or a failed job, already reported in one line
+                    if stop.code not in (0, None):
+                        failed.append(name)
+    except SystemExit:
+        raise
+    except Exception as error:  # noqa: BLE001 - a queued job's, once every job is done
+        _fail(_hydra_error(error, args, []))
     for name in failed:
         print(f"experiment {name} failed; its finished rows are kept", file=sys.stderr)
     print(f"sweeps done in {time.perf_counter() - start:.1f} s", flush=True)

@@ -10,12 +10,13 @@ the scenario and method mappings, all without running an episode.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import re
 import sys
 import threading
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -333,18 +334,19 @@ class SweepProgress:
     """
 
     def __init__(self, name: str, folders: Sequence[Path], *,
-                 stream: Any = None, interval: float = 0.5) -> None:
+                 stream: Any = None, interval: float = 0.5, since_ns: int | None = None) -> None:
         self.name = name
         self.folders = list(folders)
         self.stream = stream if stream is not None else sys.stderr
         self.interval = interval
-        self.since = time.time_ns() - CLOCK_SLACK_NS
+        self.began_ns = time.time_ns() if since_ns is None else since_ns
+        self.since = self.began_ns - CLOCK_SLACK_NS
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._bar = None
 
     def __enter__(self) -> SweepProgress:
-        self.start = time.perf_counter()
+        self.start = time.perf_counter() - max(time.time_ns() - self.began_ns, 0) / 1e9
         interactive = hasattr(self.stream, "isatty") and self.stream.isatty()
         if interactive:
             from tqdm import tqdm
@@ -399,6 +401,111 @@ class SweepProgress:
             self._bar.refresh()
         else:
             print(self.line(), file=self.stream, flush=True)
+
+
+class SweepQueue:
+    """The sweeps of one ``gutlab paper --jobs N`` (N > 1) on one pool of N worker processes.
+
+    Each sweep still composes and checks every job before any of its jobs runs; it then hands
+    its jobs to the pool and returns, and the next sweep is composed and checked while they
+    run. So the workers wait neither for each sweep's serial composition nor at the end of
+    each sweep but the last. :meth:`drain` waits for every job under one progress line and
+    runs each sweep's ``finish`` (its rows' notes, its failures), in order.
+    """
+
+    def __init__(self, workers: int) -> None:
+        self.workers = workers
+        self.since_ns = time.time_ns()
+        self.sweeps: list[tuple[str, list[Path], Any]] = []
+        self._executor: Any = None
+
+    def executor(self) -> Any:
+        """The pool, started at the first call: loky's process pool (as Hydra's joblib
+        launcher uses, through joblib), workers limited to their share of BLAS threads as
+        joblib limits them."""
+        if self._executor is None:
+            from joblib.externals.loky import ProcessPoolExecutor
+
+            threads = str(max((os.cpu_count() or 1) // self.workers, 1))
+            env = {name: threads for name in WORKER_THREAD_VARIABLES if name not in os.environ}
+            self._executor = ProcessPoolExecutor(max_workers=self.workers, env=env)
+        return self._executor
+
+    def warm(self, task: Any) -> None:
+        """Start the workers now, each running ``task`` (its imports) while this process
+        composes the first sweep; once per queue."""
+        if self._executor is None:
+            executor = self.executor()
+            for _ in range(self.workers):
+                executor.submit(task)
+
+    def hand_over(self, name: str, folders: Sequence[Path], finish: Any) -> None:
+        """A sweep whose jobs were submitted: ``finish()`` is called once they are done."""
+        self.sweeps.append((name, list(folders), finish))
+
+    def drain(self) -> BaseException | None:
+        """Wait for every handed-over job; each sweep's ``finish`` in order. The first error
+        is returned (None: every job succeeded), once all jobs are done."""
+        first: BaseException | None = None
+        try:
+            if self.sweeps:
+                folders = [folder for _, owned, _ in self.sweeps for folder in owned]
+                names = ", ".join(name for name, _, _ in self.sweeps)
+                with SweepProgress(names, folders, since_ns=self.since_ns):
+                    for _, _, finish in self.sweeps:
+                        try:
+                            finish()
+                        except BaseException as error:  # noqa: BLE001 - every job waited
+                            if first is None:
+                                first = error
+                            if isinstance(error, KeyboardInterrupt):
+                                raise
+        except KeyboardInterrupt:
+            if self._executor is not None:
+                self._executor.shutdown(wait=False, kill_workers=True)
+                self._executor = None
+            raise
+        finally:
+            self.sweeps = []
+            if self._executor is not None:
+                self._executor.shutdown(wait=True)
+                self._executor = None
+        return first
+
+
+WORKER_THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
+                           "BLIS_NUM_THREADS", "VECLIB_MAXIMUM_THREADS", "NUMBA_NUM_THREADS",
+                           "NUMEXPR_NUM_THREADS")
+"""The thread-count variables joblib sets in its workers (their share of the cores)."""
+WORKER_SWEEP: dict[str, Any] = {}
+"""In a queue's worker: the running sweep's token and the objects its jobs share (Hydra's
+context, the task, Hydra's singletons), unpickled once. Kept here, not in the sweeper's
+module: Hydra's plugin scan executes that module again, and its globals with it."""
+_SWEEP_QUEUE: list[SweepQueue] = []
+"""The queue of the running ``gutlab paper`` (:func:`queued_sweeps`), if any."""
+
+
+@contextlib.contextmanager
+def queued_sweeps(workers: int) -> Iterator[SweepQueue]:
+    """Sweeps in this block on ``workers`` > 1 joblib workers share one pool and overlap
+    (:class:`SweepQueue`). Leaving waits for all their jobs; without another error, the first
+    job's error is raised then."""
+    queue = SweepQueue(workers)
+    _SWEEP_QUEUE.append(queue)
+    failed = True
+    try:
+        yield queue
+        failed = False
+    finally:
+        _SWEEP_QUEUE.remove(queue)
+        error = queue.drain()
+        if error is not None and not failed:
+            raise error
+
+
+def sweep_queue() -> SweepQueue | None:
+    """The running ``gutlab paper``'s :class:`SweepQueue`, if it overlaps its sweeps."""
+    return _SWEEP_QUEUE[-1] if _SWEEP_QUEUE else None
 
 
 def verbose() -> bool:

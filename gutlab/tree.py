@@ -1068,6 +1068,8 @@ class _GameFormulas:
                           for name in registry("helper").names()}
         self.characters = 0
         self.compiled: dict[tuple[str, frozenset[str]], Formula] = {}
+        # (part of a kept formula's key: the helpers by identity, held alive by the entry)
+        self.helpers = tuple(sorted((name, id(f)) for name, f in self.functions.items()))
 
     def __call__(self, text: Any, visible: set[str], *, key: str) -> Formula:
         if isinstance(text, str):
@@ -1081,11 +1083,28 @@ class _GameFormulas:
         earlier = self.compiled.get(seen) if seen is not None else None
         if earlier is not None:
             return earlier.at(self.file, key)
-        formula = compile_formula(text, visible, functions=self.functions, file=self.file,
-                                  key=key)
+        kept = _KEPT_FORMULAS.get((*seen, self.helpers)) if seen is not None else None
+        if kept is not None:  # (every job of a sweep loads the same game)
+            formula = kept[0].at(self.file, key)
+        else:
+            formula = compile_formula(text, visible, functions=self.functions,
+                                      file=self.file, key=key)
+            if seen is not None:
+                if len(_KEPT_FORMULAS) >= MAX_KEPT_FORMULAS:
+                    _KEPT_FORMULAS.clear()
+                _KEPT_FORMULAS[(*seen, self.helpers)] = (formula, self.functions)
         if seen is not None:
             self.compiled[seen] = formula
         return formula
+
+
+MAX_KEPT_FORMULAS = 4096
+"""Most compiled formulas a process keeps between game loads (each at most
+``formula.MAX_LENGTH`` characters; the shipped games have about 30 each)."""
+_KEPT_FORMULAS: dict[tuple[Any, ...], tuple[Formula, Mapping[str, Any]]] = {}
+"""(text, the names it may read, the registered helpers' ids) -> its compiled Formula and
+those helpers (kept alive, so no other object takes their ids): the same inputs compile to
+the same code, so a later load takes it with its own file and key."""
 
 
 def load_game(config: Mapping[str, Any], *, source: str, solver: str = "gambit") -> GameTree:

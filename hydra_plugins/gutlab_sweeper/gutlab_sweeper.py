@@ -28,9 +28,11 @@ included.
 registering them, and dataclasses then cannot resolve string types.)
 """
 
+import functools
 import logging
 import os
 import re
+import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -108,6 +110,7 @@ class GutlabSweeper(BasicSweeper):
         name = str(OmegaConf.select(self.config, "experiment.name") or "sweep")
         self.inputs = None if validate_only else self._inputs()
         self.warm = not validate_only
+        self.queue = None if validate_only else _queue_for(self.launcher, self.hydra_context)
         first = 0
         while not self.is_done():
             batch = self.get_job_batch()
@@ -115,6 +118,16 @@ class GutlabSweeper(BasicSweeper):
             if validate_only:
                 continue
             folders = [sweep_dir / _value(job, "hydra.sweep.subdir") for job in batch]
+            if self.queue is not None:  # `gutlab paper`: on to the next sweep while they run
+                launched = self._unfinished(jobs, sweep_dir)
+                futures = _submit(self.queue, self.launcher, launched, first)
+                self.queue.hand_over(name, folders, functools.partial(
+                    self._finish, launched, futures, sweep_dir))
+                if launched:
+                    print(f"{name}: {len(launched)} jobs handed to the workers",
+                          file=sys.stderr, flush=True)
+                first += len(launched)
+                continue
             with SweepProgress(name, folders):
                 launched = self._unfinished(jobs, sweep_dir)
                 if launched:
@@ -126,6 +139,22 @@ class GutlabSweeper(BasicSweeper):
             first += len(launched)
             returns.append(results)
         return returns
+
+    def _finish(self, jobs: list["_Job"], futures: list, sweep_dir: Path) -> None:
+        """After a queued sweep's jobs (:class:`gutlab.jobs.SweepQueue`): note its rows'
+        inputs, then raise the first job's error (each job waited for)."""
+        failure: BaseException | None = None
+        returns = []
+        for future in futures:
+            try:
+                returns.append(future.result())
+            except BaseException as error:  # noqa: BLE001 - raised once all are done
+                failure = failure or error
+        self._note_written(jobs, sweep_dir)
+        if failure is not None:
+            raise failure
+        for done in returns:
+            _ = done.return_value  # raises if the job failed
 
     def _composed_jobs(self, batch: Sequence[Sequence[str]]) -> list["_Job"]:
         """One job per configuration and up to MAX_SEEDS_PER_JOB of its seeds, each composed
@@ -250,27 +279,35 @@ class GutlabSweeper(BasicSweeper):
                     note_inputs(folder, note, digest)
 
     def _launch(self, jobs: list["_Job"], first: int) -> Any:
-        """Launch the jobs; Hydra's local launcher gets the configs already composed."""
+        """Launch the jobs; Hydra's local launcher's jobs run here on the configs already
+        composed and checked (:func:`_run_composed`), as the launcher would run them."""
         from hydra._internal.core_plugins.basic_launcher import BasicLauncher
+        from hydra.core.utils import configure_log, setup_globals
 
         from gutlab.jobs import remember_checked
 
-        context = self.hydra_context
         if _is_joblib(self.launcher):
             return _launch_joblib(self.launcher, jobs, first)
         if type(self.launcher) is not BasicLauncher:  # composed again where the job runs
             return self.launcher.launch([job.overrides for job in jobs], initial_job_idx=first)
-        for job in jobs:  # run in this process, on the very config checked: no second check
+        setup_globals()  # (what BasicLauncher.launch does around its jobs)
+        logging_cfg = self.config.hydra.hydra_logging, self.config.hydra.verbose
+        configure_log(*logging_cfg)
+        Path(str(self.config.hydra.sweep.dir)).mkdir(parents=True, exist_ok=True)
+        log = logging.getLogger(__name__)
+        log.info(f"Launching {len(jobs)} jobs locally")
+        returns = []
+        for index, job in enumerate(jobs, start=first):
+            # run in this process, on the very config checked: no second check
             job.prepared.digests.update(
                 (seed, digest) for (seed, _), digest in zip(job.rows, job.digests, strict=True))
             remember_checked(job.cfg, job.prepared)
-        loader = context.config_loader
-        context.config_loader = _ComposedOnce(loader, {tuple(job.overrides): job.cfg
-                                                       for job in jobs})
-        try:
-            return self.launcher.launch([job.overrides for job in jobs], initial_job_idx=first)
-        finally:
-            context.config_loader = loader
+            log.info(f"\t#{index} : {' '.join(_shown_overrides(job.overrides))}")
+            returns.append(_run_composed(job.cfg, self.hydra_context,
+                                         self.launcher.task_function, job_id=index,
+                                         job_num=index))
+            configure_log(*logging_cfg)
+        return returns
 
     def get_job_batch(self) -> Sequence[Sequence[str]]:
         from gutlab.errors import ConfigError
@@ -670,24 +707,35 @@ def _chain_pick(cfg: DictConfig, group: str, choice: str) -> Any:
         entries = _defaults_entries(path)
         if entries is None:
             return _CONFLICT
-        todo.extend(entry for entry in entries if isinstance(entry, str) and entry != "_self_")
+        todo.extend(entry for entry in entries if entry != "_self_")
         pick = game_pick(str(path))
         if pick is not None:
             picks.add(pick)
     return _CONFLICT if len(picks) > 1 else next(iter(picks), None)
 
 
-def _defaults_entries(path: Path) -> list | None:
-    """A checked config file's defaults list (None if it is not one this module follows:
-    names of its group, ``_self_`` and the game's override)."""
-    import yaml
-
+def _defaults_entries(path: Path) -> tuple | None:
+    """The names in a checked config file's defaults list (None if the list is not one this
+    module follows: names of its group, ``_self_`` and the game's override)."""
     from gutlab.config_guard import MAX_CONFIG_BYTES
 
     try:
         text = path.read_text(encoding="utf-8")
-        data = yaml.safe_load(text) if len(text) <= MAX_CONFIG_BYTES else None
-    except (OSError, ValueError, yaml.YAMLError):
+    except (OSError, ValueError):
+        return None
+    return _defaults_in(text) if len(text) <= MAX_CONFIG_BYTES else None
+
+
+@functools.lru_cache(maxsize=256)
+def _defaults_in(text: str) -> tuple | None:
+    """:func:`_defaults_entries` of a file's text, parsed once per process (the key is the
+    text itself, read again at every call: an edited file is parsed again; at most 256 texts
+    of MAX_CONFIG_BYTES each)."""
+    import yaml
+
+    try:
+        data = yaml.safe_load(text)
+    except (ValueError, yaml.YAMLError):
         return None
     entries = (data.get("defaults") or []) if isinstance(data, dict) else None
     if not isinstance(entries, list):
@@ -699,7 +747,7 @@ def _defaults_entries(path: Path) -> list | None:
                 return None
         elif not isinstance(entry, str) or not SAFE_SEGMENT.match(entry):
             return None
-    return entries
+    return tuple(entry for entry in entries if isinstance(entry, str))
 
 
 _NO_LEAF = object()
@@ -712,24 +760,6 @@ def _leaf(cfg: DictConfig, key: str) -> Any:
     except Exception:  # noqa: BLE001 - e.g. an interpolation that fails: Hydra's to report
         return _NO_LEAF
     return _NO_LEAF if OmegaConf.is_config(found) else found
-
-
-class _ComposedOnce:
-    """The config loader as Hydra's local launcher sees it during a gutlab sweep: a job's
-    config is the one the sweeper composed and checked, not composed a second time."""
-
-    def __init__(self, loader: Any, composed: dict[tuple[str, ...], Any]) -> None:
-        self._loader = loader
-        self._composed = composed
-
-    def load_sweep_config(self, master_config: DictConfig, sweep_overrides: list[str]) -> Any:
-        found = self._composed.pop(tuple(sweep_overrides), None)
-        if found is None:
-            return self._loader.load_sweep_config(master_config, sweep_overrides)
-        return found
-
-    def __getattr__(self, name: str) -> Any:
-        return getattr(self._loader, name)
 
 
 WORKER_IMPORTS = ("gutlab.cli", "gutlab.jobs", "gutlab.domain", "gutlab.explore.domain",
@@ -752,6 +782,12 @@ def _warm_joblib_workers(launcher: Any) -> None:
     very same arguments. Once per process; a sweep whose rows all exist never calls it."""
     import threading
 
+    from gutlab.jobs import sweep_queue
+
+    queue = sweep_queue()
+    if queue is not None and _queue_for(launcher, None) is queue:
+        queue.warm(_import_for_jobs)  # (its pool's workers: started once per gutlab paper)
+        return
     if _WARMING:
         return
     workers = _joblib_workers(launcher)
@@ -802,6 +838,80 @@ def _is_joblib(launcher: Any) -> bool:
     return type(launcher) is JoblibLauncher
 
 
+def _queue_for(launcher: Any, hydra_context: Any) -> Any:
+    """The running ``gutlab paper``'s :class:`gutlab.jobs.SweepQueue` if this sweep can hand
+    its jobs to it: Hydra's joblib launcher with the queue's workers and joblib's defaults
+    otherwise (the pool knows no other setting), and no Hydra callbacks (they are told a
+    sweep ended when it returns); else None: the sweep waits for its jobs, as ever."""
+    from gutlab.jobs import sweep_queue
+
+    queue = sweep_queue()
+    if queue is None or not _is_joblib(launcher):
+        return None
+    if hydra_context is not None and hydra_context.callbacks.callbacks:
+        return None
+    from hydra_plugins.hydra_joblib_launcher.config import JobLibLauncherConf
+
+    defaults = JobLibLauncherConf()
+    settings = dict(launcher.joblib)
+    if any(settings.get(key) != getattr(defaults, key) for key in settings
+           if key != "n_jobs" and hasattr(defaults, key)):
+        return None
+    return queue if _joblib_workers(launcher) == queue.workers else None
+
+
+def _submit(queue: Any, launcher: Any, jobs: list["_Job"], first: int) -> list:
+    """The jobs submitted to the queue's pool, each on the config the sweeper composed and
+    checked (as :func:`_launch_joblib` runs them); their futures. What every job shares
+    (Hydra's context, the task, Hydra's singletons) is pickled here, once a sweep, before
+    the next sweep's composition changes any of it."""
+    import uuid
+
+    import cloudpickle
+    from hydra.core.singleton import Singleton
+    from hydra.core.utils import configure_log, setup_globals
+
+    if not jobs:
+        return []
+    setup_globals()
+    configure_log(launcher.config.hydra.hydra_logging, launcher.config.hydra.verbose)
+    Path(str(launcher.config.hydra.sweep.dir)).mkdir(parents=True, exist_ok=True)
+    logging.getLogger(__name__).info(f"Handing {len(jobs)} jobs to the {queue.workers} "
+                                     "workers, each on the config the sweeper composed")
+    shared = (uuid.uuid4().hex, cloudpickle.dumps(
+        (launcher.hydra_context, launcher.task_function, Singleton.get_state())))
+    executor = queue.executor()
+    return [executor.submit(_run_queued, first + index, cloudpickle.dumps(job.cfg), shared)
+            for index, job in enumerate(jobs)]
+
+
+def _run_queued(index: int, cfg_bytes: bytes, shared: tuple[str, bytes]) -> Any:
+    """In a queue's worker: a job :func:`_submit` pickled. Hydra's singletons are set once a
+    sweep in each worker (``Singleton.set_state`` discovers Hydra's plugins again, about 35
+    ms), not once a job as Hydra's joblib launcher sets them. What is alive then (modules,
+    Hydra's state) is frozen out of the garbage collector's passes (``gc.freeze``): loky's
+    workers collect after any task a second past the last collection (without psutil), and a
+    pass over every module's objects took about 55 ms, between most jobs."""
+    import gc
+    import pickle
+
+    from hydra.core.singleton import Singleton
+
+    from gutlab.jobs import WORKER_SWEEP
+
+    token, blob = shared
+    if WORKER_SWEEP.get("token") != token:
+        objects = pickle.loads(blob)
+        WORKER_SWEEP.clear()
+        WORKER_SWEEP.update(token=token, objects=objects)
+        Singleton.set_state(objects[2])
+        gc.unfreeze()  # (the sweep before's objects may be collected now)
+        gc.collect()
+        gc.freeze()
+    hydra_context, task_function, _ = WORKER_SWEEP["objects"]
+    return _run_returned(index, pickle.loads(cfg_bytes), hydra_context, task_function)
+
+
 def _launch_joblib(launcher: Any, jobs: list["_Job"], first: int) -> Any:
     """Hydra's joblib launch (``hydra_joblib_launcher._core.launch``), the workers given the
     configs the sweeper composed and checked instead of composing each job again."""
@@ -820,27 +930,95 @@ def _launch_joblib(launcher: Any, jobs: list["_Job"], first: int) -> Any:
                                      "each on the config the sweeper composed")
     state = Singleton.get_state()
     return Parallel(**settings)(
-        delayed(_run_composed)(first + index, job.cfg, launcher.hydra_context,
+        delayed(_run_in_worker)(first + index, job.cfg, launcher.hydra_context,
                                launcher.task_function, state)
         for index, job in enumerate(jobs))
 
 
-def _run_composed(index: int, cfg: DictConfig, hydra_context: Any, task_function: Any,
-                  singleton_state: dict) -> Any:
-    """In a joblib worker: Hydra's ``execute_job`` on a config composed by the sweeper."""
-    from hydra.core.hydra_config import HydraConfig
+def _run_in_worker(index: int, cfg: DictConfig, hydra_context: Any, task_function: Any,
+                   singleton_state: dict) -> Any:
+    """In a joblib worker: a job on the config the sweeper composed, Hydra's singletons set
+    as Hydra's joblib launcher sets them."""
     from hydra.core.singleton import Singleton
-    from hydra.core.utils import run_job, setup_globals
-    from omegaconf import open_dict
+
+    Singleton.set_state(singleton_state)
+    return _run_returned(index, cfg, hydra_context, task_function)
+
+
+def _run_returned(index: int, cfg: DictConfig, hydra_context: Any, task_function: Any) -> Any:
+    """In a worker: :func:`_run_composed`, its return going back without the configs (they
+    are only the job's own copies)."""
+    from hydra.core.utils import setup_globals
 
     setup_globals()
-    Singleton.set_state(singleton_state)
-    with open_dict(cfg):
-        cfg.hydra.job.id = f"{cfg.hydra.job.name}_{index}"
-        cfg.hydra.job.num = index
-    HydraConfig.instance().set_config(cfg)
-    return run_job(hydra_context=hydra_context, config=cfg, task_function=task_function,
-                   job_dir_key="hydra.sweep.dir", job_subdir_key="hydra.sweep.subdir")
+    done = _run_composed(cfg, hydra_context, task_function,
+                         job_id=f"{cfg.hydra.job.name}_{index}", job_num=index)
+    if not hydra_context.callbacks.callbacks:  # (a callback saw them in this worker)
+        done.cfg = done.hydra_cfg = None
+    return done
+
+
+def _run_composed(cfg: DictConfig, hydra_context: Any, task_function: Any, *, job_id: Any,
+                  job_num: int) -> Any:
+    """Hydra's ``run_job`` (``hydra.core.utils``) on a config the sweeper composed, without
+    the config's three copies and the second ``HydraConfig.set_config`` it makes (about 25 ms
+    a job): gutlab's task runs on ``cfg`` itself, which keeps its ``hydra`` node (Hydra hands
+    a copy without it; gutlab's checks and row hashes leave that node out either way). A job
+    with Hydra callbacks, ``hydra.job.chdir`` or an ``hydra.output_subdir`` goes through
+    Hydra's own ``run_job``, for the files and the configs they are given."""
+    from hydra.core.hydra_config import HydraConfig
+    from hydra.core.utils import (
+        JobReturn,
+        JobRuntime,
+        JobStatus,
+        _flush_loggers,
+        configure_log,
+        env_override,
+        run_job,
+    )
+    from omegaconf import open_dict, read_write
+
+    with open_dict(cfg):  # (as the launchers set them)
+        cfg.hydra.job.id = job_id
+        cfg.hydra.job.num = job_num
+    if (hydra_context.callbacks.callbacks or cfg.hydra.job.chdir
+            or cfg.hydra.output_subdir is not None):
+        return run_job(hydra_context=hydra_context, config=cfg, task_function=task_function,
+                       job_dir_key="hydra.sweep.dir", job_subdir_key="hydra.sweep.subdir")
+    hydra = HydraConfig.instance()
+    saved = hydra.cfg
+    try:
+        hydra.set_config(cfg)  # (the sweep folders may read the hydra node: set it first)
+        output_dir = os.path.join(str(OmegaConf.select(cfg, "hydra.sweep.dir")),
+                                  str(OmegaConf.select(cfg, "hydra.sweep.subdir")))
+        for node in (cfg.hydra.runtime, hydra.cfg.hydra.runtime):
+            with read_write(node), open_dict(node):
+                node.output_dir = os.path.abspath(output_dir)
+        done = JobReturn(overrides=OmegaConf.to_container(cfg.hydra.overrides.task),
+                         hydra_cfg=hydra.cfg)
+        Path(output_dir).mkdir(parents=True, exist_ok=True)
+        done.working_dir = os.getcwd()
+        configure_log(cfg.hydra.job_logging, cfg.hydra.verbose)
+        done.cfg = cfg
+        with env_override(hydra.cfg.hydra.job.env_set):
+            try:
+                done.return_value = task_function(cfg)
+                done.status = JobStatus.COMPLETED
+            except Exception as error:  # noqa: BLE001 - as run_job: the sweeper raises it
+                done.return_value = error
+                done.status = JobStatus.FAILED
+        done.task_name = JobRuntime.instance().get("name")
+        _flush_loggers()
+        return done
+    finally:
+        hydra.cfg = saved
+
+
+def _shown_overrides(overrides: Sequence[str]) -> list[str]:
+    """A job's overrides as Hydra's launchers log them (without ``hydra.`` settings)."""
+    from hydra.core.utils import filter_overrides
+
+    return filter_overrides(overrides)
 
 
 def _value(job: Sequence[str], key: str) -> str | None:
