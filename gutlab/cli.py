@@ -504,8 +504,10 @@ def _paper(args: list[str]) -> None:
     start = time.perf_counter()
     failed = []
     try:
-        with queued_sweeps(jobs) if jobs > 1 else contextlib.nullcontext():
+        with queued_sweeps(jobs) if jobs > 1 else contextlib.nullcontext() as queue:
             for index, name in enumerate(chosen, start=1):
+                if queue is not None and queue.failed():
+                    break  # (reported once the jobs handed over are done)
                 print(f"[{index}/{len(chosen)}] experiment {name} on {jobs} worker(s)",
                       flush=True)
                 try:

@@ -417,6 +417,7 @@ class SweepQueue:
         self.workers = workers
         self.since_ns = time.time_ns()
         self.sweeps: list[tuple[str, list[Path], Any]] = []
+        self.futures: list[Any] = []
         self._executor: Any = None
 
     def executor(self) -> Any:
@@ -439,9 +440,21 @@ class SweepQueue:
             for _ in range(self.workers):
                 executor.submit(task)
 
-    def hand_over(self, name: str, folders: Sequence[Path], finish: Any) -> None:
-        """A sweep whose jobs were submitted: ``finish()`` is called once they are done."""
+    def hand_over(self, name: str, folders: Sequence[Path], futures: Sequence[Any],
+                  finish: Any) -> None:
+        """A sweep whose jobs were submitted (their ``futures``): ``finish()`` is called once
+        they are done."""
         self.sweeps.append((name, list(folders), finish))
+        self.futures.extend(futures)
+
+    def failed(self) -> bool:
+        """Whether a job handed over has already failed (``gutlab paper`` then starts no
+        further sweep)."""
+        for future in self.futures:
+            if future.done() and (future.exception() is not None or getattr(
+                    getattr(future.result(), "status", None), "name", None) == "FAILED"):
+                return True
+        return False
 
     def drain(self) -> BaseException | None:
         """Wait for every handed-over job; each sweep's ``finish`` in order. The first error
@@ -466,7 +479,7 @@ class SweepQueue:
                 self._executor = None
             raise
         finally:
-            self.sweeps = []
+            self.sweeps, self.futures = [], []
             if self._executor is not None:
                 self._executor.shutdown(wait=True)
                 self._executor = None

@@ -121,7 +121,7 @@ class GutlabSweeper(BasicSweeper):
             if self.queue is not None:  # `gutlab paper`: on to the next sweep while they run
                 launched = self._unfinished(jobs, sweep_dir)
                 futures = _submit(self.queue, self.launcher, launched, first)
-                self.queue.hand_over(name, folders, functools.partial(
+                self.queue.hand_over(name, folders, futures, functools.partial(
                     self._finish, launched, futures, sweep_dir))
                 if launched:
                     print(f"{name}: {len(launched)} jobs handed to the workers",
