@@ -125,7 +125,10 @@ def breakdown(args: list[str]) -> None:
     timed(jobs, "prepare_job", "check a job (prepare_job)")
     # (Hydra's plugin scan executes its launcher modules again, which then import run_job
     # anew from hydra.core.utils: patched there, not in the launcher's module)
-    timed(hydra_utils, "run_job", "Hydra's run_job (with the episodes)")
+    timed(hydra_utils, "run_job", "Hydra's run_job (with the episodes)")  # (the sweeper
+    # runs its composed jobs without it, gutlab_sweeper._run_composed, unless they ask for
+    # Hydra's callbacks, chdir or output files)
+    timed(cli, "_run_sweep_job", "a sweep job's task (with the episodes)")
     timed(HydraConfig, "set_config", "HydraConfig.set_config")
     timed(hydra_utils, "_save_config", "write .hydra/ files")
     timed(jobs, "row_hashes" if hasattr(jobs, "row_hashes") else "row_hash",

@@ -53,7 +53,9 @@ HELP = {
 Run the paper's experiment sweeps (interaction, prediction, robotarium) on this machine's
 cores, then write their tables and figures into DIR (default results/). Finished jobs are
 skipped, so an interrupted run picks up where it stopped; a job another run has started is
-left to it.
+left to it. Every job of a sweep is checked before any of them runs; on several workers the
+next sweep is checked while they run, and a failed job is reported once the jobs already
+handed to the workers are done.
 
 options:
   trials=N           seeds 0 .. N-1 of every configuration (default: the presets' 10)

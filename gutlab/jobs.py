@@ -516,6 +516,21 @@ def queued_sweeps(workers: int) -> Iterator[SweepQueue]:
             raise error
 
 
+_FROZEN: list[bool] = []
+
+
+def freeze_once() -> None:
+    """Once per process, after a sweep's first checks: collect, then freeze what is alive
+    (modules, Hydra's state, the domains) out of the garbage collector's later passes
+    (``gc.freeze``). A full pass over it took about 80 ms, ten times a `gutlab paper`."""
+    import gc
+
+    if not _FROZEN:
+        _FROZEN.append(True)
+        gc.collect()
+        gc.freeze()
+
+
 def sweep_queue() -> SweepQueue | None:
     """The running ``gutlab paper``'s :class:`SweepQueue`, if it overlaps its sweeps."""
     return _SWEEP_QUEUE[-1] if _SWEEP_QUEUE else None

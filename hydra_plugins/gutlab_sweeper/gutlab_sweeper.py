@@ -96,7 +96,7 @@ class GutlabSweeper(BasicSweeper):
         before any runs; the jobs whose rows all exist are not launched; a progress line."""
         from hydra.core.override_parser.overrides_parser import OverridesParser
 
-        from gutlab.jobs import SweepProgress
+        from gutlab.jobs import SweepProgress, freeze_once
 
         parser = OverridesParser.create(config_loader=self.hydra_context.config_loader)
         overrides = parser.parse_overrides([*self._parse_config(), *arguments])
@@ -117,6 +117,7 @@ class GutlabSweeper(BasicSweeper):
             jobs = self._composed_jobs(batch)  # every configuration checked before any runs
             if validate_only:
                 continue
+            freeze_once()  # (the checks imported the domains: what stays alive is known)
             folders = [sweep_dir / _value(job, "hydra.sweep.subdir") for job in batch]
             if self.queue is not None:  # `gutlab paper`: on to the next sweep while they run
                 launched = self._unfinished(jobs, sweep_dir)
