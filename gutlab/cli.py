@@ -24,6 +24,8 @@ from gutlab.jobs import JobLock as _JobLock  # noqa: F401 - the name the lock te
 from gutlab.paths import conf_packages, config_dir
 
 EXIT_USAGE = 2
+EXIT_INTERRUPTED = 130
+"""Ctrl-C, as a shell reports a command stopped by SIGINT (128 + 2)."""
 
 USAGE = """usage: gutlab <command> [options] [overrides]
 
@@ -1151,6 +1153,12 @@ def main(argv: Sequence[str] | None = None) -> None:
         _main(args)
     except BrokenPipeError:
         _end_quietly()
+    except KeyboardInterrupt:
+        if _tracebacks():
+            raise
+        print("gutlab: interrupted; the rows already written are kept (run it again to go on)",
+              file=sys.stderr)
+        raise SystemExit(EXIT_INTERRUPTED) from None
 
 
 def _end_quietly() -> None:

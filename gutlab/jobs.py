@@ -13,6 +13,7 @@ from __future__ import annotations
 import contextlib
 import os
 import re
+import signal
 import sys
 import threading
 import time
@@ -432,6 +433,19 @@ class SweepQueue:
             self._executor = ProcessPoolExecutor(max_workers=self.workers, env=env)
         return self._executor
 
+    def abort(self) -> None:
+        """Stop at once: the workers are killed, no handed-over job finishes (its rows are
+        written whole or not at all; its folder locks go with its process)."""
+        if self._executor is not None:
+            # killed here, not by loky's shutdown(kill_workers=True): its manager thread may
+            # not get to them before this process exits (an orphan would run on), and it
+            # reports the futures cancelled under it as a traceback
+            for process in list(getattr(self._executor, "_processes", {}).values()):
+                with contextlib.suppress(OSError, AttributeError, TypeError):
+                    os.kill(process.pid, signal.SIGKILL)
+            self._executor = None
+        self.sweeps, self.futures = [], []
+
     def warm(self, task: Any) -> None:
         """Start the workers now, each running ``task`` (its imports) while this process
         composes the first sweep; once per queue."""
@@ -474,9 +488,7 @@ class SweepQueue:
                             if isinstance(error, KeyboardInterrupt):
                                 raise
         except KeyboardInterrupt:
-            if self._executor is not None:
-                self._executor.shutdown(wait=False, kill_workers=True)
-                self._executor = None
+            self.abort()
             raise
         finally:
             self.sweeps, self.futures = [], []
@@ -509,6 +521,9 @@ def queued_sweeps(workers: int) -> Iterator[SweepQueue]:
     try:
         yield queue
         failed = False
+    except KeyboardInterrupt:
+        queue.abort()  # (as joblib does: no job of a stopped `gutlab paper` goes on)
+        raise
     finally:
         _SWEEP_QUEUE.remove(queue)
         error = queue.drain()

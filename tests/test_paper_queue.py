@@ -175,3 +175,30 @@ def test_leaving_the_queue_raises_the_first_failure_after_every_sweep_finished()
             queue.hand_over("d", [], [], finish("d", RuntimeError("hidden")))
             raise KeyError("own")
     assert finished[-1] == "d"
+
+
+def test_ctrl_c_stops_the_workers_at_once_in_one_line(tmp_path):
+    """Ctrl-C (SIGINT to the process group, as a terminal sends it) while queued jobs run:
+    one line, exit 130, no row half-written, and a rerun goes on where it stopped."""
+    import signal
+    import time
+
+    results = tmp_path / "out"
+    command = [sys.executable, "-m", "gutlab", "paper", "trials=1", "--jobs", "2", "--only",
+               "robotarium,prediction", "--results", str(results)]
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               text=True, cwd=tmp_path, start_new_session=True)
+    deadline = time.monotonic() + 120
+    while not list(results.rglob("result.json")) and time.monotonic() < deadline:
+        time.sleep(0.1)  # (a job is running in a worker)
+    os.killpg(process.pid, signal.SIGINT)
+    _, stderr = process.communicate(timeout=60)  # (an orphaned worker would hold the pipe)
+    assert process.returncode == 130, stderr
+    assert "gutlab: interrupted" in stderr and "Traceback" not in stderr
+    assert not list(results.rglob("*.tmp"))
+    kept = rows(results)
+    assert 0 < len(kept) < 27
+    again = paper(tmp_path, "out", "--jobs", "2", "--only", "robotarium,prediction")
+    assert again.returncode == 0, again.stderr
+    finished = rows(results)
+    assert len(finished) == 27 and all(finished[k] == row for k, row in kept.items())

@@ -149,8 +149,8 @@ class GutlabSweeper(BasicSweeper):
         for future in futures:
             try:
                 returns.append(future.result())
-            except BaseException as error:  # noqa: BLE001 - raised once all are done
-                failure = failure or error
+            except (Exception, SystemExit) as error:  # noqa: BLE001 - raised once all
+                failure = failure or error  # are done (SystemExit: a job's one-line error)
         self._note_written(jobs, sweep_dir)
         if failure is not None:
             raise failure
@@ -180,7 +180,7 @@ class GutlabSweeper(BasicSweeper):
             if getattr(self, "warm", False) and any(
                     not (self._folder(subdir) / "result.json").is_file()
                     for subdir in subdirs):  # a row is missing: a job will run, start
-                _warm_joblib_workers(self.launcher)  # the workers now (rows present
+                _warm_workers(self)  # the workers now (rows present
                 # with changed inputs may all be kept: no workers for them)
             pending.append((len(jobs), overrides, seeds, subdirs, notes))
             jobs.append(None)
@@ -783,12 +783,6 @@ def _warm_joblib_workers(launcher: Any) -> None:
     very same arguments. Once per process; a sweep whose rows all exist never calls it."""
     import threading
 
-    from gutlab.jobs import sweep_queue
-
-    queue = sweep_queue()
-    if queue is not None and _queue_for(launcher, None) is queue:
-        queue.warm(_import_for_jobs)  # (its pool's workers: started once per gutlab paper)
-        return
     if _WARMING:
         return
     workers = _joblib_workers(launcher)
@@ -811,6 +805,16 @@ def _warm_joblib_workers(launcher: Any) -> None:
     thread = threading.Thread(target=warm, name="gutlab-warm-workers", daemon=True)
     _WARMING.append(thread)
     thread.start()
+
+
+def _warm_workers(sweeper: GutlabSweeper) -> None:
+    """Start the workers this sweep's jobs will run on: the queue's (``gutlab paper``, once
+    for its sweeps) or the joblib launcher's (:func:`_warm_joblib_workers`)."""
+    queue = getattr(sweeper, "queue", None)
+    if queue is not None:
+        queue.warm(_import_for_jobs)
+    else:
+        _warm_joblib_workers(sweeper.launcher)
 
 
 def _warmed() -> None:
