@@ -864,6 +864,10 @@ def run_hydra(command: str, args: Sequence[str], task: Callable[[Any], None],
         try:
             task(cfg)
         except GutlabError as error:
+            from gutlab.jobs import WORKER_SWEEP  # (looked up here, in the job's process)
+
+            if WORKER_SWEEP:  # a `gutlab paper` worker: the paper's process reports it, once
+                raise
             _fail(error)
         except BrokenPipeError:  # inside Hydra's job, which would report it as an error
             _end_quietly()

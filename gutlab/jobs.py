@@ -73,8 +73,8 @@ class Job:
 
 
 _CHECKED_JOBS: dict[tuple[str, ...], Job] = {}
-"""Jobs a sweep checked and launches in this process (Hydra's local launcher runs the very
-config the sweeper composed), by :func:`sweep_job_key`: such a job needs no second check."""
+"""Jobs a sweep checked and runs in this process (with Hydra's local launcher the sweeper runs
+the very config it composed), by :func:`sweep_job_key`: such a job needs no second check."""
 
 
 def sweep_job_key(hydra_node: Any) -> tuple[str, ...]:
@@ -426,10 +426,12 @@ class SweepQueue:
         launcher uses, through joblib), workers limited to their share of BLAS threads as
         joblib limits them."""
         if self._executor is None:
+            from joblib import cpu_count
             from joblib.externals.loky import ProcessPoolExecutor
 
-            threads = str(max((os.cpu_count() or 1) // self.workers, 1))
-            env = {name: threads for name in WORKER_THREAD_VARIABLES if name not in os.environ}
+            threads = str(max(cpu_count() // self.workers, 1))
+            env = {name: os.environ.get(name, threads) for name in WORKER_THREAD_VARIABLES}
+            env.setdefault("ENABLE_IPC", os.environ.get("ENABLE_IPC", "1"))  # (TBB's, as joblib)
             self._executor = ProcessPoolExecutor(max_workers=self.workers, env=env)
         return self._executor
 
@@ -501,7 +503,8 @@ class SweepQueue:
 WORKER_THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
                            "BLIS_NUM_THREADS", "VECLIB_MAXIMUM_THREADS", "NUMBA_NUM_THREADS",
                            "NUMEXPR_NUM_THREADS")
-"""The thread-count variables joblib sets in its workers (their share of the cores)."""
+"""The thread-count variables joblib sets in its workers: their share of the cores
+(``joblib.cpu_count()``, which respects CPU limits) unless this process sets them."""
 WORKER_SWEEP: dict[str, Any] = {}
 """In a queue's worker: the running sweep's token and the objects its jobs share (Hydra's
 context, the task, Hydra's singletons), unpickled once. Kept here, not in the sweeper's

@@ -17,31 +17,40 @@ FAULTS = textwrap.dedent('''
     """Test-only faults for `gutlab paper` and its worker processes (GUTLAB_TEST_FAULT)."""
     import os
 
-    _fault = os.environ.get("GUTLAB_TEST_FAULT", "")
-    if _fault:
-        _kind, _, _what = _fault.partition(":")
-        import gutlab.cli as _cli
-        import gutlab.jobs as _jobs
-        from gutlab.errors import ConfigError as _ConfigError
+    def _install(kind, what):
+        import time
 
-        if _kind == "episode":
-            _episode = _cli._episode
+        import gutlab.cli as cli
+        import gutlab.jobs as jobs
+        from gutlab.errors import ConfigError, GutlabError
 
-            def _failing(cfg, job, seed, digest, **options):
-                if job.choices.get("scenario") == _what:
-                    raise RuntimeError(f"injected failure in {_what}")
-                return _episode(cfg, job, seed, digest, **options)
+        if kind in ("episode", "gutlab"):
+            episode = cli._episode
 
-            _cli._episode = _failing
-        elif _kind == "check":
-            _prepare = _jobs.prepare_job
+            def failing(cfg, job, seed, digest, **options):
+                if job.choices.get("scenario") == what:
+                    if kind == "gutlab":
+                        raise GutlabError(f"injected error in {what}")
+                    raise RuntimeError(f"injected failure in {what}")
+                return episode(cfg, job, seed, digest, **options)
 
-            def _refused(cfg):
-                if cfg.get("experiment_name") == _what:
-                    raise _ConfigError(f"injected refusal of {_what}", key="scenario")
-                return _prepare(cfg)
+            cli._episode = failing
+        elif kind in ("check", "slow"):
+            prepare = jobs.prepare_job
+            slept = []
 
-            _jobs.prepare_job = _refused
+            def refused(cfg):
+                if cfg.get("experiment_name") == what:
+                    if kind == "check":
+                        raise ConfigError(f"injected refusal of {what}", key="scenario")
+                    if not slept:
+                        slept.append(time.sleep(4))
+                return prepare(cfg)
+
+            jobs.prepare_job = refused
+
+    for _fault in filter(None, os.environ.get("GUTLAB_TEST_FAULT", "").split(",")):
+        _install(*_fault.split(":", 1))
 ''')
 
 
@@ -105,6 +114,30 @@ def test_a_failing_job_is_one_line_once_every_queued_job_is_done(tmp_path):
         for method in ("gut", "greedy", "random"))  # every other job ran to its row
     assert noted(tmp_path / "out") == set(written)
     assert "sweeps done" not in done.stdout and not list((tmp_path / "out").glob("*.csv"))
+
+
+def test_a_gutlab_error_in_queued_jobs_is_one_line(tmp_path):
+    """Each failing job's GutlabError goes back to the paper's process, which says it once."""
+    done = paper(tmp_path, "out", "--jobs", "2", "--only", "robotarium",
+                 fault="gutlab:robotarium_1v2")
+    assert done.returncode == 2, done.stderr
+    assert "Traceback" not in done.stderr and "Error executing job" not in done.stderr
+    errors = [line for line in done.stderr.splitlines() if "error" in line.lower()]
+    assert errors == ["gutlab: error: injected error in robotarium_1v2"], done.stderr
+    assert len(rows(tmp_path / "out")) == 6  # (3 methods of robotarium_1v2 failed)
+
+
+def test_no_further_sweep_starts_once_a_handed_over_job_failed(tmp_path):
+    """The second sweep's check takes long enough for the first sweep's failure to show:
+    the third sweep is not started, the second's jobs (handed over) all run."""
+    done = paper(tmp_path, "out", "--jobs", "2", "--only", "robotarium,prediction,interaction",
+                 fault="episode:robotarium_1v1,slow:prediction")
+    assert done.returncode == 2, done.stderr
+    assert "injected failure in robotarium_1v1" in done.stderr
+    assert "experiment interaction" not in done.stdout
+    assert not (tmp_path / "out" / "runs" / "interaction").exists()
+    written = rows(tmp_path / "out")
+    assert sum(k.startswith("runs/prediction/") for k in written) == 18
 
 
 def test_a_later_sweep_refused_at_its_check_waits_for_the_jobs_handed_over(tmp_path):

@@ -20,10 +20,12 @@ one seed a job, so that the sweep ends on single episodes. Hydra composes the fi
 each set of group choices; a job differing from it only in values (another seed chunk,
 another ``scenario.information``) is derived from it, and a job whose scenario and method were each
 composed with the same other overrides takes their nodes from those compositions
-(:class:`Compositions`; the jobs with new choices are composed first). Hydra's local launcher
-and the joblib workers are given the configs already composed. While the launcher runs, a
-progress line counts the rows that appear (any launcher: local cores, Slurm, Ray), kept rows
-included.
+(:class:`Compositions`; the jobs with new choices are composed first). The jobs of Hydra's
+local and joblib launchers run on the configs already composed (:func:`_run_composed`, Hydra's
+``run_job`` without its copies); under ``gutlab paper`` on several workers a sweep hands its
+checked jobs to the paper's one pool and returns (:class:`gutlab.jobs.SweepQueue`). While the
+jobs run, a progress line counts the rows that appear (any launcher: local cores, Slurm, Ray),
+kept rows included.
 (No ``from __future__ import annotations`` here: Hydra executes plugin modules without
 registering them, and dataclasses then cannot resolve string types.)
 """
@@ -135,8 +137,7 @@ class GutlabSweeper(BasicSweeper):
                     _warmed()  # the workers' head start is over (one pool at a time)
                 results = self._launch(launched, first) if launched else []
             self._note_written(launched, sweep_dir)
-            for result in results:
-                _ = result.return_value  # raises if the job failed
+            _raise_first_failure(results)
             first += len(launched)
             returns.append(results)
         return returns
@@ -154,8 +155,7 @@ class GutlabSweeper(BasicSweeper):
         self._note_written(jobs, sweep_dir)
         if failure is not None:
             raise failure
-        for done in returns:
-            _ = done.return_value  # raises if the job failed
+        _raise_first_failure(returns)
 
     def _composed_jobs(self, batch: Sequence[Sequence[str]]) -> list["_Job"]:
         """One job per configuration and up to MAX_SEEDS_PER_JOB of its seeds, each composed
@@ -727,11 +727,15 @@ def _defaults_entries(path: Path) -> tuple | None:
     return _defaults_in(text) if len(text) <= MAX_CONFIG_BYTES else None
 
 
-@functools.lru_cache(maxsize=256)
+MAX_PARSED_DEFAULTS = 256
+"""Most config files' defaults lists kept parsed per process (each text at most
+``MAX_CONFIG_BYTES``, so 16 MiB at most; `gutlab paper` reads about 20 files)."""
+
+
+@functools.lru_cache(maxsize=MAX_PARSED_DEFAULTS)
 def _defaults_in(text: str) -> tuple | None:
     """:func:`_defaults_entries` of a file's text, parsed once per process (the key is the
-    text itself, read again at every call: an edited file is parsed again; at most 256 texts
-    of MAX_CONFIG_BYTES each)."""
+    text itself, read again at every call: an edited file is parsed again)."""
     import yaml
 
     try:
@@ -780,7 +784,9 @@ def _warm_joblib_workers(launcher: Any) -> None:
     """Start the joblib launcher's worker processes, and their imports, in a thread while this
     process composes and checks every job (serial work that used to come first): the
     launcher then finds them in joblib's reusable executor, since it asks for one with the
-    very same arguments. Once per process; a sweep whose rows all exist never calls it."""
+    very same arguments. Once per process; a sweep whose rows all exist never calls it (a
+    sweep handing its jobs to ``gutlab paper``'s queue starts that pool instead,
+    :func:`_warm_workers`)."""
     import threading
 
     if _WARMING:
@@ -1024,6 +1030,15 @@ def _shown_overrides(overrides: Sequence[str]) -> list[str]:
     from hydra.core.utils import filter_overrides
 
     return filter_overrides(overrides)
+
+
+def _raise_first_failure(returns: Sequence[Any]) -> None:
+    """Raise the first failed job's error, as ``JobReturn.return_value`` does, without the
+    line Hydra then writes to stderr: gutlab reports the error itself, in one line."""
+    for done in returns:
+        if done.status.name == "FAILED":
+            raise done._return_value  # (return_value's own: it writes the line first)
+        _ = done.return_value  # (not finished: Hydra's own error)
 
 
 def _value(job: Sequence[str], key: str) -> str | None:
