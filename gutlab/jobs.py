@@ -535,6 +535,7 @@ def queued_sweeps(workers: int) -> Iterator[SweepQueue]:
 
 
 _FROZEN: list[bool] = []
+"""Whether :func:`freeze_once` has run in this process."""
 
 
 def freeze_once() -> None:
