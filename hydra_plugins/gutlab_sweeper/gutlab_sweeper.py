@@ -283,7 +283,7 @@ class GutlabSweeper(BasicSweeper):
         """Launch the jobs; Hydra's local launcher's jobs run here on the configs already
         composed and checked (:func:`_run_composed`), as the launcher would run them."""
         from hydra._internal.core_plugins.basic_launcher import BasicLauncher
-        from hydra.core.utils import configure_log, setup_globals
+        from hydra.core.utils import configure_log, filter_overrides, setup_globals
 
         from gutlab.jobs import remember_checked
 
@@ -303,7 +303,7 @@ class GutlabSweeper(BasicSweeper):
             job.prepared.digests.update(
                 (seed, digest) for (seed, _), digest in zip(job.rows, job.digests, strict=True))
             remember_checked(job.cfg, job.prepared)
-            log.info(f"\t#{index} : {' '.join(_shown_overrides(job.overrides))}")
+            log.info(f"\t#{index} : {' '.join(filter_overrides(job.overrides))}")
             returns.append(_run_composed(job.cfg, self.hydra_context,
                                          self.launcher.task_function, job_id=index,
                                          job_num=index))
@@ -1023,13 +1023,6 @@ def _run_composed(cfg: DictConfig, hydra_context: Any, task_function: Any, *, jo
         return done
     finally:
         hydra.cfg = saved
-
-
-def _shown_overrides(overrides: Sequence[str]) -> list[str]:
-    """A job's overrides as Hydra's launchers log them (without ``hydra.`` settings)."""
-    from hydra.core.utils import filter_overrides
-
-    return filter_overrides(overrides)
 
 
 def _raise_first_failure(returns: Sequence[Any]) -> None:
