@@ -1160,6 +1160,11 @@ def main(argv: Sequence[str] | None = None) -> None:
     except KeyboardInterrupt:
         if _tracebacks():
             raise
+        import signal
+
+        # a Ctrl-C still pending while the process ends (the workers' own, a second one)
+        # would otherwise kill it with SIGINT after this line, not exit 130
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
         print("gutlab: interrupted; the rows already written are kept (run it again to go on)",
               file=sys.stderr)
         raise SystemExit(EXIT_INTERRUPTED) from None
