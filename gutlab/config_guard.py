@@ -393,10 +393,11 @@ def _checked_result(source, normalized: str, text: str, shown: str, trusted: boo
 
 def _copied(result):
     """A ConfigResult of its own: Hydra pops ``defaults`` from the config it loads."""
-    import copy
     import dataclasses
 
-    return dataclasses.replace(result, config=copy.deepcopy(result.config),
+    from gutlab.configcopy import copied
+
+    return dataclasses.replace(result, config=copied(result.config),
                                header=dict(result.header))
 
 

@@ -491,9 +491,9 @@ are composed again). Any override it cannot follow (a
     def _swapped(self, overrides: list[str]) -> tuple[list[str], DictConfig] | None:
         """A composed base with the job's scenario and method choices swapped in, and the
         overrides it stands for (the job's choices, the template's other values)."""
-        import copy
+        from omegaconf import flag_override, open_dict, read_write
 
-        from omegaconf import open_dict, read_write
+        from gutlab.configcopy import copied
 
         if not self._swapping:
             return None
@@ -519,12 +519,12 @@ are composed again). Any override it cannot follow (a
         nodes["game"] = (donor, str(donor.hydra.runtime.choices.game))
         renamed = {old: new for old, new in zip(base_overrides, target, strict=True)
                    if old != new}
-        cfg = copy.deepcopy(base)
+        cfg = copied(base)
         choices = cfg.hydra.runtime.choices
-        with read_write(cfg), open_dict(cfg):
+        with read_write(cfg), open_dict(cfg), flag_override(cfg, "no_deepcopy_set_nodes", True):
             for group, (donor, choice) in nodes.items():
-                if str(choices.get(group)) != choice:
-                    cfg[group] = donor._get_node(group)  # (a copy, its parent this config)
+                if str(choices.get(group)) != choice:  # (a copy, its parent this config)
+                    cfg[group] = copied(donor._get_node(group))
         with read_write(cfg.hydra), open_dict(cfg.hydra):
             for group, (_, choice) in nodes.items():
                 choices[group] = choice
@@ -579,7 +579,7 @@ are composed again). Any override it cannot follow (a
                  overrides: list[str], *, fresh: bool = False) -> DictConfig | None:
         """``base`` (a copy of it, unless ``fresh``: made for this job) with the values of
         ``overrides`` that differ from ``base_overrides``; None if Hydra must compose."""
-        import copy
+        from gutlab.configcopy import copied
 
         changed = [(old, new) for old, new in zip(base_overrides, overrides, strict=True)
                    if old != new]
@@ -609,7 +609,7 @@ are composed again). Any override it cannot follow (a
         if self._dirname(base, records.task) != base.hydra.job.override_dirname:
             return None
         renamed = dict(changed)
-        cfg = base if fresh else copy.deepcopy(base)
+        cfg = base if fresh else copied(base)
         OmegaConf.copy_cache(from_config=self.master, to_config=cfg)  # as load_sweep_config
         try:
             for item in parsed:
@@ -999,7 +999,7 @@ def _run_composed(cfg: DictConfig, hydra_context: Any, task_function: Any, *, jo
     hydra = HydraConfig.instance()
     saved = hydra.cfg
     try:
-        hydra.set_config(cfg)  # (the sweep folders may read the hydra node: set it first)
+        _set_hydra_config(hydra, cfg)  # (the sweep folders may read the hydra node)
         output_dir = os.path.join(str(OmegaConf.select(cfg, "hydra.sweep.dir")),
                                   str(OmegaConf.select(cfg, "hydra.sweep.subdir")))
         for node in (cfg.hydra.runtime, hydra.cfg.hydra.runtime):
@@ -1023,6 +1023,26 @@ def _run_composed(cfg: DictConfig, hydra_context: Any, task_function: Any, *, jo
         return done
     finally:
         hydra.cfg = saved
+
+
+def _set_hydra_config(hydra: Any, cfg: DictConfig) -> None:
+    """``HydraConfig.set_config(cfg)``, its copy of the ``hydra`` node made by
+    :func:`gutlab.configcopy.copied` (OmegaConf's own copy of it took about 4 ms a job)."""
+    from hydra.conf import HydraConf
+    from omegaconf import flag_override
+
+    from gutlab.configcopy import copied
+
+    OmegaConf.set_readonly(cfg.hydra, True)
+    kind = OmegaConf.get_type(cfg, "hydra")
+    if kind is None or not issubclass(kind, HydraConf):
+        hydra.set_config(cfg)  # (Hydra's own refusal)
+        return
+    shown = DictConfig(content={})  # (as OmegaConf.masked_copy(cfg, "hydra") makes it)
+    with flag_override(shown, "no_deepcopy_set_nodes", True):
+        shown["hydra"] = copied(cfg._get_node("hydra"))
+    shown.hydra._set_parent(cfg)  # (Hydra's own hack: the job's config reads hydra's node)
+    hydra.cfg = shown
 
 
 def _raise_first_failure(returns: Sequence[Any]) -> None:
