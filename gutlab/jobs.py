@@ -613,11 +613,11 @@ def row_hashes(cfg: Any, seeds: Sequence[int]) -> list[str]:
     once and resolved per seed (a copy without ``hydra`` costs three resolutions)."""
     from omegaconf import OmegaConf
 
-    from gutlab.results import config_hash
+    from gutlab.results import NOT_HASHED, config_hash
 
     keys = [key for key in cfg if key != "hydra"]
-    plain = _resolved_alike(cfg, keys)
-    if plain is not None:
+    plain = _resolved_alike(cfg, [key for key in keys if key not in NOT_HASHED])
+    if plain is not None:  # (config_hash leaves out what was not resolved)
         return [config_hash({**plain, "seed": seed}) for seed in seeds]
     task = OmegaConf.masked_copy(cfg, keys)
     digests = []
