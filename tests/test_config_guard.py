@@ -260,3 +260,54 @@ def test_a_scenario_picks_its_game_once():
             "  - override /game@_global_.game: robotarium_single\n")
     with pytest.raises(ConfigError, match="picks its game once"):
         check_config_text(text, file="s.yaml", group="scenario")
+
+
+TRICKY_YAML = [
+    "a: 1e3\nb: 1_000\nc: .inf\nd: -.5\ne: 1.\nf: 0x1F\ng: 0o17\nh: 012\n",
+    "when: 2001-12-14\nday: 2001-12-14t21:59:43.10-05:00\n",
+    "yes_: yes\nno_: No\non_: on\nnull_: ~\nempty:\ntilde: null\n",
+    "base: &b {x: 1, y: [1, 2]}\nother: *b\nmerged: {<<: *b, x: 2}\n",
+    "text: |\n  two\n  lines\nfolded: >\n  one\n  line\nq: 'it''s'\nqq: \"tab\\tnewline\\n\"\n",
+    "- 1\n- two\n- {three: 3}\n",
+    "just a string\n",
+    "",
+    "# only a comment\n",
+    "unicode: \"\\u00e9t\\u00e9\"\nkey with spaces: 1\n3: int key\n",
+    "interp: ${a.b}\nesc: \\${not}\nr: ${oc.env:HOME,x}\n",
+    "a: 1\na: 2\n",  # duplicate key: OmegaConf refuses it
+    "a: [1, 2\n",  # not YAML
+    "p: !!python/object/apply:pathlib.Path [x]\n",
+    "s: !!str 12\nf: !!float 1\ni: !!int '7'\n",
+]
+
+
+_ROOT = Path(__file__).resolve().parents[1]
+_CONFIG_FILES = sorted([*(_ROOT / "conf").rglob("*.yaml"),
+                        *(_ROOT / "examples").rglob("conf/**/*.yaml")])
+
+
+@pytest.mark.parametrize("text", [*TRICKY_YAML, *(p.read_text() for p in _CONFIG_FILES)],
+                         ids=[*(f"tricky{i}" for i in range(len(TRICKY_YAML))),
+                              *(str(p.relative_to(_ROOT)) for p in _CONFIG_FILES)])
+def test_the_guards_yaml_reading_is_omegaconfs(text):
+    """`config_guard.omegaconf_load` (libyaml under OmegaConf's loader) makes what
+    ``OmegaConf.load`` makes of the same text, or refuses what it refuses."""
+    import io
+
+    from omegaconf import OmegaConf
+
+    from gutlab.config_guard import _omegaconf_loader, omegaconf_load
+
+    assert _omegaconf_loader() is not None  # (libyaml, as in every PyPI wheel of PyYAML)
+    try:
+        expected = OmegaConf.load(io.StringIO(text))
+    except Exception as error:  # noqa: BLE001 - the same refusal is asserted below
+        with pytest.raises(type(error)):
+            omegaconf_load(text)
+        return
+    made = omegaconf_load(text)
+    assert type(made) is type(expected)
+    assert OmegaConf.to_yaml(made) == OmegaConf.to_yaml(expected)
+    plain = OmegaConf.to_container(made, resolve=False)
+    wanted = OmegaConf.to_container(expected, resolve=False)
+    assert repr(plain) == repr(wanted)  # (types too: 1e3 a float, 012 an int, a date text)

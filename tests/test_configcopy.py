@@ -223,3 +223,4 @@ def test_the_sweepers_hydra_config_is_the_one_hydra_sets(composed):
     assert_same_tree(mine._get_node("hydra"), theirs._get_node("hydra"),
                      mine_job._get_node("hydra"), parent=mine_job)
     assert mine.hydra.runtime.choices.scenario == "explore_20v30"
+
