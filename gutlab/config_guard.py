@@ -246,8 +246,8 @@ def game_pick(path: str) -> str | None:
 def _pick_in(text: str) -> str | None:
     import yaml
 
-    try:
-        data = yaml.safe_load(text)
+    try:  # (libyaml's parser where present, as the checks read the file)
+        data = yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
     except yaml.YAMLError:
         return None
     for entry in (data.get("defaults") or []) if isinstance(data, dict) else []:
@@ -262,15 +262,23 @@ def _is_name(node) -> bool:
     """A scalar YAML reads as a string: ``explore``, not ``null``, ``true``, ``1`` or ``1e3``
     (which :data:`NAME` would match as text, and Hydra would then refuse without a file)."""
     import yaml
-    from omegaconf._utils import get_yaml_loader
 
     if not isinstance(node, yaml.ScalarNode) or node.tag != "tag:yaml.org,2002:str":
         return False
     if node.style:  # quoted (libyaml gives a plain scalar the style "", PyYAML None)
         return True
     # a plain scalar as OmegaConf's loader reads it (it takes 1e3 for a float, PyYAML not)
-    return (get_yaml_loader()("").resolve(yaml.ScalarNode, node.value, (True, False))
+    return (_omegaconf_resolver().resolve(yaml.ScalarNode, node.value, (True, False))
             == "tag:yaml.org,2002:str")
+
+
+@functools.cache
+def _omegaconf_resolver():
+    """An instance of OmegaConf's YAML loader, for its tag resolution (made once: each
+    ``get_yaml_loader()`` builds the class anew)."""
+    from omegaconf._utils import get_yaml_loader
+
+    return get_yaml_loader()("")
 
 
 def _check_defaults(node, file: str, group: str | None) -> None:

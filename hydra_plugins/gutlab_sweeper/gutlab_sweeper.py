@@ -538,8 +538,10 @@ are composed again). Any override it cannot follow (a
 
         with read_write(cfg.hydra), open_dict(cfg.hydra):
             records = cfg.hydra.overrides
-            records.task = [renamed.get(line, line) for line in records.task]
-            records.hydra = [renamed.get(line, line) for line in records.hydra]
+            for name in ("task", "hydra"):
+                lines = list(records[name])
+                if any(line in renamed for line in lines):  # (a list set anew is checked
+                    records[name] = [renamed.get(line, line) for line in lines]  # per item)
             cfg.hydra.job.override_dirname = self._dirname(cfg, records.task)
 
     def _game(self, overrides: Sequence[str], cfg: DictConfig) -> Any:
