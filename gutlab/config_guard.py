@@ -79,7 +79,7 @@ def check_config_text(text: str, *, file: str, group: str | None) -> None:
         raise ConfigError(f"the file is larger than {MAX_CONFIG_BYTES} bytes", file=file,
                           suggestion="config files are small data files; split it up")
     _check_header(text, file)
-    loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml when present: faster
+    loader = safe_loader()
     try:
         _check_events(yaml.parse(text, Loader=loader), file)
         root = yaml.compose(text, Loader=loader)
@@ -90,6 +90,26 @@ def check_config_text(text: str, *, file: str, group: str | None) -> None:
     if not isinstance(root, yaml.MappingNode):
         raise ConfigError("the file must be a mapping of keys to values", file=file)
     _check_tree(root, file, group)
+
+
+def safe_loader():
+    """PyYAML's safe loader on libyaml's parser where present: how every config file's YAML
+    is read (the checks, the games files pick, presets, scenarios), so that what one reader
+    takes, every other takes alike (PyYAML's pure-Python scanner refuses a tab between tokens
+    that YAML and libyaml allow)."""
+    import yaml
+
+    return getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
+def read_yaml(text: str, *, file: str):
+    """The data of a checked config file's text (:func:`safe_loader`); bad YAML in one line."""
+    import yaml
+
+    try:
+        return yaml.load(text, Loader=safe_loader())
+    except yaml.YAMLError as error:
+        raise ConfigError(f"not valid YAML: {_yaml_problem(error)}", file=file) from None
 
 
 def check_config_file(path: Path, *, group: str | None) -> str:
@@ -246,8 +266,8 @@ def game_pick(path: str) -> str | None:
 def _pick_in(text: str) -> str | None:
     import yaml
 
-    try:  # (libyaml's parser where present, as the checks read the file)
-        data = yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
+    try:
+        data = yaml.load(text, Loader=safe_loader())
     except yaml.YAMLError:
         return None
     for entry in (data.get("defaults") or []) if isinstance(data, dict) else []:
@@ -421,9 +441,11 @@ def _parsed(source, text: str):
 
 
 def omegaconf_load(text: str):
-    """``OmegaConf.load`` of ``text`` read by libyaml's parser (as the checks read it) under
-    OmegaConf's own loader (its refusal of duplicate keys, its floats, no timestamps): the
-    same config, its YAML read about eight times faster. Without libyaml, OmegaConf.load."""
+    """``OmegaConf.load`` of ``text`` read by libyaml's parser (as the checks read it, see
+    :func:`safe_loader`) under OmegaConf's own loader (its refusal of duplicate keys, its
+    floats, no timestamps): OmegaConf.load's config, its YAML read about eight times faster;
+    a tab between tokens is read as YAML allows (``a: 1<tab># c`` is ``a: 1``), where
+    OmegaConf.load's pure-Python scanner refuses it. Without libyaml, OmegaConf.load."""
     import io
 
     from omegaconf import OmegaConf

@@ -7,8 +7,10 @@ machinery for every node and its metadata (a dataclass rebuilt by ``__reduce_ex_
 was most of those copies' cost. :func:`copied` makes the same tree directly: each node a new
 object of the same type, its metadata a new object with its own ``flags``, values kept as
 they are (as OmegaConf's own ``__deepcopy__`` keeps them), children re-parented, the root's
-parent retained. A node it does not know (a subclass, an attribute OmegaConf may add one
-day) sends the whole tree to ``copy.deepcopy`` instead.
+parent retained. One difference no reader can see: each node's cache of the flags its
+parents give starts empty (OmegaConf works it out again on the first lookup, as after any
+re-parenting) where deepcopy copies the cache. A node it does not know (a subclass, an
+attribute OmegaConf may add one day) sends the whole tree to ``copy.deepcopy`` instead.
 """
 
 from __future__ import annotations

@@ -857,13 +857,12 @@ def load_presets(config_dirs: Sequence[Path] = ()) -> dict[str, Preset]:
     """Every preset of gutlab's ``conf/experiment/`` and of ``config_dirs``, by name.
 
     Each file is checked as data (:func:`gutlab.config_guard.check_config_file`), then read
-    with ``yaml.safe_load`` and :func:`parse_preset`. Two presets of one name, or two tables
-    of one file stem, are a ConfigError: which one wins would be a guess. The paper's
+    with :func:`gutlab.config_guard.read_yaml` and :func:`parse_preset`. Two presets of one
+    name, or two tables of one file stem, are a ConfigError: which one wins would be a
+    guess. The paper's
     experiments come first, in :data:`EXPERIMENTS` order, then the others by name.
     """
-    import yaml
-
-    from gutlab.config_guard import check_config_file
+    from gutlab.config_guard import check_config_file, read_yaml
     from gutlab.paths import config_dir
 
     builtin = config_dir()
@@ -875,11 +874,7 @@ def load_presets(config_dirs: Sequence[Path] = ()) -> dict[str, Preset]:
     presets: dict[str, Preset] = {}
     owner: dict[str, str] = {}
     for path, shown in files.items():
-        text = check_config_file(path, group="experiment")
-        try:
-            data = yaml.safe_load(text)
-        except yaml.YAMLError as error:  # the guard parsed it already; kept for safety
-            raise ConfigError(f"not valid YAML: {error}", file=shown) from None
+        data = read_yaml(check_config_file(path, group="experiment"), file=shown)
         preset = parse_preset(data, shown)
         if preset.name in presets:
             raise ConfigError(f"experiment {preset.name!r} is declared in "

@@ -133,6 +133,20 @@ def test_a_method_of_another_domain_is_refused(tmp_path, method):
         result.stderr)
 
 
+def test_a_game_pick_is_read_as_hydra_reads_the_file(tmp_path):
+    """A tab before a comment (YAML allows it; PyYAML's pure-Python scanner does not): the
+    guard's reading of the scenario's game pick must see the pick Hydra composes."""
+    conf = tmp_path / "conf" / "scenario"
+    conf.mkdir(parents=True)
+    (conf / "s_tab.yaml").write_text(
+        "defaults:\n  - explore_25v25\n  - override /game@_global_.game: explore_code\n"
+        "  - _self_\nname: s_tab\t# a tab before this comment\n")
+    refused = gutlab("validate", "--config-dir", str(tmp_path / "conf"), "scenario=s_tab",
+                     "method=gut_fc_brief", cwd=tmp_path)
+    assert refused.returncode == 2, refused.stdout
+    assert "the scenario picks game 'explore_code'" in refused.stderr
+
+
 def test_a_scenario_and_a_method_picking_different_games_leave_it_to_the_command_line(
         tmp_path):
     conf = tmp_path / "conf" / "scenario"

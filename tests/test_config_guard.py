@@ -311,3 +311,30 @@ def test_the_guards_yaml_reading_is_omegaconfs(text):
     plain = OmegaConf.to_container(made, resolve=False)
     wanted = OmegaConf.to_container(expected, resolve=False)
     assert repr(plain) == repr(wanted)  # (types too: 1e3 a float, 012 an int, a date text)
+
+
+@pytest.mark.parametrize(("text", "expected"), [
+    ("a: 1\t# a tab before a comment\n", {"a": 1}),
+    ("a: b\tc\n", {"a": "b\tc"}),
+    ("a: [1,\t2]\n", {"a": [1, 2]}),
+    ("\ufeff\ufeffa: 1\n", {"a": 1}),
+])
+def test_config_files_are_read_as_yaml_and_libyaml_read_them(text, expected):
+    """Where PyYAML's pure-Python scanner refuses a tab YAML allows (or keeps a second BOM
+    in a key), every reader of a config file reads what the checks read (libyaml)."""
+    from omegaconf import OmegaConf
+
+    from gutlab.config_guard import omegaconf_load, read_yaml
+
+    check_config_text(text, file="t.yaml", group=None)  # (the guard lets it through)
+    assert OmegaConf.to_container(omegaconf_load(text)) == expected
+    assert read_yaml(text, file="t.yaml") == expected
+
+
+def test_bad_yaml_read_by_a_reader_is_one_line():
+    from gutlab.config_guard import read_yaml
+
+    with pytest.raises(ConfigError) as raised:
+        read_yaml("a: [1, 2\n", file="x.yaml")
+    assert "\n" not in str(raised.value) and "x.yaml" in str(raised.value)
+    assert "not valid YAML" in str(raised.value) and "line" in str(raised.value)

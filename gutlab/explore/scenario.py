@@ -285,15 +285,10 @@ def scenario_from_mapping(mapping: Mapping[str, Any], *, file: str | None = None
 
 
 def _read_yaml(path: Path) -> dict[str, Any]:
-    import yaml
+    from gutlab.config_guard import check_config_file, read_yaml
 
-    from gutlab.config_guard import check_config_file
-
-    content = check_config_file(path, group="scenario")  # data, never instructions
-    try:
-        data = yaml.safe_load(content)
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"not valid YAML: {exc}", file=str(path)) from None
+    # data, never instructions
+    data = read_yaml(check_config_file(path, group="scenario"), file=str(path))
     if data is None:
         return {}
     if not isinstance(data, dict):
