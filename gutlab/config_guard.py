@@ -33,6 +33,7 @@ from __future__ import annotations
 import functools
 import re
 from pathlib import Path
+from typing import Any
 
 from gutlab.errors import ConfigError
 
@@ -92,7 +93,7 @@ def check_config_text(text: str, *, file: str, group: str | None) -> None:
     _check_tree(root, file, group)
 
 
-def safe_loader():
+def safe_loader() -> type:
     """PyYAML's safe loader on libyaml's parser where present: how every config file's YAML
     is read (the checks, the games files pick, presets, scenarios), so that what one reader
     takes, every other takes alike (PyYAML's pure-Python scanner refuses a tab between tokens
@@ -102,7 +103,7 @@ def safe_loader():
     return getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 
-def read_yaml(text: str, *, file: str):
+def read_yaml(text: str, *, file: str) -> Any:
     """The data of a checked config file's text (:func:`safe_loader`); bad YAML in one line."""
     import yaml
 
@@ -440,7 +441,7 @@ def _parsed(source, text: str):
                         header=ConfigSource._get_header_dict(text[:512]))
 
 
-def omegaconf_load(text: str):
+def omegaconf_load(text: str) -> Any:
     """``OmegaConf.load`` of ``text`` read by libyaml's parser (as the checks read it, see
     :func:`safe_loader`) under OmegaConf's own loader (its refusal of duplicate keys, its
     floats, no timestamps): OmegaConf.load's config, its YAML read about eight times faster;
