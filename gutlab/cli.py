@@ -684,14 +684,14 @@ def _list_methods(registry: Any, names: Sequence[str]) -> None:
     """Methods grouped by the profile (domain) their method files say they are made for."""
     import yaml
 
-    from gutlab.config_guard import safe_loader
+    from gutlab.config_guard import data_loader
 
     profiles: dict[str, str] = {}
     files = [p for root in (config_dir(), *conf_packages())
              for p in sorted((root / "method").glob("*.yaml"))]
     for path in files:
         try:
-            data = yaml.load(path.read_text(), Loader=safe_loader()) or {}
+            data = yaml.load(path.read_text(), Loader=data_loader()) or {}
         except (OSError, ValueError, yaml.YAMLError):
             continue
         if isinstance(data, dict):

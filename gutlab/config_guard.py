@@ -80,7 +80,7 @@ def check_config_text(text: str, *, file: str, group: str | None) -> None:
         raise ConfigError(f"the file is larger than {MAX_CONFIG_BYTES} bytes", file=file,
                           suggestion="config files are small data files; split it up")
     _check_header(text, file)
-    loader = safe_loader()
+    loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml when present: faster
     try:
         _check_events(yaml.parse(text, Loader=loader), file)
         root = yaml.compose(text, Loader=loader)
@@ -93,22 +93,22 @@ def check_config_text(text: str, *, file: str, group: str | None) -> None:
     _check_tree(root, file, group)
 
 
-def safe_loader() -> type:
-    """PyYAML's safe loader on libyaml's parser where present: how every config file's YAML
-    is read (the checks, the games files pick, presets, scenarios), so that what one reader
-    takes, every other takes alike (PyYAML's pure-Python scanner refuses a tab between tokens
-    that YAML and libyaml allow)."""
-    import yaml
-
-    return getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+def data_loader() -> type:
+    """The YAML loader of every reader of a config file's data (Hydra's loads, the games files
+    pick, presets, scenarios, defaults lists): OmegaConf's own rules (its scalar types, such
+    as ``1e3`` a float; its refusal of duplicate keys; no timestamps), so that a file reads
+    alike wherever it is read, as Hydra composes it; on libyaml's parser where present, the
+    parser the checks use (PyYAML's pure-Python scanner refuses a tab between tokens that
+    YAML and libyaml allow: ``a: 1<tab># c``)."""
+    return _omegaconf_loader()
 
 
 def read_yaml(text: str, *, file: str) -> Any:
-    """The data of a checked config file's text (:func:`safe_loader`); bad YAML in one line."""
+    """The data of a checked config file's text (:func:`data_loader`); bad YAML in one line."""
     import yaml
 
     try:
-        return yaml.load(text, Loader=safe_loader())
+        return yaml.load(text, Loader=data_loader())
     except yaml.YAMLError as error:
         raise ConfigError(f"not valid YAML: {_yaml_problem(error)}", file=file) from None
 
@@ -268,7 +268,7 @@ def _pick_in(text: str) -> str | None:
     import yaml
 
     try:
-        data = yaml.load(text, Loader=safe_loader())
+        data = yaml.load(text, Loader=data_loader())
     except yaml.YAMLError:
         return None
     for entry in (data.get("defaults") or []) if isinstance(data, dict) else []:
@@ -442,34 +442,27 @@ def _parsed(source, text: str):
 
 
 def omegaconf_load(text: str) -> Any:
-    """``OmegaConf.load`` of ``text`` read by libyaml's parser (as the checks read it, see
-    :func:`safe_loader`) under OmegaConf's own loader (its refusal of duplicate keys, its
-    floats, no timestamps): OmegaConf.load's config, its YAML read about eight times faster;
-    a tab between tokens is read as YAML allows (``a: 1<tab># c`` is ``a: 1``), where
-    OmegaConf.load's pure-Python scanner refuses it. Without libyaml, OmegaConf.load."""
-    import io
-
+    """``OmegaConf.load`` of ``text``, read by :func:`data_loader` (OmegaConf's own loader on
+    libyaml's parser): OmegaConf.load's config, its YAML read about eight times faster; a
+    tab between tokens is read as YAML allows, where OmegaConf.load refuses it."""
+    import yaml
     from omegaconf import OmegaConf
 
-    loader = _omegaconf_loader()
-    if loader is None:
-        return OmegaConf.load(io.StringIO(text))
-    import yaml
-
-    data = yaml.load(text, Loader=loader)
+    data = yaml.load(text, Loader=data_loader())
     if data is not None and not isinstance(data, (list, dict, str)):
         raise OSError(f"Invalid loaded object type: {type(data).__name__}")  # (as OmegaConf)
     return OmegaConf.create() if data is None else OmegaConf.create(data)
 
 
 @functools.cache
-def _omegaconf_loader():
-    """OmegaConf's YAML loader class on libyaml's parser; None without libyaml."""
+def _omegaconf_loader() -> type:
+    """OmegaConf's YAML loader class on libyaml's parser (OmegaConf's own class, on PyYAML's
+    pure-Python parser, without libyaml)."""
     import yaml
     from omegaconf._utils import get_yaml_loader
 
     if not getattr(yaml, "__with_libyaml__", False):
-        return None
+        return get_yaml_loader()
     from yaml.constructor import SafeConstructor
     from yaml.cyaml import CParser
     from yaml.resolver import Resolver

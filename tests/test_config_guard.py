@@ -291,20 +291,29 @@ _CONFIG_FILES = sorted([*(_ROOT / "conf").rglob("*.yaml"),
                               *(str(p.relative_to(_ROOT)) for p in _CONFIG_FILES)])
 def test_the_guards_yaml_reading_is_omegaconfs(text):
     """`config_guard.omegaconf_load` (libyaml under OmegaConf's loader) makes what
-    ``OmegaConf.load`` makes of the same text, or refuses what it refuses."""
+    ``OmegaConf.load`` makes of the same text, or refuses what it refuses; so does every
+    other reader of a config file's data (`read_yaml`: presets, scenarios)."""
     import io
 
+    import yaml
     from omegaconf import OmegaConf
 
-    from gutlab.config_guard import _omegaconf_loader, omegaconf_load
+    from gutlab.config_guard import omegaconf_load, read_yaml
 
-    assert _omegaconf_loader() is not None  # (libyaml, as in every PyPI wheel of PyYAML)
+    assert yaml.__with_libyaml__  # (as in every PyPI wheel of PyYAML)
     try:
         expected = OmegaConf.load(io.StringIO(text))
     except Exception as error:  # noqa: BLE001 - the same refusal is asserted below
         with pytest.raises(type(error)):
             omegaconf_load(text)
+        if isinstance(error, yaml.YAMLError):
+            with pytest.raises(ConfigError):
+                read_yaml(text, file="t.yaml")
         return
+    data = read_yaml(text, file="t.yaml")
+    if data is None or isinstance(data, (dict, list)):  # (a lone string: OmegaConf's {s: None})
+        wanted = OmegaConf.to_container(expected, resolve=False)
+        assert repr({} if data is None else data) == repr(wanted)
     made = omegaconf_load(text)
     assert type(made) is type(expected)
     assert OmegaConf.to_yaml(made) == OmegaConf.to_yaml(expected)

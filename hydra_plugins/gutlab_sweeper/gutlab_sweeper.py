@@ -740,10 +740,10 @@ def _defaults_in(text: str) -> tuple | None:
     text itself, read again at every call: an edited file is parsed again)."""
     import yaml
 
-    from gutlab.config_guard import safe_loader
+    from gutlab.config_guard import data_loader
 
     try:
-        data = yaml.load(text, Loader=safe_loader())
+        data = yaml.load(text, Loader=data_loader())
     except (ValueError, yaml.YAMLError):
         return None
     entries = (data.get("defaults") or []) if isinstance(data, dict) else None
