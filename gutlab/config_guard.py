@@ -93,14 +93,30 @@ def check_config_text(text: str, *, file: str, group: str | None) -> None:
     _check_tree(root, file, group)
 
 
+@functools.cache
 def data_loader() -> type:
     """The YAML loader of every reader of a config file's data (Hydra's loads, the games files
     pick, presets, scenarios, defaults lists): OmegaConf's own rules (its scalar types, such
     as ``1e3`` a float; its refusal of duplicate keys; no timestamps), so that a file reads
     alike wherever it is read, as Hydra composes it; on libyaml's parser where present, the
     parser the checks use (PyYAML's pure-Python scanner refuses a tab between tokens that
-    YAML and libyaml allow: ``a: 1<tab># c``)."""
-    return _omegaconf_loader()
+    YAML and libyaml allow: ``a: 1<tab># c``). Without libyaml, OmegaConf's class itself."""
+    import yaml
+    from omegaconf._utils import get_yaml_loader
+
+    if not getattr(yaml, "__with_libyaml__", False):
+        return get_yaml_loader()
+    from yaml.constructor import SafeConstructor
+    from yaml.cyaml import CParser
+    from yaml.resolver import Resolver
+
+    class Loader(CParser, get_yaml_loader()):
+        def __init__(self, stream) -> None:  # (as yaml.CSafeLoader's)
+            CParser.__init__(self, stream)
+            SafeConstructor.__init__(self)
+            Resolver.__init__(self)
+
+    return Loader
 
 
 def read_yaml(text: str, *, file: str) -> Any:
@@ -295,11 +311,8 @@ def _is_name(node) -> bool:
 
 @functools.cache
 def _omegaconf_resolver():
-    """An instance of OmegaConf's YAML loader, for its tag resolution (made once: each
-    ``get_yaml_loader()`` builds the class anew)."""
-    from omegaconf._utils import get_yaml_loader
-
-    return get_yaml_loader()("")
+    """An instance of :func:`data_loader`'s class, for OmegaConf's tag resolution."""
+    return data_loader()("")
 
 
 def _check_defaults(node, file: str, group: str | None) -> None:
@@ -452,28 +465,6 @@ def omegaconf_load(text: str) -> Any:
     if data is not None and not isinstance(data, (list, dict, str)):
         raise OSError(f"Invalid loaded object type: {type(data).__name__}")  # (as OmegaConf)
     return OmegaConf.create() if data is None else OmegaConf.create(data)
-
-
-@functools.cache
-def _omegaconf_loader() -> type:
-    """OmegaConf's YAML loader class on libyaml's parser (OmegaConf's own class, on PyYAML's
-    pure-Python parser, without libyaml)."""
-    import yaml
-    from omegaconf._utils import get_yaml_loader
-
-    if not getattr(yaml, "__with_libyaml__", False):
-        return get_yaml_loader()
-    from yaml.constructor import SafeConstructor
-    from yaml.cyaml import CParser
-    from yaml.resolver import Resolver
-
-    class Loader(CParser, get_yaml_loader()):
-        def __init__(self, stream) -> None:  # (as yaml.CSafeLoader's)
-            CParser.__init__(self, stream)
-            SafeConstructor.__init__(self)
-            Resolver.__init__(self)
-
-    return Loader
 
 
 class CheckedFileSource(_file_source()):
