@@ -855,9 +855,11 @@ def run_hydra(command: str, args: Sequence[str], task: Callable[[Any], None],
     """Compose the config with Hydra from ``args`` and run ``task`` on it; errors in one line."""
     import hydra
 
+    from gutlab import composition
     from gutlab.config_guard import install
 
     install()
+    composition.install()
     _register_resolvers()
     _quiet_hydra_job_errors()
 

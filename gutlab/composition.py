@@ -1,0 +1,69 @@
+"""Hydra's composition without two of its deep copies: the same configs, made faster.
+
+A sweep job's composition spends about a third of its time in two ``copy.deepcopy`` calls
+that copy what no one else holds:
+
+- each composition's config repository is a deep copy of the loader's, so that the search
+  path it adds leaves the loader's list of sources alone. Deep-copying Hydra's structured
+  config source copies Hydra's whole ``ConfigStore`` with it (about 6 ms), though a source
+  only reads the store, through ``ConfigStore.load``, which copies what it returns. The
+  sources Hydra makes for a composition's search path read the one ``ConfigStore`` too.
+  With :func:`install`, a copy of that source reads the same store.
+- each loaded file is copied again as it is embedded under its package
+  (``ConfigLoaderImpl._embed_result_config``). :func:`embedded` does what Hydra's does, with
+  :func:`gutlab.configcopy.copied` for ``copy.deepcopy``: the same tree, four times faster.
+
+:func:`install` puts both in place for the current process (Hydra 1.3, whose code these
+follow; see ``tests/test_composition.py``).
+"""
+
+from __future__ import annotations
+
+import copy
+from typing import TYPE_CHECKING, Any
+
+from hydra._internal.config_loader_impl import ConfigLoaderImpl
+
+if TYPE_CHECKING:
+    from hydra._internal.core_plugins.structured_config_source import StructuredConfigSource
+    from hydra.plugins.config_source import ConfigResult
+
+HYDRAS_EMBED = ConfigLoaderImpl.__dict__["_embed_result_config"].__func__
+"""Hydra's own ``_embed_result_config`` (the tests compare :func:`embedded` with it)."""
+
+
+def _shared_store_copy(source: StructuredConfigSource, memo: dict[int, Any]
+                       ) -> StructuredConfigSource:
+    """A (deep) copy of Hydra's structured config source that reads the same ConfigStore."""
+    made = copy.copy(source)
+    memo[id(source)] = made
+    return made
+
+
+def embedded(ret: ConfigResult, package_override: str | None) -> ConfigResult:
+    """``ConfigLoaderImpl._embed_result_config``: the loaded config ``ret`` under its package
+    (``package_override`` if given, else its header's), a copy of it placed there."""
+    from omegaconf import OmegaConf, flag_override
+
+    from gutlab.configcopy import copied
+
+    package = ret.header["package"] if package_override is None else package_override
+    if package is not None and package != "":
+        cfg = OmegaConf.create()
+        with flag_override(cfg, "no_deepcopy_set_nodes", True):  # (the copy is made here)
+            OmegaConf.update(cfg, package, copied(ret.config), merge=False)
+        ret = copy.copy(ret)
+        ret.config = cfg
+    return ret
+
+
+def install() -> None:
+    """Compose with structured sources copied by :func:`_shared_store_copy` and files
+    embedded by :func:`embedded`, in this process. (Hydra's repository finds its schema
+    source by the class's name, so the copy is a method of Hydra's class, not a subclass.)"""
+    from hydra._internal.sources_registry import SourcesRegistry
+    from hydra.core.plugins import Plugins
+
+    Plugins.instance()  # its scan runs Hydra's source modules again: their classes are new
+    SourcesRegistry.instance().resolve("structured").__deepcopy__ = _shared_store_copy
+    ConfigLoaderImpl._embed_result_config = staticmethod(embedded)
