@@ -34,9 +34,12 @@ HYDRAS_EMBED = ConfigLoaderImpl.__dict__["_embed_result_config"].__func__
 
 def _shared_store_copy(source: StructuredConfigSource, memo: dict[int, Any]
                        ) -> StructuredConfigSource:
-    """A (deep) copy of Hydra's structured config source that reads the same ConfigStore."""
+    """A (deep) copy of Hydra's structured config source that reads the same ConfigStore
+    (anything else it holds copied)."""
     made = copy.copy(source)
-    memo[id(source)] = made
+    for name, value in vars(source).items():
+        if name != "store":
+            setattr(made, name, copy.deepcopy(value, memo))
     return made
 
 

@@ -8,6 +8,7 @@ import dataclasses
 import pytest
 from hydra import compose, initialize_config_dir
 from hydra._internal.config_loader_impl import ConfigLoaderImpl
+from hydra._internal.core_plugins.file_config_source import FileConfigSource
 from hydra._internal.sources_registry import SourcesRegistry
 from hydra.core.config_store import ConfigStore
 from hydra.core.plugins import Plugins
@@ -48,11 +49,22 @@ def assert_same_nodes(made, expected, *, shares_none_with=None):
     for (path, node), (_, want) in zip(mine, theirs, strict=True):
         assert type(node) is type(want), path
         assert id(node) not in others, path
-        assert node.__dict__["_metadata"].__dict__ == want.__dict__["_metadata"].__dict__, path
+        assert _metadata(node) == _metadata(want), path
         if "_val" in want.__dict__:
             assert node.__dict__["_val"] == want.__dict__["_val"], path
         parent, wanted = node.__dict__["_parent"], want.__dict__["_parent"]
         assert position.get(id(parent)) == wanted_position.get(id(wanted)), path
+
+
+def _metadata(node):
+    """A node's metadata, but for what Hydra's ``${now:...}`` read off the clock when this
+    composition resolved it (two compositions may straddle a second)."""
+    fields = dict(node.__dict__["_metadata"].__dict__)
+    cache = fields.get("resolver_cache")
+    if cache:
+        fields["resolver_cache"] = {name: entries for name, entries in cache.items()
+                                    if name != "now"}
+    return fields
 
 
 @pytest.fixture()
@@ -62,7 +74,8 @@ def hydras_own(monkeypatch):
                         staticmethod(composition.HYDRAS_EMBED))
     Plugins.instance()  # (its scan registers the sources)
     source = SourcesRegistry.instance().resolve("structured")
-    monkeypatch.delattr(source, "__deepcopy__", raising=False)
+    monkeypatch.setattr(source, "__deepcopy__", None, raising=False)  # (undone: deleted)
+    monkeypatch.delattr(source, "__deepcopy__")
 
 
 def _composed(overrides):
@@ -117,3 +130,32 @@ def test_a_copied_structured_source_reads_the_one_store(hydras_own):
     assert made[0].provider == "hydra" and made[0].path == source.path
     loaded, again = made[0].load_config("hydra/config"), source.load_config("hydra/config")
     assert OmegaConf.to_yaml(loaded.config) == OmegaConf.to_yaml(again.config)
+
+
+TWO_PACKAGES = {
+    "config.yaml": "defaults:\n  - db@src: mysql\n  - db@dst: mysql\n  - db: headed\n"
+                   "  - db@moved: headed\n  - _self_\ntop: 1\n",
+    "db/mysql.yaml": "host: localhost\nnested:\n  ports: [1, 2]\n",
+    "db/headed.yaml": "# @package under.here\nx: 1\n",
+}
+"""One file at two packages, a header's package, and a package override of it (Hydra's own
+file source: gutlab's guard refuses a ``db`` group and a header)."""
+
+
+def test_one_file_at_two_packages_composes_as_hydras(hydras_own, tmp_path, monkeypatch):
+    for name, text in TWO_PACKAGES.items():
+        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / name).write_text(text)
+    monkeypatch.setitem(SourcesRegistry.instance().types, "file", FileConfigSource)
+
+    def composed(overrides):
+        with initialize_config_dir(version_base="1.3", config_dir=str(tmp_path)):
+            return compose(config_name="config", overrides=overrides)
+
+    overrides = ["src.nested.ports=[3]"]
+    theirs = composed(overrides)
+    composition.install()
+    mine = composed(overrides)
+    assert_same_nodes(mine, theirs, shares_none_with=theirs)
+    assert mine.dst.nested.ports == [1, 2] and mine.under.here.x == 1 and mine.moved.x == 1
+    assert mine.src.nested is not mine.dst.nested
