@@ -1,4 +1,5 @@
-"""Hydra's composition without two of its deep copies: the same configs, made faster.
+"""Hydra's composition without two of its deep copies and a config it builds for nothing: the
+same configs, made faster.
 
 A sweep job's composition spends about a third of its time in two ``copy.deepcopy`` calls
 that copy what no one else holds:
@@ -13,7 +14,12 @@ that copy what no one else holds:
   (``ConfigLoaderImpl._embed_result_config``). :func:`embedded` does what Hydra's does, with
   :func:`gutlab.configcopy.copied` for ``copy.deepcopy``: the same tree, four times faster.
 
-:func:`install` puts both in place for the current process (Hydra 1.3, whose code these
+And one config it builds for nothing: every file's defaults list gets a config of the choices
+known so far (``defaults_list._create_interpolation_map``), read only to resolve an entry
+spelt as an interpolation (``- db: ${choice}``), which the defaults lists of gutlab's files
+cannot hold. :func:`interpolation_map` builds it only for a list that has such an entry.
+
+:func:`install` puts the three in place for the current process (Hydra 1.3, whose code these
 follow; see ``tests/test_composition.py``).
 """
 
@@ -22,6 +28,7 @@ from __future__ import annotations
 import copy
 from typing import TYPE_CHECKING, Any
 
+from hydra._internal import defaults_list
 from hydra._internal.config_loader_impl import ConfigLoaderImpl
 
 if TYPE_CHECKING:
@@ -30,6 +37,8 @@ if TYPE_CHECKING:
 
 HYDRAS_EMBED = ConfigLoaderImpl.__dict__["_embed_result_config"].__func__
 """Hydra's own ``_embed_result_config`` (the tests compare :func:`embedded` with it)."""
+HYDRAS_INTERPOLATION_MAP = defaults_list._create_interpolation_map
+"""Hydra's own ``_create_interpolation_map`` (:func:`interpolation_map` calls it)."""
 
 
 def _shared_store_copy(source: StructuredConfigSource, memo: dict[int, Any]
@@ -60,9 +69,20 @@ def embedded(ret: ConfigResult, package_override: str | None) -> ConfigResult:
     return ret
 
 
+def interpolation_map(overrides: Any, defaults: list[Any], self_added: bool) -> Any:
+    """Hydra's ``_create_interpolation_map`` where an entry of ``defaults`` is an
+    interpolation; None where none is (Hydra resolves only the entries that are, with it)."""
+    try:
+        needed = any(default.is_interpolation() for default in defaults)
+    except Exception:  # noqa: BLE001 - whatever Hydra makes of such an entry, it makes below
+        needed = True
+    return HYDRAS_INTERPOLATION_MAP(overrides, defaults, self_added) if needed else None
+
+
 def install() -> None:
-    """Compose with structured sources copied by :func:`_shared_store_copy` and files
-    embedded by :func:`embedded`, in this process. (Hydra's repository finds its schema
+    """Compose with structured sources copied by :func:`_shared_store_copy`, files embedded
+    by :func:`embedded` and defaults lists resolved with :func:`interpolation_map`, in this
+    process. (Hydra's repository finds its schema
     source by the class's name, so the copy is a method of Hydra's class, not a subclass.)"""
     from hydra._internal.sources_registry import SourcesRegistry
     from hydra.core.plugins import Plugins
@@ -70,3 +90,4 @@ def install() -> None:
     Plugins.instance()  # its scan runs Hydra's source modules again: their classes are new
     SourcesRegistry.instance().resolve("structured").__deepcopy__ = _shared_store_copy
     ConfigLoaderImpl._embed_result_config = staticmethod(embedded)
+    defaults_list._create_interpolation_map = interpolation_map

@@ -7,6 +7,7 @@ import dataclasses
 
 import pytest
 from hydra import compose, initialize_config_dir
+from hydra._internal import defaults_list
 from hydra._internal.config_loader_impl import ConfigLoaderImpl
 from hydra._internal.core_plugins.file_config_source import FileConfigSource
 from hydra._internal.sources_registry import SourcesRegistry
@@ -72,6 +73,8 @@ def hydras_own(monkeypatch):
     """Hydra's own embedding and structured-source copy, whatever was installed before."""
     monkeypatch.setattr(ConfigLoaderImpl, "_embed_result_config",
                         staticmethod(composition.HYDRAS_EMBED))
+    monkeypatch.setattr(defaults_list, "_create_interpolation_map",
+                        composition.HYDRAS_INTERPOLATION_MAP)
     Plugins.instance()  # (its scan registers the sources)
     source = SourcesRegistry.instance().resolve("structured")
     monkeypatch.setattr(source, "__deepcopy__", None, raising=False)  # (undone: deleted)
@@ -117,6 +120,7 @@ def test_a_job_composes_as_with_hydras_own_copies(hydras_own, overrides):
     composition.install()
     mine = _composed(overrides)
     assert ConfigLoaderImpl.__dict__["_embed_result_config"].__func__ is composition.embedded
+    assert defaults_list._create_interpolation_map is composition.interpolation_map
     assert_same_nodes(mine, theirs, shares_none_with=theirs)
 
 
@@ -134,12 +138,14 @@ def test_a_copied_structured_source_reads_the_one_store(hydras_own):
 
 TWO_PACKAGES = {
     "config.yaml": "defaults:\n  - db@src: mysql\n  - db@dst: mysql\n  - db: headed\n"
-                   "  - db@moved: headed\n  - _self_\ntop: 1\n",
+                   "  - db@moved: headed\n  - flavour: ${db}\n  - _self_\ntop: 1\n",
     "db/mysql.yaml": "host: localhost\nnested:\n  ports: [1, 2]\n",
     "db/headed.yaml": "# @package under.here\nx: 1\n",
+    "flavour/headed.yaml": "flavour: plain\n",
 }
-"""One file at two packages, a header's package, and a package override of it (Hydra's own
-file source: gutlab's guard refuses a ``db`` group and a header)."""
+"""One file at two packages, a header's package, a package override of it, and a choice
+spelt as an interpolation (Hydra's own file source: gutlab's guard refuses a ``db`` group, a
+header and an interpolation)."""
 
 
 def test_one_file_at_two_packages_composes_as_hydras(hydras_own, tmp_path, monkeypatch):
@@ -159,3 +165,4 @@ def test_one_file_at_two_packages_composes_as_hydras(hydras_own, tmp_path, monke
     assert_same_nodes(mine, theirs, shares_none_with=theirs)
     assert mine.dst.nested.ports == [1, 2] and mine.under.here.x == 1 and mine.moved.x == 1
     assert mine.src.nested is not mine.dst.nested
+    assert mine.flavour.flavour == "plain"
