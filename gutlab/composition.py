@@ -1,7 +1,7 @@
 """Hydra's composition without two of its deep copies and a config it builds for nothing: the
 same configs, made faster.
 
-A sweep job's composition spends about a third of its time in two ``copy.deepcopy`` calls
+A sweep job's composition spent about a quarter of its time in two ``copy.deepcopy`` calls
 that copy what no one else holds:
 
 - each composition's config repository is a deep copy of the loader's, so that the search
@@ -82,8 +82,9 @@ def interpolation_map(overrides: Any, defaults: list[Any], self_added: bool) -> 
 def install() -> None:
     """Compose with structured sources copied by :func:`_shared_store_copy`, files embedded
     by :func:`embedded` and defaults lists resolved with :func:`interpolation_map`, in this
-    process. (Hydra's repository finds its schema
-    source by the class's name, so the copy is a method of Hydra's class, not a subclass.)"""
+    process. (Hydra's repository finds its schema source by the class's name, so the copy is
+    a method of Hydra's class, not a subclass.) A process without it (a Submitit worker
+    composing its job again) composes the same configs with Hydra's own code."""
     from hydra._internal.sources_registry import SourcesRegistry
     from hydra.core.plugins import Plugins
 
