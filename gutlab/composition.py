@@ -30,6 +30,9 @@ from typing import TYPE_CHECKING, Any
 
 from hydra._internal import defaults_list
 from hydra._internal.config_loader_impl import ConfigLoaderImpl
+from omegaconf import OmegaConf, flag_override
+
+from gutlab.configcopy import copied
 
 if TYPE_CHECKING:
     from hydra._internal.core_plugins.structured_config_source import StructuredConfigSource
@@ -55,10 +58,6 @@ def _shared_store_copy(source: StructuredConfigSource, memo: dict[int, Any]
 def embedded(ret: ConfigResult, package_override: str | None) -> ConfigResult:
     """``ConfigLoaderImpl._embed_result_config``: the loaded config ``ret`` under its package
     (``package_override`` if given, else its header's), a copy of it placed there."""
-    from omegaconf import OmegaConf, flag_override
-
-    from gutlab.configcopy import copied
-
     package = ret.header["package"] if package_override is None else package_override
     if package is not None and package != "":
         cfg = OmegaConf.create()

@@ -14,6 +14,7 @@ from hydra._internal.sources_registry import SourcesRegistry
 from hydra.core.config_store import ConfigStore
 from hydra.core.plugins import Plugins
 from omegaconf import OmegaConf
+from test_configcopy import _nodes
 
 from gutlab import composition
 from gutlab.paths import config_dir
@@ -27,15 +28,6 @@ JOBS = [
 ]
 """Jobs of the paper's three experiments (a Robotarium scenario picks its own game), and
 one with a launcher's structured config."""
-
-
-def _nodes(node, path="<root>"):
-    yield path, node
-    content = node.__dict__.get("_content")
-    children = (content.items() if isinstance(content, dict)
-                else enumerate(content) if isinstance(content, list) else ())
-    for key, child in children:
-        yield from _nodes(child, f"{path}.{key}")
 
 
 def assert_same_nodes(made, expected, *, shares_none_with=None):
