@@ -5,7 +5,9 @@ Commands that read a config compose ``conf/config.yaml`` with Hydra, so Hydra's 
 ``gutlab <command> --help`` is gutlab's help (Hydra's own is ``--hydra-help``). Every config
 file is checked as data before Hydra reads it (:mod:`gutlab.config_guard`). A user error (bad
 YAML, unknown name or key, bad value, bad formula) is printed as one line on stderr and the
-exit status is 2; set ``GUTLAB_TRACEBACK=1`` to see the traceback instead.
+exit status is 2; set ``GUTLAB_TRACEBACK=1`` to see the traceback instead. Ctrl-C is one line
+too, and the process then ends by SIGINT (status 130 in a shell), so a script running gutlab
+stops with it.
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ import sys
 import time
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 from gutlab import __version__
 from gutlab.errors import ConfigError, GutlabError, did_you_mean
@@ -24,8 +26,6 @@ from gutlab.jobs import JobLock as _JobLock  # noqa: F401 - the name the lock te
 from gutlab.paths import conf_packages, config_dir
 
 EXIT_USAGE = 2
-EXIT_INTERRUPTED = 130
-"""Ctrl-C, as a shell reports a command stopped by SIGINT (128 + 2)."""
 
 USAGE = """usage: gutlab <command> [options] [overrides]
 
@@ -1164,14 +1164,31 @@ def main(argv: Sequence[str] | None = None) -> None:
     except KeyboardInterrupt:
         if _tracebacks():
             raise
-        import signal
+        _end_interrupted()
 
-        # a Ctrl-C still pending while the process ends (the workers' own, a second one)
-        # would otherwise kill it with SIGINT after this line, not exit 130
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
-        print("gutlab: interrupted; the rows already written are kept (run it again to go on)",
-              file=sys.stderr)
-        raise SystemExit(EXIT_INTERRUPTED) from None
+
+def _end_interrupted() -> NoReturn:
+    """Ctrl-C: one line, then the process ends by SIGINT once Python has cleaned up, as it
+    ends on any uncaught KeyboardInterrupt, so that a calling shell script stops too (status
+    130 in a shell).
+
+    Not ``SystemExit(130)``: CPython (3.11 here) ends a process by SIGINT anyway when the
+    KeyboardInterrupt passed through an ``exec`` of source text (a dataclass being made, a
+    namedtuple) on its way here, so the status depended on where the Ctrl-C landed.
+    """
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C while Python cleans up
+    print("gutlab: interrupted; the rows already written are kept (run it again to go on)",
+          file=sys.stderr)
+    sys.excepthook = _quiet_interrupt
+    raise KeyboardInterrupt from None
+
+
+def _quiet_interrupt(kind: type[BaseException], error: BaseException, trace: Any) -> None:
+    """``sys.excepthook`` once the interrupt was reported in one line: no traceback for it."""
+    if not issubclass(kind, KeyboardInterrupt):
+        sys.__excepthook__(kind, error, trace)
 
 
 def _end_quietly() -> None:

@@ -128,3 +128,28 @@ def test_sample_rule_uses_the_seed():
     first = gutlab("solve", "rule=sample", "seed=4", "game.state.m=6").stdout
     again = gutlab("solve", "rule=sample", "seed=4", "game.state.m=6").stdout
     assert first == again
+
+
+INTERRUPTED = "gutlab: interrupted; the rows already written are kept (run it again to go on)\n"
+
+
+@pytest.mark.parametrize("launch", [["-m", "interrupt"], ["interrupt.py"]])  # as -m; a script
+@pytest.mark.parametrize("where", [
+    "raise KeyboardInterrupt",  # a Ctrl-C in gutlab's own code
+    "exec('raise KeyboardInterrupt')",  # in an exec of source text (dataclasses, namedtuple)
+])
+def test_ctrl_c_is_one_line_and_the_process_ends_by_sigint(tmp_path, where, launch):
+    """Wherever the KeyboardInterrupt comes from and however gutlab was started, one line and
+    death by SIGINT (a calling shell script sees the Ctrl-C; its $? is 130). SystemExit(130)
+    gave status 130, except under ``python -m`` after an exec, where CPython ended the
+    process by SIGINT."""
+    import signal
+
+    (tmp_path / "interrupt.py").write_text("import gutlab.cli as cli\n"
+                                          f"def stopped(args):\n    {where}\n"
+                                          "cli._main = stopped\n"
+                                          "cli.main(['run'])\n")
+    done = subprocess.run([sys.executable, *launch], capture_output=True, text=True,
+                          cwd=tmp_path, timeout=60)
+    assert done.returncode == -signal.SIGINT, done.stderr
+    assert done.stderr == INTERRUPTED and done.stdout == ""

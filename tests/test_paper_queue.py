@@ -212,7 +212,8 @@ def test_leaving_the_queue_raises_the_first_failure_after_every_sweep_finished()
 
 def test_ctrl_c_stops_the_workers_at_once_in_one_line(tmp_path):
     """Ctrl-C (SIGINT to the process group, as a terminal sends it) while queued jobs run:
-    one line, exit 130, no row half-written, and a rerun goes on where it stopped."""
+    one line, the process ended by SIGINT (status 130 in a shell), no row half-written, and a
+    rerun goes on where it stopped."""
     import signal
     import time
 
@@ -226,7 +227,7 @@ def test_ctrl_c_stops_the_workers_at_once_in_one_line(tmp_path):
         time.sleep(0.1)  # (a job is running in a worker)
     os.killpg(process.pid, signal.SIGINT)
     _, stderr = process.communicate(timeout=60)  # (an orphaned worker would hold the pipe)
-    assert process.returncode == 130, stderr
+    assert process.returncode == -signal.SIGINT, stderr
     assert "gutlab: interrupted" in stderr and "Traceback" not in stderr
     assert not list(results.rglob("*.tmp"))
     kept = rows(results)
