@@ -224,6 +224,8 @@ def _tracebacks() -> bool:
 def _fail(error: BaseException) -> None:
     if _tracebacks():
         raise error
+    if _CTRL_C:  # (not the error a library made of a Ctrl-C)
+        raise KeyboardInterrupt from error
     print(f"gutlab: error: {_one_line(str(error))}", file=sys.stderr)
     raise SystemExit(EXIT_USAGE)
 
@@ -1155,8 +1157,12 @@ def _validate_sweep(rest: list[str]) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> None:
-    """Entry point of the ``gutlab`` console script."""
+    """Entry point of the ``gutlab`` console script.
+
+    After a Ctrl-C (its one line printed) it raises KeyboardInterrupt, with SIGINT ignored
+    and ``sys.excepthook`` silent for it, since the process is about to end."""
     args = list(sys.argv[1:] if argv is None else argv)
+    _record_ctrl_c()
     try:
         _main(args)
     except BrokenPipeError:
@@ -1165,6 +1171,33 @@ def main(argv: Sequence[str] | None = None) -> None:
         if _tracebacks():
             raise
         _end_interrupted()
+    except (SystemExit, Exception) as stop:
+        if _CTRL_C and not _tracebacks() and getattr(stop, "code", 1) not in (0, None):
+            _end_interrupted()  # (what a library made of a Ctrl-C: it stopped the command)
+        raise
+
+
+_CTRL_C: list[int] = []
+"""Not empty once a Ctrl-C came during this command (gutlab's SIGINT handler, which raises
+KeyboardInterrupt as Python's own does): a library may catch that KeyboardInterrupt, or have
+another error in its clean-up replace it, and the command must still end as interrupted."""
+
+
+def _record_ctrl_c() -> None:
+    """Python's Ctrl-C, remembered in :data:`_CTRL_C`; left alone where SIGINT is ignored (a
+    background job) or has a handler of its caller's, and outside the main thread."""
+    import signal
+    import threading
+
+    _CTRL_C.clear()
+    if (threading.current_thread() is threading.main_thread()
+            and signal.getsignal(signal.SIGINT) is signal.default_int_handler):
+        signal.signal(signal.SIGINT, _on_ctrl_c)
+
+
+def _on_ctrl_c(signum: int, frame: Any) -> None:
+    _CTRL_C.append(signum)
+    raise KeyboardInterrupt
 
 
 def _end_interrupted() -> NoReturn:
@@ -1172,13 +1205,18 @@ def _end_interrupted() -> NoReturn:
     ends on any uncaught KeyboardInterrupt, so that a calling shell script stops too (status
     130 in a shell).
 
-    Not ``SystemExit(130)``: CPython (3.11 here) ends a process by SIGINT anyway when the
-    KeyboardInterrupt passed through an ``exec`` of source text (a dataclass being made, a
-    namedtuple) on its way here, so the status depended on where the Ctrl-C landed.
+    Not ``SystemExit(130)``: under ``python -m``, CPython (3.11 here) ends a process by SIGINT
+    anyway when the KeyboardInterrupt passed through an ``exec`` of source text (a dataclass
+    being made, a namedtuple) on its way here, so the status depended on where the Ctrl-C
+    landed.
     """
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C while Python cleans up
+    try:
+        sys.stdout.flush()  # (now, where a reader gone with the Ctrl-C can be handled)
+    except OSError:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
     print("gutlab: interrupted; the rows already written are kept (run it again to go on)",
           file=sys.stderr)
     sys.excepthook = _quiet_interrupt

@@ -424,7 +424,9 @@ class SweepQueue:
     def executor(self) -> Any:
         """The pool, started at the first call: loky's process pool (as Hydra's joblib
         launcher uses, through joblib), workers limited to their share of BLAS threads as
-        joblib limits them."""
+        joblib limits them. The workers start with SIGINT ignored: a Ctrl-C, which a terminal
+        sends to every process of its group, would print a traceback in a worker still
+        importing; this process stops them itself (:meth:`abort`)."""
         if self._executor is None:
             from joblib import cpu_count
             from joblib.externals.loky import ProcessPoolExecutor
@@ -432,7 +434,10 @@ class SweepQueue:
             threads = str(max(cpu_count() // self.workers, 1))
             env = {name: os.environ.get(name, threads) for name in WORKER_THREAD_VARIABLES}
             env.setdefault("ENABLE_IPC", os.environ.get("ENABLE_IPC", "1"))  # (TBB's, as joblib)
-            self._executor = ProcessPoolExecutor(max_workers=self.workers, env=env)
+            executor = ProcessPoolExecutor(max_workers=self.workers, env=env)
+            with _ctrl_c_ignored():
+                executor.submit(int)  # (loky starts every worker at the first submit)
+            self._executor = executor
         return self._executor
 
     def abort(self) -> None:
@@ -498,6 +503,22 @@ class SweepQueue:
                 self._executor.shutdown(wait=True)
                 self._executor = None
         return first
+
+
+@contextlib.contextmanager
+def _ctrl_c_ignored() -> Iterator[None]:
+    """SIGINT ignored in this block, and so in the processes it starts (an ignored signal
+    stays ignored through exec). Only in the main thread, the one where Python lets a handler
+    be set; a Ctrl-C within the block (a few ms) is lost."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        if previous is not None:  # (None: a handler set outside Python, not restorable)
+            signal.signal(signal.SIGINT, previous)
 
 
 WORKER_THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",

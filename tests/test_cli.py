@@ -133,23 +133,87 @@ def test_sample_rule_uses_the_seed():
 INTERRUPTED = "gutlab: interrupted; the rows already written are kept (run it again to go on)\n"
 
 
-@pytest.mark.parametrize("launch", [["-m", "interrupt"], ["interrupt.py"]])  # as -m; a script
+def interrupted(tmp_path: Path, launch: list[str], body: str) -> subprocess.CompletedProcess:
+    """``gutlab run`` whose work is ``body`` (lines of a function of ``args``), started as
+    ``launch`` says, its stdout block-buffered as a pipe's is."""
+    import os
+
+    (tmp_path / "interrupt.py").write_text(
+        "import atexit, os, signal, time\n"
+        "import gutlab.cli as cli\n"
+        "from gutlab.errors import GutlabError\n"
+        "def stopped(args):\n" + "".join(f"    {line}\n" for line in body.splitlines())
+        + "cli._main = stopped\n"
+        "cli.main(['run'])\n")
+    env = {name: value for name, value in os.environ.items() if name != "PYTHONUNBUFFERED"}
+    return subprocess.run([sys.executable, *launch], capture_output=True, text=True,
+                          cwd=tmp_path, env=env, timeout=60)
+
+
+LAUNCHES = pytest.mark.parametrize("launch", [["-m", "interrupt"], ["interrupt.py"]],
+                                   ids=["python -m", "a script"])
+
+
+@LAUNCHES
 @pytest.mark.parametrize("where", [
     "raise KeyboardInterrupt",  # a Ctrl-C in gutlab's own code
     "exec('raise KeyboardInterrupt')",  # in an exec of source text (dataclasses, namedtuple)
 ])
 def test_ctrl_c_is_one_line_and_the_process_ends_by_sigint(tmp_path, where, launch):
     """Wherever the KeyboardInterrupt comes from and however gutlab was started, one line and
-    death by SIGINT (a calling shell script sees the Ctrl-C; its $? is 130). SystemExit(130)
+    death by SIGINT (a calling shell script sees the Ctrl-C; its $? is 130), after Python's
+    clean-up (what was printed is flushed), a second Ctrl-C during it ignored. SystemExit(130)
     gave status 130, except under ``python -m`` after an exec, where CPython ended the
     process by SIGINT."""
     import signal
 
-    (tmp_path / "interrupt.py").write_text("import gutlab.cli as cli\n"
-                                          f"def stopped(args):\n    {where}\n"
-                                          "cli._main = stopped\n"
-                                          "cli.main(['run'])\n")
-    done = subprocess.run([sys.executable, *launch], capture_output=True, text=True,
-                          cwd=tmp_path, timeout=60)
+    done = interrupted(tmp_path, launch, "print('printed before the Ctrl-C')\n"
+                       "atexit.register(lambda: (open('cleaned-up', 'w').close(),\n"
+                       "                         os.kill(os.getpid(), signal.SIGINT)))\n"
+                       + where)
+    assert done.returncode == -signal.SIGINT, done.stderr
+    assert done.stderr == INTERRUPTED
+    assert done.stdout == "printed before the Ctrl-C\n"
+    assert (tmp_path / "cleaned-up").exists()  # (the atexit callbacks ran)
+
+
+@LAUNCHES
+@pytest.mark.parametrize("made_of_it", [
+    "cli._fail(GutlabError('a bad key'))",  # reported as gutlab's error, exit 2
+    "raise SystemExit(2)",
+    "raise AttributeError('a node half re-parented')",  # a traceback
+])
+def test_a_ctrl_c_a_library_turned_into_an_error_still_ends_as_interrupted(
+        tmp_path, made_of_it, launch):
+    import signal
+
+    done = interrupted(tmp_path, launch, "try:\n"
+                       "    os.kill(os.getpid(), signal.SIGINT)\n"
+                       "    time.sleep(5)\n"
+                       "except KeyboardInterrupt:\n"
+                       f"    {made_of_it}")
     assert done.returncode == -signal.SIGINT, done.stderr
     assert done.stderr == INTERRUPTED and done.stdout == ""
+
+
+def test_ctrl_c_with_the_reader_of_stdout_gone_is_still_one_line(tmp_path):
+    """The Ctrl-C also stopped the program reading gutlab's output (``gutlab ... | less``):
+    what gutlab had printed is dropped, with no BrokenPipeError at exit."""
+    import os
+    import signal
+
+    interrupted(tmp_path, ["interrupt.py"], "pass")  # (writes the script)
+    script = (tmp_path / "interrupt.py").read_text().replace(
+        "    pass\n", "    print('printed before the Ctrl-C')\n    raise KeyboardInterrupt\n")
+    (tmp_path / "interrupt.py").write_text(script)
+    env = {name: value for name, value in os.environ.items() if name != "PYTHONUNBUFFERED"}
+    reader, writer = os.pipe()
+    os.close(reader)
+    try:
+        done = subprocess.run([sys.executable, "interrupt.py"], stdout=writer,
+                              stderr=subprocess.PIPE, text=True, cwd=tmp_path, env=env,
+                              timeout=60)
+    finally:
+        os.close(writer)
+    assert done.returncode == -signal.SIGINT, done.stderr
+    assert done.stderr == INTERRUPTED

@@ -236,3 +236,21 @@ def test_ctrl_c_stops_the_workers_at_once_in_one_line(tmp_path):
     assert again.returncode == 0, again.stderr
     finished = rows(results)
     assert len(finished) == 27 and all(finished[k] == row for k, row in kept.items())
+
+
+def test_the_queues_workers_ignore_ctrl_c_and_this_process_keeps_its_own():
+    """A terminal's Ctrl-C reaches every process of the group: a worker still importing would
+    print a traceback; the workers ignore it (the queue kills them itself) and this
+    process's handler is back once they are started."""
+    import signal
+
+    from gutlab.jobs import queued_sweeps
+
+    mine = signal.getsignal(signal.SIGINT)
+    with queued_sweeps(2) as queue:
+        workers = queue.executor()
+        assert signal.getsignal(signal.SIGINT) is mine
+        handlers = {workers.submit(signal.getsignal, signal.SIGINT).result(timeout=120)
+                    for _ in range(4)}
+        pids = {workers.submit(os.getpid).result(timeout=120) for _ in range(4)}
+    assert handlers == {signal.SIG_IGN} and os.getpid() not in pids

@@ -809,8 +809,8 @@ def _warm_joblib_workers(launcher: Any) -> None:
         try:
             WARM_WORKERS.update(Parallel(**settings)(delayed(_import_for_jobs)()
                                                      for _ in range(workers)))
-        except Exception:  # noqa: BLE001 - only a head start: the launcher starts its own
-            pass
+        except (Exception, KeyboardInterrupt):  # noqa: BLE001 - only a head start: the
+            pass  # launcher starts its own (a worker's Ctrl-C comes back here as its error)
 
     thread = threading.Thread(target=warm, name="gutlab-warm-workers", daemon=True)
     _WARMING.append(thread)
