@@ -14,7 +14,9 @@ from __future__ import annotations
 
 import contextlib
 import os
+import signal
 import sys
+import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
@@ -1186,9 +1188,6 @@ another error in its clean-up replace it, and the command must still end as inte
 def _record_ctrl_c() -> None:
     """Python's Ctrl-C, remembered in :data:`_CTRL_C`; left alone where SIGINT is ignored (a
     background job) or has a handler of its caller's, and outside the main thread."""
-    import signal
-    import threading
-
     _CTRL_C.clear()
     if (threading.current_thread() is threading.main_thread()
             and signal.getsignal(signal.SIGINT) is signal.default_int_handler):
@@ -1210,8 +1209,6 @@ def _end_interrupted() -> NoReturn:
     being made, a namedtuple) on its way here, so the status depended on where the Ctrl-C
     landed.
     """
-    import signal
-
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C while Python cleans up
     try:
         sys.stdout.flush()  # (now, where a reader gone with the Ctrl-C can be handled)
